@@ -1,0 +1,1 @@
+"""Segmentation: per-limb contacts -> support-pose intervals -> shape poses (the catalogue)."""
