@@ -1,0 +1,102 @@
+"""Motion readers. ``read_motion(path, **options)`` picks the reader by the file's CONTENT.
+
+| content starts with                         | reader            | options                                   |
+|---------------------------------------------|-------------------|-------------------------------------------|
+| ``<MMM`` (XML; ``version="2.0"`` or legacy)  | ``mmm.read_mmm``   | model, motion_name, subject_height_m, ... |
+| ``PathFileType`` (TRC markers)               | ``trc.read_trc``   | grf (a MOT file), markers, body_frame, ...|
+| ``HIERARCHY`` (BVH)                          | ``bvh.read_bvh``   | mapping, units, up_axis, facing_axis      |
+| ``{`` ... ``"Frames"`` (DeepMimic JSON)      | ``deepmimic.read_deepmimic`` | knee_contacts                  |
+
+Anything else raises MotionFormatError naming the file and what was expected. Every reader
+raises MotionFormatError (file, line or element, expectation) for malformed input and never
+returns a half-read motion.
+"""
+
+from __future__ import annotations
+
+import inspect
+import os
+from pathlib import Path
+
+from motionlm.errors import ConfigError, MotionFormatError
+from motionlm.motion.readers import bvh, deepmimic, mmm, trc
+from motionlm.motion.readers.bvh import read_bvh
+from motionlm.motion.readers.deepmimic import read_deepmimic
+from motionlm.motion.readers.mmm import read_mmm
+from motionlm.motion.readers.mmm_model import BodyModel, read_body_model
+from motionlm.motion.readers.trc import contact_truth_from_grf, plate_stance_intervals, read_grf, read_trc
+from motionlm.motion.record import Motion
+
+__all__ = [
+    "read_motion", "detect_format", "read_mmm", "read_trc", "read_grf", "plate_stance_intervals",
+    "contact_truth_from_grf", "read_bvh", "read_deepmimic", "read_body_model", "BodyModel", "READERS",
+]
+
+#: format name -> (sniffer over the first 4 KiB of text, reader)
+READERS = {
+    "mmm": (mmm.sniff, read_mmm),
+    "trc": (trc.sniff, read_trc),
+    "bvh": (bvh.sniff, read_bvh),
+    "deepmimic": (deepmimic.sniff, read_deepmimic),
+}
+_SNIFF_BYTES = 4096
+
+
+def detect_format(path: str | os.PathLike) -> str:
+    """The format name of a motion file, from its first bytes (not its name)."""
+    p = Path(path)
+    if not p.is_file():
+        raise FileNotFoundError(f"{p}: no such motion file")
+    raw = p.read_bytes()[:_SNIFF_BYTES]
+    if raw.startswith(b"\xef\xbb\xbf"):
+        raw = raw[3:]
+    head = raw.decode("utf-8", errors="replace")
+    for name, (sniff, _) in READERS.items():
+        if sniff(head):
+            return name
+    snippet = head[:40].replace("\n", "\\n")
+    if "<Robot" in head:
+        raise MotionFormatError(f"{p}: line 1: this is an MMM/Simox model (<Robot>), not a motion; pass it as model= when reading an MMM motion")
+    if "endheader" in raw.decode("utf-8", errors="replace").lower() and "ground_force" in head:
+        raise MotionFormatError(f"{p}: line 1: this is a MOT force-plate file, not a motion; pass it as grf= when reading its TRC file")
+    raise MotionFormatError(
+        f"{p}: line 1: not a known motion format (starts with {snippet!r}); expected an MMM XML "
+        "('<MMM'), a TRC ('PathFileType'), a BVH ('HIERARCHY') or a DeepMimic JSON clip ('{\"Frames\": ...}')"
+    )
+
+
+def read_motion(path: str | os.PathLike, **options) -> Motion:
+    """Read any supported motion file; the reader is chosen by content. Options go to that reader.
+
+    Good: read_motion("walk.trc", grf="walk_grf.mot")
+    Bad:  read_motion("walk.trc", model="mmm.xml")   # ConfigError: the TRC reader takes no model
+    """
+    fmt = detect_format(path)
+    reader = READERS[fmt][1]
+    allowed = [n for n, prm in inspect.signature(reader).parameters.items() if prm.kind is prm.KEYWORD_ONLY]
+    extra = sorted(set(options) - set(allowed))
+    if extra:
+        raise ConfigError(f"{path}: the {fmt} reader does not take option(s) {extra}; it takes {allowed}")
+    return reader(path, **options)
+
+
+def read_motions(motions, options=None) -> list[Motion]:
+    """Read a list of motion specs (the ``motions`` list of ``conf/data/{kit_mmm,opensim,deepmimic}.yaml``).
+
+    motions: each a path, or a mapping ``{path: ..., options: {...}}``; options: given to every
+    reader call, under each spec's own options. Plain values only (no Hydra objects needed:
+    pass ``OmegaConf.to_container(cfg.data, resolve=True)``'s lists and dicts).
+    """
+    out = []
+    for spec in motions:
+        if isinstance(spec, (str, os.PathLike)):
+            path, own = spec, {}
+        else:
+            if "path" not in spec:
+                raise ConfigError(f"motion spec {dict(spec)!r} lacks 'path'; expected {{path: ..., options: {{...}}}}")
+            path, own = spec["path"], dict(spec.get("options") or {})
+        out.append(read_motion(path, **{**dict(options or {}), **own}))
+    return out
+
+
+__all__.append("read_motions")

@@ -1,0 +1,173 @@
+"""Helpers shared by the readers: error wording, rotations, body frames, a segment-mass CoM.
+
+Every reader converts to SI units and the world frame (metres, z up) here, at the edge; nothing
+after the readers knows about millimetres or y-up files.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from motionlm.errors import MotionFormatError
+
+MM_PER_M = 1000.0
+LENGTH_UNITS_M: dict[str, float] = {"mm": 1e-3, "cm": 1e-2, "dm": 0.1, "m": 1.0, "in": 0.0254}
+
+#: A y-up file (OpenSim, BVH, DeepMimic) to the world frame: x_w = x, y_w = -z, z_w = y.
+R_WORLD_YUP: NDArray[np.float64] = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+
+
+def fail(path: str | os.PathLike, where: str | None, message: str, *, cause: BaseException | None = None) -> MotionFormatError:
+    """A MotionFormatError that names the file and the place in it (line or element)."""
+    loc = f"{path}" if where is None else f"{path}: {where}"
+    err = MotionFormatError(f"{loc}: {message}")
+    if cause is not None:
+        err.__cause__ = cause
+    return err
+
+
+def length_scale_m(path: str | os.PathLike, units: str, where: str) -> float:
+    """Metres per file length unit; unknown unit names raise MotionFormatError."""
+    key = units.strip().lower()
+    if key not in LENGTH_UNITS_M:
+        raise fail(path, where, f"unknown length unit {units!r}; expected one of {sorted(LENGTH_UNITS_M)}")
+    return LENGTH_UNITS_M[key]
+
+
+def yup_to_world(p: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(..., 3) points of a y-up file to the z-up world frame (x_w = x, y_w = -z, z_w = y)."""
+    return np.stack([p[..., 0], -p[..., 2], p[..., 1]], axis=-1)
+
+
+def rot_x(a: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(...,) angles in rad -> (..., 3, 3) rotations about x."""
+    c, s = np.cos(a), np.sin(a)
+    o, z = np.ones_like(a), np.zeros_like(a)
+    return np.stack([o, z, z, z, c, -s, z, s, c], axis=-1).reshape(np.shape(a) + (3, 3))
+
+
+def rot_y(a: NDArray[np.float64]) -> NDArray[np.float64]:
+    c, s = np.cos(a), np.sin(a)
+    o, z = np.ones_like(a), np.zeros_like(a)
+    return np.stack([c, z, s, z, o, z, -s, z, c], axis=-1).reshape(np.shape(a) + (3, 3))
+
+
+def rot_z(a: NDArray[np.float64]) -> NDArray[np.float64]:
+    c, s = np.cos(a), np.sin(a)
+    o, z = np.ones_like(a), np.zeros_like(a)
+    return np.stack([c, -s, z, s, c, z, z, z, o], axis=-1).reshape(np.shape(a) + (3, 3))
+
+
+ROT_BY_AXIS = {"x": rot_x, "y": rot_y, "z": rot_z}
+
+
+def rot_axis_angle(axis: NDArray[np.float64], angle_rad: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Rodrigues: a unit axis (3,) and (T,) angles -> (T, 3, 3)."""
+    k = np.asarray(axis, dtype=np.float64)
+    k = k / np.linalg.norm(k)
+    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    a = np.asarray(angle_rad, dtype=np.float64)[..., None, None]
+    return np.eye(3) + np.sin(a) * K + (1.0 - np.cos(a)) * (K @ K)
+
+
+def quat_wxyz_to_matrix(q: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(..., 4) quaternions (w, x, y, z), normalised here -> (..., 3, 3)."""
+    q = np.asarray(q, dtype=np.float64)
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    return np.stack(
+        [
+            1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
+            2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+            2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y),
+        ],
+        axis=-1,
+    ).reshape(q.shape[:-1] + (3, 3))
+
+
+def heading_frame(forward_world: NDArray[np.float64], fallback_world: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+    """Body frames (T, 3, 3) from a per-frame forward direction (T, 3): columns forward, left, up.
+
+    The frame is the heading only: up is the world z axis and forward the horizontal part of
+    ``forward_world``. Where that is shorter than 0.3 (the body faces up or down, e.g. lying
+    prone), the horizontal part of ``fallback_world`` is used; frames where both vanish take the
+    nearest valid heading.
+    """
+    f = np.array(forward_world, dtype=np.float64, copy=True)
+    f[:, 2] = 0.0
+    n = np.linalg.norm(f, axis=1)
+    if fallback_world is not None:
+        g = np.array(fallback_world, dtype=np.float64, copy=True)
+        g[:, 2] = 0.0
+        gn = np.linalg.norm(g, axis=1)
+        use = (n < 0.3) & (gn > n)
+        f[use], n[use] = g[use], gn[use]
+    ok = n > 1e-9
+    if not np.any(ok):
+        f[:] = (1.0, 0.0, 0.0)
+        n[:] = 1.0
+    elif not np.all(ok):
+        idx = np.flatnonzero(ok)
+        nearest = idx[np.clip(np.searchsorted(idx, np.arange(len(f))), 0, len(idx) - 1)]
+        f[~ok], n[~ok] = f[nearest[~ok]], n[nearest[~ok]]
+    f = f / n[:, None]
+    up = np.broadcast_to(np.array([0.0, 0.0, 1.0]), f.shape)
+    left = np.cross(up, f)
+    return np.stack([f, left, up], axis=-1)
+
+
+def frame_from_left(left_world: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Heading frames (T, 3, 3) from a per-frame left direction (e.g. left hip - right hip)."""
+    up = np.array([0.0, 0.0, 1.0])
+    forward = np.cross(left_world, up)
+    return heading_frame(forward)
+
+
+# Segment masses (fraction of body mass) and CoM positions along each segment (proximal ->
+# distal), after Winter, Biomechanics and Motor Control of Human Movement, Table 4.1.
+WINTER_SEGMENTS: tuple[tuple[str, float, float], ...] = (
+    ("head", 0.081, 1.0),  # head and neck: its CoM is taken at the given point
+    ("trunk", 0.497, 0.5),
+    ("upper_arm", 0.028, 0.436),
+    ("forearm", 0.016, 0.430),
+    ("hand", 0.006, 1.0),
+    ("thigh", 0.100, 0.433),
+    ("shank", 0.0465, 0.433),
+    ("foot", 0.0145, 0.5),
+)
+
+
+def winter_com(segments: Sequence[tuple[str, NDArray[np.float64], NDArray[np.float64]]]) -> NDArray[np.float64]:
+    """Whole-body CoM (T, 3) from (kind, proximal (T,3), distal (T,3)) segments with Winter's masses.
+
+    ``kind`` is a WINTER_SEGMENTS name; bilateral kinds appear twice. Masses are renormalised over
+    the segments given, so a partial body still gives a weighted mean.
+    """
+    table = {name: (mass, frac) for name, mass, frac in WINTER_SEGMENTS}
+    total = 0.0
+    acc = None
+    for kind, prox, dist in segments:
+        mass, frac = table[kind]
+        c = prox + frac * (dist - prox)
+        acc = mass * c if acc is None else acc + mass * c
+        total += mass
+    return acc / total
+
+
+def readonly(arr: NDArray) -> NDArray:
+    """A read-only copy of an array (records never share writeable buffers)."""
+    out = np.array(arr, copy=True)
+    out.flags.writeable = False
+    return out
+
+
+def resolve(path: str | os.PathLike) -> Path:
+    p = Path(path)
+    if not p.exists():
+        raise FileNotFoundError(f"{p}: no such motion file")
+    return p

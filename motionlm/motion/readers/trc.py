@@ -1,0 +1,449 @@
+"""TRC marker files (OpenSim / Motion Analysis) and MOT force-plate files.
+
+TRC layout: 5 tab-separated header lines (``PathFileType``; the keys ``DataRate ... Units ...``;
+their values; ``Frame# Time`` and the marker names, one per X/Y/Z triple; the ``X1 Y1 Z1 ...``
+labels), then one row per frame. Lengths are in the header's ``Units`` (mm here) and y is up;
+the reader converts to metres, z up (x_w = x, y_w = -z, z_w = y).
+
+MOT layout: header lines up to ``endheader``, then a line of column names and rows of numbers.
+``read_grf`` reads the plates' vertical forces; ``plate_stance_intervals`` gives the stance
+intervals at the plates' own rate; ``read_trc(..., grf=mot)`` fills ``Motion.contacts_truth``.
+
+Force plates cover only part of the walkway: a foot on the floor off the plates shows zero force.
+So the truth is only *known* on some frames: ``meta["contacts_truth_valid"]`` (limb -> (T,) bool)
+marks them (inside a plate stance, and the swing between two plate stances of the same foot);
+outside them a False in ``contacts_truth`` means "no plate saw this foot", not "swing".
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from dataclasses import dataclass
+from typing import Mapping, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from motionlm.motion.readers._common import (
+    fail,
+    frame_from_left,
+    readonly,
+    heading_frame,
+    length_scale_m,
+    resolve,
+    winter_com,
+    yup_to_world,
+)
+from motionlm.motion.record import Motion, Skeleton, floor
+
+#: Default marker roles for the Rajagopal / OpenSim full-body marker set. Each entry may list
+#: alternatives; the first present in the file is used.
+DEFAULT_MARKERS: dict[str, tuple[str, ...]] = {
+    "L.Heel": ("L.Heel", "LHEE", "L_Heel"), "R.Heel": ("R.Heel", "RHEE", "R_Heel"),
+    "L.Toe": ("L.Toe", "LTOE", "L_Toe"), "R.Toe": ("R.Toe", "RTOE", "R_Toe"),
+    "L.MT5": ("L.MT5", "LMT5", "L_MT5"), "R.MT5": ("R.MT5", "RMT5", "R_MT5"),
+    "L.Ankle": ("L.Ankle", "LANK", "L_Ankle"), "R.Ankle": ("R.Ankle", "RANK", "R_Ankle"),
+    "L.Knee": ("L.Knee", "LKNE", "L_Knee"), "R.Knee": ("R.Knee", "RKNE", "R_Knee"),
+    "L.Wrist": ("L.Wrist", "LWRA", "L_Wrist"), "R.Wrist": ("R.Wrist", "RWRA", "R_Wrist"),
+    "L.Elbow": ("L.Elbow", "LELB", "L_Elbow"), "R.Elbow": ("R.Elbow", "RELB", "R_Elbow"),
+    "L.Shoulder": ("L.Shoulder", "LSHO", "L_Shoulder"), "R.Shoulder": ("R.Shoulder", "RSHO", "R_Shoulder"),
+    "L.ASIS": ("L.ASIS", "LASI", "L_ASIS"), "R.ASIS": ("R.ASIS", "RASI", "R_ASIS"),
+    "L.PSIS": ("L.PSIS", "LPSI", "L_PSIS"), "R.PSIS": ("R.PSIS", "RPSI", "R_PSIS"),
+}
+#: Which markers the Motion needs at all (the others are optional refinements).
+REQUIRED_ROLES = ("L.Heel", "R.Heel", "L.Toe", "R.Toe", "L.Wrist", "R.Wrist", "L.ASIS", "R.ASIS")
+
+#: Distance from the wrist marker to the hand centre, along the elbow -> wrist direction.
+HAND_OFFSET_M = 0.08
+GRF_THRESHOLD_N = 20.0
+
+
+@dataclass(frozen=True, eq=False, kw_only=True)
+class TrcData:
+    """The raw content of a TRC file, converted to metres and z up.
+
+    times_s (T,); markers_world_m: name -> (T, 3), NaN where the file has a gap;
+    frame_rate_hz from the header; units as written in the header.
+    """
+
+    times_s: NDArray[np.float64]
+    markers_world_m: Mapping[str, NDArray[np.float64]]
+    frame_rate_hz: float
+    units: str
+    data_start_line: int  # 1-based line of the first frame row
+
+
+def _split(line: str) -> list[str]:
+    return line.rstrip("\r\n").split("\t")
+
+
+def read_trc_data(path: str | os.PathLike) -> TrcData:
+    """Parse a TRC file. Raises MotionFormatError naming the line and what was expected."""
+    path = resolve(path)
+    try:
+        text = path.read_text(encoding="utf-8-sig", errors="strict")
+    except UnicodeDecodeError as exc:
+        raise fail(path, None, "not a UTF-8 text file; expected a TRC marker file", cause=exc) from exc
+    lines = text.splitlines()
+    if len(lines) < 5 or not lines[0].startswith("PathFileType"):
+        raise fail(path, "line 1", "expected a TRC header starting with 'PathFileType' and 5 header lines")
+    keys = [k.strip() for k in _split(lines[1])]
+    vals = [v.strip() for v in _split(lines[2])]
+    keys_nz = [k for k in keys if k]
+    vals_nz = [v for v in vals if v]
+    if len(keys_nz) != len(vals_nz):
+        raise fail(path, "line 3", f"expected {len(keys_nz)} header values for {keys_nz}, got {len(vals_nz)}")
+    header = dict(zip(keys_nz, vals_nz))
+    for need in ("DataRate", "NumFrames", "NumMarkers", "Units"):
+        if need not in header:
+            raise fail(path, "line 2", f"header lacks {need!r}; expected DataRate, NumFrames, NumMarkers, Units")
+    try:
+        rate_hz = float(header["DataRate"])
+        n_frames = int(header["NumFrames"])
+        n_markers = int(header["NumMarkers"])
+    except ValueError as exc:
+        raise fail(path, "line 3", f"header values {header} are not numbers; expected DataRate (Hz), NumFrames, NumMarkers", cause=exc) from exc
+    scale = length_scale_m(path, header["Units"], "line 3 (Units)")
+    names_row = _split(lines[3])
+    if len(names_row) < 2 or names_row[0].strip() != "Frame#" or names_row[1].strip() != "Time":
+        raise fail(path, "line 4", "expected 'Frame#<TAB>Time<TAB>' followed by marker names")
+    names = [n.strip() for n in names_row[2:] if n.strip()]
+    if len(names) != n_markers:
+        raise fail(path, "line 4", f"header says NumMarkers={n_markers} but the line names {len(names)} markers")
+    if len(set(names)) != len(names):
+        dup = sorted({n for n in names if names.count(n) > 1})
+        raise fail(path, "line 4", f"duplicate marker names {dup}; expected unique names")
+    rows: list[list[float]] = []
+    first_line = None
+    n_cols = 2 + 3 * n_markers
+    for i in range(5, len(lines)):
+        line = lines[i]
+        if not line.strip():
+            continue
+        if first_line is None:
+            first_line = i + 1
+        fields = _split(line)
+        while len(fields) > n_cols and fields[-1].strip() == "":
+            fields.pop()
+        if len(fields) != n_cols:
+            raise fail(path, f"line {i + 1}", f"expected {n_cols} tab-separated columns (Frame#, Time, 3 x {n_markers} markers), got {len(fields)}; is the file truncated?")
+        row = []
+        for j, f in enumerate(fields):
+            s = f.strip()
+            if s == "" and j >= 2:
+                row.append(np.nan)  # a marker gap
+                continue
+            try:
+                row.append(float(s))
+            except ValueError as exc:
+                col = "Frame#" if j == 0 else "Time" if j == 1 else f"{names[(j - 2) // 3]}.{'XYZ'[(j - 2) % 3]}"
+                raise fail(path, f"line {i + 1}, column {j + 1} ({col})", f"expected a number, got {s!r}", cause=exc) from exc
+        rows.append(row)
+    if not rows:
+        raise fail(path, f"line {len(lines)}", "no frame rows after the 5 header lines; is the file truncated?")
+    if len(rows) != n_frames:
+        raise fail(path, f"line {len(lines)}", f"header says NumFrames={n_frames} but the file holds {len(rows)} frame rows; is it truncated?")
+    data = np.asarray(rows, dtype=np.float64)
+    times = data[:, 1]
+    if not np.all(np.isfinite(times)) or np.any(np.diff(times) <= 0):
+        k = int(np.flatnonzero(~np.isfinite(times[1:]) | (np.diff(times) <= 0))[0]) + 1 if len(times) > 1 else 0
+        raise fail(path, f"line {first_line + k}", "Time must be finite and strictly increasing")
+    xyz = data[:, 2:].reshape(len(rows), n_markers, 3) * scale
+    world = yup_to_world(xyz)
+    markers = {name: readonly(world[:, k, :]) for k, name in enumerate(names)}
+    return TrcData(times_s=readonly(times), markers_world_m=markers, frame_rate_hz=rate_hz, units=header["Units"], data_start_line=first_line)
+
+
+def _roles(path, data: TrcData, markers: Mapping[str, Sequence[str] | str] | None) -> dict[str, str]:
+    table = dict(DEFAULT_MARKERS)
+    if markers:
+        for role, names in markers.items():
+            if role not in DEFAULT_MARKERS:
+                from motionlm.errors import ConfigError
+
+                raise ConfigError(f"markers: unknown role {role!r}; roles are {sorted(DEFAULT_MARKERS)}")
+            table[role] = (names,) if isinstance(names, str) else tuple(names)
+    found: dict[str, str] = {}
+    for role, alts in table.items():
+        for a in alts:
+            if a in data.markers_world_m:
+                found[role] = a
+                break
+    missing = [r for r in REQUIRED_ROLES if r not in found]
+    if missing:
+        raise fail(path, "line 4", f"no marker for role(s) {missing}; looked for {[table[r] for r in missing]}; "
+                   f"pass markers={{role: name}} to map this file's markers {sorted(data.markers_world_m)[:12]}...")
+    for role, name in found.items():
+        arr = data.markers_world_m[name]
+        bad = ~np.isfinite(arr).all(axis=1)
+        if np.any(bad):
+            k = int(np.flatnonzero(bad)[0])
+            raise fail(path, f"line {data.data_start_line + k} (marker {name})",
+                       f"marker {name!r} (role {role}) has a gap or NaN at frame {k}; expected a complete trajectory (fill gaps first)")
+    return found
+
+
+def read_trc(
+    path: str | os.PathLike,
+    *,
+    grf: str | os.PathLike | None = None,
+    grf_threshold_n: float = GRF_THRESHOLD_N,
+    markers: Mapping[str, Sequence[str] | str] | None = None,
+    body_frame: str = "pelvis",
+    hand_offset_m: float = HAND_OFFSET_M,
+    floor_height_m: float = 0.0,
+    subject_height_m: float | None = None,
+) -> Motion:
+    """A TRC marker file as a Motion (metres, z up), optionally with force-plate contact truth.
+
+    Points: ``LF``/``RF`` the sole centre (mean of heel, toe and, where present, MT5 markers),
+    with contact points ``LF/heel``, ``LF/toe``, ``LF/mt5``; ``LH``/``RH`` the hand centre,
+    ``hand_offset_m`` beyond the wrist marker along elbow -> wrist (the wrist itself where there
+    is no elbow marker), with ``LH/wrist``; ``pelvis`` the mean of the ASIS (and PSIS) markers.
+    Every marker is also kept as ``marker/<name>``.
+    body_frame: "pelvis" (left = L.ASIS - R.ASIS) or "walking" (the mean horizontal pelvis velocity).
+    grf: a MOT force-plate file of the same trial; see the module docstring for the truth tracks.
+    CoM: Winter's segment masses over marker-defined segments (an estimate, about +-3 cm).
+    """
+    path = resolve(path)
+    if body_frame not in ("pelvis", "walking"):
+        from motionlm.errors import ConfigError
+
+        raise ConfigError(f"body_frame must be 'pelvis' or 'walking', got {body_frame!r}")
+    data = read_trc_data(path)
+    roles = _roles(path, data, markers)
+    m = {role: data.markers_world_m[name] for role, name in roles.items()}
+    T = len(data.times_s)
+    pts: dict[str, NDArray] = {}
+    for side in "LR":
+        foot = [m[f"{side}.Heel"], m[f"{side}.Toe"]] + ([m[f"{side}.MT5"]] if f"{side}.MT5" in m else [])
+        pts[f"{side}F"] = np.mean(foot, axis=0)
+        pts[f"{side}F/heel"] = m[f"{side}.Heel"]
+        pts[f"{side}F/toe"] = m[f"{side}.Toe"]
+        if f"{side}.MT5" in m:
+            pts[f"{side}F/mt5"] = m[f"{side}.MT5"]
+        wrist = m[f"{side}.Wrist"]
+        if f"{side}.Elbow" in m:
+            d = wrist - m[f"{side}.Elbow"]
+            d = d / np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-9)
+            pts[f"{side}H"] = wrist + hand_offset_m * d
+        else:
+            pts[f"{side}H"] = wrist
+        pts[f"{side}H/wrist"] = wrist
+    pelvis_markers = [m["L.ASIS"], m["R.ASIS"]] + [m[k] for k in ("L.PSIS", "R.PSIS") if k in m]
+    pts["pelvis"] = np.mean(pelvis_markers, axis=0)
+    if body_frame == "pelvis":
+        R = frame_from_left(m["L.ASIS"] - m["R.ASIS"])
+    else:
+        v = pts["pelvis"][-1] - pts["pelvis"][0]
+        R = heading_frame(np.broadcast_to(v, (T, 3)))
+    for name, arr in data.markers_world_m.items():
+        if np.all(np.isfinite(arr)):
+            pts[f"marker/{name}"] = arr
+    com = _marker_com(m, pts)
+    skel_names, skel_parents, skel_pts = _skeleton(m, pts)
+    meta: dict[str, object] = {
+        "source": str(path), "format": "trc", "frame_rate_hz": data.frame_rate_hz, "units_in_file": data.units,
+        "markers": sorted(data.markers_world_m), "marker_roles": roles, "body_frame": body_frame,
+        "com_method": "winter segments over markers (estimate)", "subject_height_m": subject_height_m,
+    }
+    truth = None
+    if grf is not None:
+        truth, valid, intervals = contact_truth_from_grf(grf, data.times_s, threshold_n=grf_threshold_n)
+        meta["grf_source"] = str(grf)
+        meta["contacts_truth_valid"] = valid
+        meta["contacts_truth_intervals_s"] = intervals
+        meta["grf_threshold_n"] = grf_threshold_n
+    return Motion(
+        times_s=data.times_s, points_world_m=pts, com_world_m=com, R_world_body=R,
+        surfaces=(floor(floor_height_m),),
+        skeleton=Skeleton(names=skel_names, parents=skel_parents, p_world_m=skel_pts),
+        contacts_truth=truth, meta=meta,
+    )
+
+
+def _marker_com(m: Mapping[str, NDArray], pts: Mapping[str, NDArray]) -> NDArray:
+    pelvis = pts["pelvis"]
+    segs = []
+    have_sh = "L.Shoulder" in m and "R.Shoulder" in m
+    shoulders = 0.5 * (m["L.Shoulder"] + m["R.Shoulder"]) if have_sh else pelvis + np.array([0.0, 0.0, 0.5])
+    hips_mid = 0.5 * (m["L.ASIS"] + m["R.ASIS"]) + np.array([0.0, 0.0, -0.08])
+    segs.append(("trunk", hips_mid, shoulders))
+    head = shoulders + np.array([0.0, 0.0, 0.2])
+    segs.append(("head", head, head))
+    for s in "LR":
+        hip = m[f"{s}.ASIS"] + np.array([0.0, 0.0, -0.08])  # hip joint centre lies ~8 cm below the ASIS
+        knee = m.get(f"{s}.Knee")
+        ankle = m.get(f"{s}.Ankle", pts[f"{s}F/heel"])
+        if knee is None:
+            knee = 0.5 * (hip + ankle)
+        segs += [("thigh", hip, knee), ("shank", knee, ankle), ("foot", pts[f"{s}F/heel"], pts[f"{s}F/toe"])]
+        sh = m.get(f"{s}.Shoulder", shoulders)
+        wrist = pts[f"{s}H/wrist"]
+        elbow = m.get(f"{s}.Elbow", 0.5 * (sh + wrist))
+        segs += [("upper_arm", sh, elbow), ("forearm", elbow, wrist), ("hand", pts[f"{s}H"], pts[f"{s}H"])]
+    return winter_com(segs)
+
+
+def _skeleton(m, pts):
+    names: list[str] = ["pelvis"]
+    parents: list[int] = [-1]
+    arrs: list[NDArray] = [pts["pelvis"]]
+
+    def add(name, arr, parent):
+        names.append(name)
+        parents.append(names.index(parent))
+        arrs.append(arr)
+
+    for s in "LR":
+        if f"{s}.Knee" in m:
+            add(f"{s}_knee", m[f"{s}.Knee"], "pelvis")
+            knee = f"{s}_knee"
+        else:
+            knee = "pelvis"
+        add(f"{s}_ankle", m.get(f"{s}.Ankle", pts[f"{s}F/heel"]), knee)
+        add(f"{s}_heel", pts[f"{s}F/heel"], f"{s}_ankle")
+        add(f"{s}_toe", pts[f"{s}F/toe"], f"{s}_ankle")
+    if "L.Shoulder" in m and "R.Shoulder" in m:
+        add("neck", 0.5 * (m["L.Shoulder"] + m["R.Shoulder"]), "pelvis")
+        for s in "LR":
+            add(f"{s}_shoulder", m[f"{s}.Shoulder"], "neck")
+            if f"{s}.Elbow" in m:
+                add(f"{s}_elbow", m[f"{s}.Elbow"], f"{s}_shoulder")
+                add(f"{s}_wrist", pts[f"{s}H/wrist"], f"{s}_elbow")
+            else:
+                add(f"{s}_wrist", pts[f"{s}H/wrist"], f"{s}_shoulder")
+    return tuple(names), tuple(parents), np.stack(arrs, axis=1)
+
+
+# --------------------------------------------------------------------------------------------
+# MOT force plates
+# --------------------------------------------------------------------------------------------
+
+_VERTICAL_COLUMN = re.compile(r"^(?:\d+_)?ground_force_(?P<side>[rl])_v(?P<axis>[xyz])$")
+
+
+@dataclass(frozen=True, eq=False, kw_only=True)
+class GrfData:
+    """Vertical ground reaction force per foot: times_s (N,), force_n: limb -> (N,) newtons."""
+
+    times_s: NDArray[np.float64]
+    vertical_force_n: Mapping[str, NDArray[np.float64]]
+    sample_rate_hz: float
+
+
+def read_grf(path: str | os.PathLike, *, vertical_axis: str = "y", columns: Mapping[str, str] | None = None) -> GrfData:
+    """Read a MOT force-plate file's vertical forces (``ground_force_<r|l>_v<axis>`` by default).
+
+    columns: limb -> column name, to override the default ``{"RF": "ground_force_r_vy", "LF": ...}``.
+    Raises MotionFormatError naming the line and column.
+    """
+    path = resolve(path)
+    try:
+        lines = path.read_text(encoding="utf-8-sig").splitlines()
+    except UnicodeDecodeError as exc:
+        raise fail(path, None, "not a UTF-8 text file; expected a MOT file", cause=exc) from exc
+    end = next((i for i, line in enumerate(lines) if line.strip().lower() == "endheader"), None)
+    if end is None:
+        raise fail(path, f"line {len(lines)}", "no 'endheader' line; expected a MOT header ending in 'endheader'")
+    if end + 1 >= len(lines):
+        raise fail(path, f"line {end + 1}", "nothing after 'endheader'; expected a line of column names and data rows")
+    names = lines[end + 1].split()
+    if not names or names[0] != "time":
+        raise fail(path, f"line {end + 2}", f"expected column names starting with 'time', got {names[:3]}")
+    if columns is None:
+        columns = {}
+        for j, n in enumerate(names):
+            mm = _VERTICAL_COLUMN.match(n)
+            if mm and mm.group("axis") == vertical_axis:
+                columns["RF" if mm.group("side") == "r" else "LF"] = n
+    if not columns:
+        raise fail(path, f"line {end + 2}", f"no vertical force column ground_force_<r|l>_v{vertical_axis}; pass columns={{'LF': name, 'RF': name}}")
+    for limb, col in columns.items():
+        if col not in names:
+            raise fail(path, f"line {end + 2}", f"no column {col!r} for {limb}; the file has {names}")
+    n_header = None
+    for i, line in enumerate(lines[:end]):
+        if line.startswith("nRows="):
+            try:
+                n_header = int(line.split("=", 1)[1])
+            except ValueError as exc:
+                raise fail(path, f"line {i + 1}", f"nRows must be an integer, got {line!r}", cause=exc) from exc
+    rows = []
+    for i in range(end + 2, len(lines)):
+        f = lines[i].split()
+        if not f:
+            continue
+        if len(f) != len(names):
+            raise fail(path, f"line {i + 1}", f"expected {len(names)} columns, got {len(f)}; is the file truncated?")
+        try:
+            row = [float(x) for x in f]
+        except ValueError as exc:
+            raise fail(path, f"line {i + 1}", f"expected numbers, got {lines[i][:60]!r}", cause=exc) from exc
+        if not all(np.isfinite(row)):
+            j = next(k for k, x in enumerate(row) if not np.isfinite(x))
+            raise fail(path, f"line {i + 1}, column {names[j]}", "NaN or inf; expected a finite number")
+        rows.append(row)
+    if n_header is not None and n_header != len(rows):
+        raise fail(path, f"line {len(lines)}", f"header says nRows={n_header} but the file holds {len(rows)} rows; is it truncated?")
+    if len(rows) < 2:
+        raise fail(path, f"line {len(lines)}", "fewer than 2 data rows; expected a force-plate recording")
+    data = np.asarray(rows)
+    t = data[:, 0]
+    if np.any(np.diff(t) <= 0):
+        k = int(np.flatnonzero(np.diff(t) <= 0)[0]) + 1
+        raise fail(path, f"line {end + 3 + k}", "time must be strictly increasing")
+    forces = {limb: readonly(data[:, names.index(col)]) for limb, col in columns.items()}
+    return GrfData(times_s=readonly(t), vertical_force_n=forces, sample_rate_hz=float((len(t) - 1) / (t[-1] - t[0])))
+
+
+def _runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:
+    """[start, end) index runs of True."""
+    d = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
+    return list(zip(np.flatnonzero(d == 1).tolist(), np.flatnonzero(d == -1).tolist()))
+
+
+def plate_stance_intervals(
+    path: str | os.PathLike, *, threshold_n: float = GRF_THRESHOLD_N, vertical_axis: str = "y"
+) -> dict[str, list[tuple[float, float]]]:
+    """Stance intervals (start_s, end_s) per foot at the plates' own rate: vertical force > threshold.
+
+    start_s is the first sample above the threshold, end_s the last one.
+    Rajagopal walk: RF 0.268-1.024 s and 1.412-2.168 s, LF 0.836-1.590 s.
+    """
+    grf = read_grf(path, vertical_axis=vertical_axis)
+    out = {}
+    for limb, f in sorted(grf.vertical_force_n.items()):
+        out[limb] = [(float(grf.times_s[a]), float(grf.times_s[b - 1])) for a, b in _runs(f > threshold_n)]
+    return out
+
+
+def contact_truth_from_grf(
+    path: str | os.PathLike, times_s: NDArray[np.float64], *, threshold_n: float = GRF_THRESHOLD_N
+) -> tuple[dict[str, NDArray[np.bool_]], dict[str, NDArray[np.bool_]], dict[str, list[tuple[float, float]]]]:
+    """Force-plate contact truth at the frames ``times_s``: (truth, valid, intervals_s) per limb.
+
+    truth[limb][t]: a frame lies inside a plate stance interval (force > threshold, the 2000 Hz
+    interval rounded to the nearest frame times). valid[limb][t]: the truth is known there: inside
+    a plate stance, or in the gap between two plate stances of the same foot (a swing). Frames
+    outside the plates' time range are never valid.
+    """
+    grf = read_grf(path)
+    truth, valid, intervals = {}, {}, {}
+    for limb, f in sorted(grf.vertical_force_n.items()):
+        runs = [(float(grf.times_s[a]), float(grf.times_s[b - 1])) for a, b in _runs(f > threshold_n)]
+        intervals[limb] = runs
+        tr = np.zeros(len(times_s), dtype=bool)
+        for a_s, b_s in runs:
+            tr |= (times_s >= a_s) & (times_s <= b_s)
+        va = tr.copy()
+        if runs:
+            va |= (times_s >= runs[0][0]) & (times_s <= runs[-1][1])
+        va &= (times_s >= grf.times_s[0]) & (times_s <= grf.times_s[-1])
+        truth[limb], valid[limb] = tr, readonly(va)
+    return truth, valid, intervals
+
+
+def sniff(head: str) -> bool:
+    return head.startswith("PathFileType")
