@@ -1,0 +1,36 @@
+"""The prepare job: motions -> contacts -> support poses -> shape-pose catalogue -> PoseCorpus.
+
+    python experiments/prepare.py                  (default synthetic corpus, seed 0)
+    python experiments/prepare.py data=kit_mmm     (real recordings)
+
+Writes corpus.txt, corpus.json, catalogue.json, translations.csv, table1.md/.csv, metrics.json,
+catalogue.png, timeline.png, config.yaml (resolved) and provenance.json into its run directory.
+All logic is in motionlm.prepare.run_prepare.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import hydra
+from hydra.core.hydra_config import HydraConfig
+from omegaconf import DictConfig, OmegaConf
+
+
+@hydra.main(version_base="1.3", config_path="../conf", config_name="prepare")
+def main(cfg: DictConfig) -> None:
+    from motionlm._io import atomic_write_text
+    from motionlm.prepare import run_prepare
+
+    run_dir = Path(HydraConfig.get().runtime.output_dir)
+    atomic_write_text(run_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
+    plain = OmegaConf.to_container(cfg, resolve=True)
+    result = run_prepare({k: plain[k] for k in ("data", "segmentation", "seed", "progress", "figures", "timeline_motion")},
+                         run_dir)
+    s = result.summary
+    print(f"{run_dir}: {s['motions']} motions, {s['support_poses']} support poses, {s['shape_poses']} shape poses, "
+          f"{s['transitions']} transitions ({result.timings_s['total_s']:.1f} s)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,402 @@
+"""The prepare stage: motions -> contacts -> support intervals -> shape-pose catalogue -> PoseCorpus.
+
+Library functions (the Hydra app ``experiments/prepare.py`` only composes the config and calls
+:func:`run_prepare`):
+
+- :func:`load_motions`: the motions a ``data`` config names (the synthetic generator, or files
+  read with :func:`motionlm.motion.readers.read_motions`);
+- :func:`segment_motions`: contacts and support intervals per motion (the segmentation stage);
+- :func:`build_corpus`: fit the catalogue on the shape samples and tokenise every motion into a
+  :class:`~motionlm.corpus.PoseSentence` (tokens, CoM at each interval's middle frame, times, meta);
+- :func:`default_corpus`: the default 140-motion synthetic corpus and its catalogue;
+- :func:`table1`: the paper's Table I of a corpus beside the paper's own numbers;
+- :func:`write_outputs` / :func:`run_prepare`: every prepare output into one directory.
+
+The catalogue of the default corpus is fitted on all its motions, as the paper built its shape
+poses from its whole data set; the cross-validation stages refit nothing, they work on the tokens.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterable, Iterator, Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+
+from motionlm._io import atomic_write_json, atomic_write_text, provenance
+from motionlm.corpus import PoseCorpus, PoseSentence
+from motionlm.errors import ConfigError
+from motionlm.motion.record import Motion
+from motionlm.motion.synthetic import SyntheticConfig, generate_motions
+from motionlm.segmentation.contacts import ContactConfig, ContactTracks, detect_contacts
+from motionlm.segmentation.shapes import ShapePoseCatalogue, ShapeSample, samples_from_motion
+from motionlm.segmentation.support import SupportInterval, segment_support
+from motionlm.segmentation.taxonomy import PAPER_TABLE1, PAPER_TOTALS, TABLE1_GROUPS, mirror_support
+
+#: The catalogue is fitted on the samples of at most this many motions (spread evenly over the
+#: corpus); the medoid search is quadratic in a code's sample count. The default corpus (140)
+#: is fitted on all its motions.
+MAX_FIT_MOTIONS = 1400
+
+
+@dataclass(frozen=True, kw_only=True)
+class SegmentationSettings:
+    """The ``segmentation`` config: contact thresholds, support filter, catalogue parameters."""
+
+    contacts: ContactConfig = field(default_factory=ContactConfig)
+    min_duration_s: float = 0.05
+    unsupported: str = "keep"
+    catalogue: Mapping[str, Any] = field(default_factory=lambda: {"method": "code"})
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any] | None) -> "SegmentationSettings":
+        """From ``conf/segmentation/default.yaml`` as a plain mapping (keys contacts, support, catalogue)."""
+        d = dict(d or {})
+        unknown = sorted(set(d) - {"contacts", "support", "catalogue"})
+        if unknown:
+            raise ConfigError(f"segmentation: unknown key(s) {unknown}; expected contacts, support, catalogue")
+        support = dict(d.get("support") or {})
+        bad = sorted(set(support) - {"min_duration_s", "unsupported"})
+        if bad:
+            raise ConfigError(f"segmentation.support: unknown key(s) {bad}; expected min_duration_s, unsupported")
+        catalogue = dict(d.get("catalogue") or {"method": "code"})
+        bad = sorted(set(catalogue) - set(ShapePoseCatalogue._PARAMS))
+        if bad:
+            raise ConfigError(f"segmentation.catalogue: unknown key(s) {bad}; known: {list(ShapePoseCatalogue._PARAMS)}")
+        ShapePoseCatalogue(**catalogue)._validate_params()  # a bad value fails here, before any work
+        return cls(contacts=ContactConfig.from_dict(d.get("contacts")),
+                   min_duration_s=float(support.get("min_duration_s", 0.05)),
+                   unsupported=str(support.get("unsupported", "keep")), catalogue=catalogue)
+
+    def new_catalogue(self) -> ShapePoseCatalogue:
+        return ShapePoseCatalogue(**dict(self.catalogue))
+
+
+# --------------------------------------------------------------------------------------------
+# Stages
+# --------------------------------------------------------------------------------------------
+
+
+def load_motions(data: Mapping[str, Any], *, seed: int = 0) -> Iterator[Motion]:
+    """The motions a ``data`` config names.
+
+    ``source: synthetic`` (conf/data/synthetic.yaml): the generator, every other key a generator
+    parameter; ``n_motions`` (optional) sets trials_per_task = ceil(n / tasks) and keeps the first
+    n. Any other source (conf/data/kit_mmm.yaml, ...): the ``motions`` list (paths and per-file
+    options) read with ``motionlm.motion.readers.read_motions(motions, options)``.
+    """
+    data = dict(data)
+    source = data.get("source", "synthetic")
+    if source == "synthetic":
+        n_motions = data.pop("n_motions", None)
+        cfg = SyntheticConfig.from_dict(data)
+        if n_motions is not None:
+            if isinstance(n_motions, bool) or not isinstance(n_motions, int) or n_motions < 1:
+                raise ConfigError(f"data.n_motions: expected a positive integer or null, got {n_motions!r}")
+            import dataclasses
+
+            cfg = dataclasses.replace(cfg, trials_per_task=math.ceil(n_motions / len(cfg.tasks)))
+        it = generate_motions(cfg, seed=seed)
+        if n_motions is None:
+            yield from it
+        else:
+            for _, m in zip(range(n_motions), it):
+                yield m
+        return
+    if "motions" not in data:
+        raise ConfigError(f"data: source {source!r} needs a 'motions' list of files (see conf/data/kit_mmm.yaml)")
+    from motionlm.motion.readers import read_motions
+
+    yield from read_motions(data["motions"], data.get("options") or {})
+
+
+@dataclass(frozen=True, eq=False, kw_only=True)
+class SegmentedMotion:
+    """One motion after segmentation: its intervals, their shape samples, and what the corpus keeps."""
+
+    meta: Mapping[str, Any]
+    intervals: tuple[SupportInterval, ...]
+    samples: tuple[ShapeSample, ...]
+    com_mid_m: np.ndarray  # (n, 3) CoM at each interval's middle frame
+
+
+def segment_motion(motion: Motion, settings: SegmentationSettings) -> tuple[ContactTracks, SegmentedMotion]:
+    """Contacts, support intervals and shape samples of one motion."""
+    tracks = detect_contacts(motion, settings.contacts)
+    intervals = segment_support(motion, tracks, min_duration_s=settings.min_duration_s,
+                                unsupported=settings.unsupported)
+    samples = samples_from_motion(motion, intervals)
+    mids = np.array([iv.mid_index for iv in intervals], dtype=np.int64)
+    seg = SegmentedMotion(meta=dict(motion.meta), intervals=tuple(intervals), samples=tuple(samples),
+                          com_mid_m=motion.com_world_m[mids])
+    return tracks, seg
+
+
+def segment_motions(motions: Iterable[Motion], settings: SegmentationSettings, *,
+                    progress: bool = False, total: int | None = None) -> list[SegmentedMotion]:
+    """:func:`segment_motion` for each motion (a tqdm bar with ``progress``)."""
+    it: Iterable[Motion] = motions
+    if progress:
+        from tqdm.auto import tqdm
+
+        it = tqdm(motions, total=total, desc="segment", unit="motion")
+    return [segment_motion(m, settings)[1] for m in it]
+
+
+def build_corpus(segmented: Sequence[SegmentedMotion], catalogue: ShapePoseCatalogue, *,
+                 fit: bool = True, max_fit_motions: int = MAX_FIT_MOTIONS,
+                 meta: Mapping[str, Any] | None = None) -> tuple[PoseCorpus, ShapePoseCatalogue]:
+    """Tokenise segmented motions into a PoseCorpus (one sentence per motion).
+
+    fit: fit ``catalogue`` first on the samples of (at most ``max_fit_motions``, evenly spread)
+    motions; otherwise it must be fitted already. Each token is the catalogue's classification of
+    its interval's 12-D shape vector; each sentence keeps the CoM at the interval middles, the
+    interval times and the motion's metadata.
+    """
+    if not segmented:
+        raise ConfigError("build_corpus: no motions to tokenise")
+    if fit:
+        n = len(segmented)
+        pick = range(n) if n <= max_fit_motions else np.unique(np.linspace(0, n - 1, max_fit_motions).round().astype(int))
+        catalogue.fit([s for i in pick for s in segmented[i].samples])
+    sentences = []
+    for seg in segmented:
+        tokens = catalogue.classify_samples(seg.samples)
+        sentences.append(PoseSentence(
+            tokens=tuple(tokens), com_world_m=seg.com_mid_m,
+            start_s=np.array([iv.start_s for iv in seg.intervals]), end_s=np.array([iv.end_s for iv in seg.intervals]),
+            meta=seg.meta))
+    return PoseCorpus(sentences, meta=dict(meta or {})), catalogue
+
+
+def default_corpus(seed: int = 0, *, n_motions: int | None = None) -> tuple[PoseCorpus, ShapePoseCatalogue]:
+    """The default synthetic corpus (140 motions: seven tasks x 20 trials) and its catalogue.
+
+    Generated with the defaults of conf/data/synthetic.yaml (= SyntheticConfig()), segmented and
+    tokenised with those of conf/segmentation/default.yaml (= the segmentation defaults).
+    n_motions: another size (trials_per_task = ceil(n / 7), the first n kept), e.g. for learning
+    curves; trials are the same for every size (trial k of a task depends only on seed, task, k).
+    Deterministic: the same seed gives the same corpus, byte for byte in its text and JSON forms.
+    """
+    data: dict[str, Any] = {"source": "synthetic"}
+    if n_motions is not None:
+        data["n_motions"] = n_motions
+    settings = SegmentationSettings()
+    segmented = segment_motions(load_motions(data, seed=seed), settings)
+    return build_corpus(segmented, settings.new_catalogue(),
+                        meta={"source": "synthetic", "seed": seed, "n_motions": len(segmented)})
+
+
+# --------------------------------------------------------------------------------------------
+# Table I and checks
+# --------------------------------------------------------------------------------------------
+
+
+def table1(corpus: PoseCorpus) -> pd.DataFrame:
+    """The paper's Table I of ``corpus`` beside the paper's: one row per support pose in the paper's
+    order (group, support_pose, occurrences, shape_poses, paper_occurrences, paper_shape_poses),
+    any other support pose found (hands only, NONE) as group 'other', then 'Total';
+    ``attrs`` carries transitions, transitions_ge10 and the paper's totals."""
+    st = corpus.stats()
+    paper_occ = [PAPER_TABLE1.get(s, (np.nan, np.nan))[0] for s in st["support_pose"]]
+    paper_sh = [PAPER_TABLE1.get(s, (np.nan, np.nan))[1] for s in st["support_pose"]]
+    st = st.assign(paper_occurrences=paper_occ, paper_shape_poses=paper_sh)
+    total = st["group"] == "Total"
+    st.loc[total, "paper_occurrences"] = PAPER_TOTALS["occurrences"]
+    st.loc[total, "paper_shape_poses"] = PAPER_TOTALS["shape_poses"]
+    st["paper_occurrences"] = st["paper_occurrences"].astype("Int64")
+    st["paper_shape_poses"] = st["paper_shape_poses"].astype("Int64")
+    st.attrs.update(corpus.stats().attrs)
+    st.attrs["paper_transitions"] = PAPER_TOTALS["transitions"]
+    st.attrs["paper_transitions_ge10"] = PAPER_TOTALS["transitions_ge10"]
+    return st
+
+
+def table1_markdown(t1: pd.DataFrame) -> str:
+    """Table I as Markdown, ours beside the paper's, with the transition counts below."""
+    lines = ["| Group | Support pose | Occurrences | Shape poses | Paper occurrences | Paper shape poses |",
+             "|---|---|---:|---:|---:|---:|"]
+    for _, r in t1.iterrows():
+        sup = "-".join(r["support_pose"][i:i + 2] for i in range(0, len(r["support_pose"]), 2)) or ""
+        po = "" if pd.isna(r["paper_occurrences"]) else str(int(r["paper_occurrences"]))
+        ps = "" if pd.isna(r["paper_shape_poses"]) else str(int(r["paper_shape_poses"]))
+        bold = "**" if r["group"] == "Total" else ""
+        lines.append(f"| {bold}{r['group']}{bold} | {sup} | {bold}{int(r['occurrences'])}{bold} | "
+                     f"{bold}{int(r['shape_poses'])}{bold} | {po} | {ps} |")
+    a = t1.attrs
+    lines += ["", f"Motions: {a.get('motions')}. Distinct transitions: {a.get('transitions')} "
+              f"(paper {a.get('paper_transitions')}); used at least ten times: {a.get('transitions_ge10')} "
+              f"(paper {a.get('paper_transitions_ge10')})."]
+    return "\n".join(lines) + "\n"
+
+
+#: The default corpus's acceptance bars (issue 2).
+ACCEPTANCE = {"motions": 140, "support_poses": (2000, 3500), "shape_poses": (60, 200),
+              "transitions": (200, 700), "mirror_tolerance": 0.15}
+
+
+def corpus_summary(corpus: PoseCorpus) -> dict[str, Any]:
+    """The figures the acceptance bars are about, and each mirrored pair's relative difference."""
+    st = corpus.stats()
+    occ = {r["support_pose"]: int(r["occurrences"]) for _, r in st.iterrows() if r["group"] not in ("Total", "other")}
+    families = [s for _, sups in TABLE1_GROUPS for s in sups]
+    mirror = {}
+    for s in families:
+        m = mirror_support(s)
+        if s < m:  # each mirrored pair once; LFRF and LFRFLHRH are their own mirrors
+            a, b = occ.get(s, 0), occ.get(m, 0)
+            mirror[f"{s}/{m}"] = abs(a - b) / max(a, b, 1)
+    return {
+        "motions": len(corpus),
+        "support_poses": int(corpus.n_tokens),
+        "shape_poses": len(corpus.vocabulary()),
+        "transitions": int(st.attrs["transitions"]),
+        "transitions_ge10": int(st.attrs["transitions_ge10"]),
+        "families_present": sum(1 for s in families if occ.get(s, 0) > 0),
+        "occurrences": occ,
+        "mirror_rel_diff": mirror,
+        "mean_poses_per_motion": float(corpus.n_tokens / max(len(corpus), 1)),
+    }
+
+
+# --------------------------------------------------------------------------------------------
+# Outputs
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False, kw_only=True)
+class PrepareResult:
+    """What run_prepare produced: the corpus, the catalogue, the summary and per-stage seconds."""
+
+    corpus: PoseCorpus
+    catalogue: ShapePoseCatalogue
+    summary: Mapping[str, Any]
+    timings_s: Mapping[str, float]
+    out_dir: Path | None
+
+
+def write_outputs(out_dir: str | Path, corpus: PoseCorpus, catalogue: ShapePoseCatalogue, *,
+                  config: Mapping[str, Any], seed: int, timings_s: Mapping[str, float] | None = None,
+                  timeline: tuple[Motion, ContactTracks, SegmentedMotion] | None = None,
+                  figures: bool = True) -> dict[str, Any]:
+    """Every prepare output into ``out_dir``: corpus.txt, corpus.json, catalogue.json,
+    translations.csv, table1.md, table1.csv, metrics.json, provenance.json, catalogue.png and
+    timeline.png (with ``figures``; the timeline needs ``timeline``). The Hydra app adds the resolved
+    config. Returns the corpus summary written into metrics.json."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    corpus.to_srilm_text(out / "corpus.txt")
+    corpus.to_json(out / "corpus.json")
+    catalogue.save(out / "catalogue.json")
+    atomic_write_text(out / "translations.csv", corpus.transitions().to_csv(index=False, float_format="%.6f"))
+    t1 = table1(corpus)
+    atomic_write_text(out / "table1.md", table1_markdown(t1))
+    atomic_write_text(out / "table1.csv", t1.to_csv(index=False))
+    summary = corpus_summary(corpus)
+    prov = provenance(seed)
+    metrics = {"schema": 1, "kind": "prepare", "status": "ok", "error": None, "config": dict(config),
+               "corpus": summary, "acceptance": ACCEPTANCE, "timings_s": dict(timings_s or {}), "provenance": prov}
+    atomic_write_json(out / "provenance.json", prov)
+    if figures:
+        from motionlm.viz.catalogue import save_catalogue_figure
+
+        save_catalogue_figure(catalogue, out / "catalogue.png")
+        if timeline is not None:
+            from motionlm.viz.timeline import plot_timeline
+            import matplotlib.pyplot as plt
+
+            motion, tracks, seg = timeline
+            tokens = catalogue.classify_samples(seg.samples)
+            fig = plot_timeline(tracks, list(seg.intervals), truth=motion.contacts_truth, tokens=tokens,
+                                surface_kinds={s.name: s.kind for s in motion.surfaces},
+                                title=f"{motion.meta.get('source', '')}: contacts and shape poses")
+            fig.savefig(out / "timeline.png", dpi=120)
+            plt.close(fig)
+    atomic_write_json(out / "metrics.json", metrics)
+    return summary
+
+
+def run_prepare(cfg: Mapping[str, Any], out_dir: str | Path | None, *, progress: bool | None = None) -> PrepareResult:
+    """The prepare job: load motions, segment them, fit the catalogue, tokenise, write everything.
+
+    cfg: a plain mapping with ``data`` (conf/data/*.yaml), ``segmentation``
+    (conf/segmentation/default.yaml), ``seed``, and optionally ``progress``, ``figures``,
+    ``timeline_motion`` (index of the motion drawn in timeline.png). out_dir: where to write
+    (None: write nothing). Returns the corpus, catalogue, summary and per-stage timings.
+    """
+    cfg = dict(cfg)
+    unknown = sorted(set(cfg) - {"data", "segmentation", "seed", "progress", "figures", "timeline_motion", "paths"})
+    if unknown:
+        raise ConfigError(f"prepare: unknown config key(s) {unknown}; expected data, segmentation, seed, progress, "
+                          "figures, timeline_motion")
+    seed = cfg.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ConfigError(f"prepare: seed must be a non-negative integer, got {seed!r}")
+    show = bool(cfg.get("progress", True)) if progress is None else progress
+    settings = SegmentationSettings.from_dict(cfg.get("segmentation"))
+    data = dict(cfg.get("data") or {"source": "synthetic"})
+    timeline_index = cfg.get("timeline_motion", 0)
+    if isinstance(timeline_index, bool) or not isinstance(timeline_index, int) or timeline_index < 0:
+        raise ConfigError(f"prepare: timeline_motion must be a motion index >= 0, got {timeline_index!r}")
+
+    timings: dict[str, float] = {"load_s": 0.0, "segment_s": 0.0}
+    segmented: list[SegmentedMotion] = []
+    keep = None
+    motions = load_motions(data, seed=seed)
+    total = None
+    if data.get("source", "synthetic") == "synthetic":
+        sc = SyntheticConfig.from_dict({k: v for k, v in data.items() if k != "n_motions"})
+        total = data.get("n_motions") or sc.trials_per_task * len(sc.tasks)
+    bar = None
+    if show:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=total, desc="prepare: generate+segment", unit="motion")
+    t_start = time.perf_counter()
+    while True:
+        t0 = time.perf_counter()
+        try:
+            motion = next(motions)
+        except StopIteration:
+            break
+        t1 = time.perf_counter()
+        tracks, seg = segment_motion(motion, settings)
+        t2 = time.perf_counter()
+        timings["load_s"] += t1 - t0
+        timings["segment_s"] += t2 - t1
+        if len(segmented) == timeline_index:
+            keep = (motion, tracks, seg)
+        segmented.append(seg)
+        if bar is not None:
+            bar.update(1)
+    if bar is not None:
+        bar.close()
+    if not segmented:
+        raise ConfigError("prepare: the data config yields no motions")
+    t0 = time.perf_counter()
+    corpus, catalogue = build_corpus(segmented, settings.new_catalogue(),
+                                     meta={"source": data.get("source", "synthetic"), "seed": seed,
+                                           "n_motions": len(segmented)})
+    timings["catalogue_and_tokens_s"] = time.perf_counter() - t0
+    summary = corpus_summary(corpus)
+    if out_dir is not None:
+        t0 = time.perf_counter()
+        flat = {"data": data, "segmentation": cfg.get("segmentation"), "seed": seed}
+        timings["prepare_total_s"] = time.perf_counter() - t_start
+        write_outputs(out_dir, corpus, catalogue, config=flat, seed=seed, timings_s=timings, timeline=keep,
+                      figures=bool(cfg.get("figures", True)))
+        timings["write_s"] = time.perf_counter() - t0
+    timings["total_s"] = time.perf_counter() - t_start
+    return PrepareResult(corpus=corpus, catalogue=catalogue, summary=summary, timings_s=timings,
+                         out_dir=None if out_dir is None else Path(out_dir))
+
+
+__all__ = [
+    "ACCEPTANCE", "MAX_FIT_MOTIONS", "PrepareResult", "SegmentationSettings", "SegmentedMotion", "build_corpus",
+    "corpus_summary", "default_corpus", "load_motions", "run_prepare", "segment_motion", "segment_motions",
+    "table1", "table1_markdown", "write_outputs",
+]

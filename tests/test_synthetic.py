@@ -1,0 +1,365 @@
+"""The synthetic supported-walking generator: kinematics, gait facts, contacts, determinism, config."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections import defaultdict
+
+import numpy as np
+import pytest
+from omegaconf import OmegaConf
+
+from motionlm.errors import ConfigError
+from motionlm.motion.record import LIMBS, Motion
+from motionlm.motion.synthetic import (
+    SKELETON_NAMES,
+    SyntheticConfig,
+    generate_motions,
+    generate_trial,
+    trial_plan,
+    trial_rngs,
+)
+from motionlm.segmentation.contacts import ContactTracks, detect_contacts
+from tests.conftest import PROJECT_ROOT
+
+H = SyntheticConfig().body.subject_height_m
+
+
+@pytest.fixture(scope="module")
+def motions() -> list[Motion]:
+    """The default corpus's 140 motions (seed 0), generated once for the module (about 0.5 s)."""
+    return list(generate_motions(SyntheticConfig(), seed=0))
+
+
+@pytest.fixture(scope="module")
+def by_task(motions) -> dict[str, list[Motion]]:
+    out = defaultdict(list)
+    for m in motions:
+        out[m.meta["task"]].append(m)
+    return out
+
+
+def _runs(track: np.ndarray) -> list[tuple[int, int]]:
+    return ContactTracks.from_bool(np.arange(track.size, dtype=float), {"LF": track}).intervals("LF")
+
+
+def _walking(m: Motion) -> slice:
+    """Frames from the first foot lift-off to the last landing."""
+    swing = ~m.contacts_truth["LF"] | ~m.contacts_truth["RF"]
+    idx = np.flatnonzero(swing)
+    return slice(int(idx[0]), int(idx[-1]) + 1)
+
+
+# ---- the corpus design ---------------------------------------------------------------------
+
+
+def test_default_corpus_is_seven_tasks_of_twenty_trials_half_each_direction(motions):
+    assert len(motions) == 140
+    tasks = defaultdict(lambda: defaultdict(int))
+    for m in motions:
+        tasks[m.meta["task"]][(m.meta["direction"], m.meta["lead_foot"])] += 1
+    assert sorted(tasks) == sorted(["walk", "handrail", "table", "beam_handrail", "beam_table", "handrail_table",
+                                    "beam_handrail_table"])
+    for combos in tasks.values():
+        assert dict(combos) == {("forward", "LF"): 5, ("reverse", "RF"): 5, ("forward", "RF"): 5, ("reverse", "LF"): 5}
+
+
+def test_motion_records_carry_what_the_readers_give(motions):
+    m = motions[25]
+    for name in ("LF", "RF", "LH", "RH", "pelvis"):
+        assert m.points_world_m[name].shape == (m.n_frames, 3)
+    assert m.frame_rate_hz == pytest.approx(100.0)
+    assert {"source", "task", "direction", "subject_height_m", "trial", "seed"} <= set(m.meta)
+    assert m.surfaces[0].kind == "floor"
+    assert m.skeleton is not None and m.skeleton.names == SKELETON_NAMES
+    assert set(m.contacts_truth) == set(LIMBS)
+    R = m.R_world_body
+    assert np.allclose(np.einsum("tji,tjk->tik", R, R), np.eye(3), atol=1e-9)
+    assert np.allclose(R[:, :, 2], [0, 0, 1])
+
+
+def test_scene_geometry_is_realistic(by_task):
+    for m in by_task["beam_handrail_table"]:
+        kinds = {s.kind: s for s in m.surfaces}
+        assert set(kinds) == {"floor", "beam", "handrail", "table"}
+        beam = kinds["beam"]
+        assert beam.center_m[2] == pytest.approx(0.10) and 2 * beam.half_extent_m[1] == pytest.approx(0.10)
+        rail = kinds["handrail"]
+        assert 0.86 <= rail.p0_m[2] + rail.radius_m <= 0.97
+        table = kinds["table"]
+        assert 0.72 <= table.center_m[2] <= 0.76
+        # the hand supports span part of the walk, not all of it
+        span = abs(rail.p1_m[0] - rail.p0_m[0])
+        assert 0.3 * m.meta["walk_length_m"] < span < 0.8 * m.meta["walk_length_m"]
+        # handrail and table stand on opposite sides
+        assert np.sign(rail.p0_m[1]) == -np.sign(table.center_m[1])
+
+
+def test_reverse_trials_walk_the_other_way_and_see_supports_on_the_other_side(by_task):
+    for m in by_task["handrail"]:
+        dx = m.com_world_m[-1, 0] - m.com_world_m[0, 0]
+        rail = next(s for s in m.surfaces if s.kind == "handrail")
+        assert rail.p0_m[1] > 0  # the rail stands on the world's +y side in every trial
+        if m.meta["direction"] == "forward":
+            assert dx > 3.0 and m.contacts_truth["LH"].any() and not m.contacts_truth["RH"].any()
+        else:
+            assert dx < -3.0 and m.contacts_truth["RH"].any() and not m.contacts_truth["LH"].any()
+
+
+def test_a_mirror_trial_replays_its_partner_with_left_and_right_swapped(by_task):
+    a, b = by_task["handrail_table"][2], by_task["handrail_table"][3]
+    assert b.meta["mirror_of"] == a.meta["trial"]
+    assert a.n_frames == b.n_frames
+    for limb, mirror in (("LF", "RF"), ("RF", "LF"), ("LH", "RH"), ("RH", "LH")):
+        assert np.array_equal(a.contacts_truth[limb], b.contacts_truth[mirror])
+    # the body-frame shape vectors mirror too (y negated, L<->R), up to the measurement noise
+    va = a.end_effectors_body_m().reshape(-1, 4, 3)
+    vb = b.end_effectors_body_m().reshape(-1, 4, 3)[:, [1, 0, 3, 2]] * np.array([1.0, -1.0, 1.0])
+    assert np.percentile(np.abs(va - vb), 95) < 0.015
+
+
+# ---- gait facts (shared/docs/gait-facts.md) ---------------------------------------------------
+
+
+def test_level_walking_cadence_speed_and_double_support_match_gait_facts(by_task):
+    for m in by_task["walk"]:
+        w = _walking(m)
+        strikes = sorted(s for limb in ("LF", "RF") for s, e in _runs(m.contacts_truth[limb]) if s > 0)
+        steps = np.diff(np.array(strikes) / m.frame_rate_hz)[1:-1]  # steady steps only
+        cadence = 60.0 / np.median(steps)
+        assert 95 <= cadence <= 130  # about 100-120 steps/min, plus the per-step jitter
+        both = m.contacts_truth["LF"] & m.contacts_truth["RF"]
+        ds_share = both[w].mean()
+        assert 0.15 <= ds_share <= 0.32  # two double supports of about 10 % each (plus the gait start/end)
+        q = (w.stop - w.start) // 4
+        mid = m.com_world_m[w.start + q:w.stop - q, 0]  # the steady middle half of the walk
+        speed = abs(mid[-1] - mid[0]) / ((mid.size - 1) / m.frame_rate_hz)
+        assert 1.0 <= speed <= 1.5  # comfortable speed 1.2-1.4 m/s
+
+
+def test_beam_walking_is_slower_shorter_narrower_and_longer_in_double_support(by_task):
+    def figures(ms):
+        out = []
+        for m in ms:
+            w = _walking(m)
+            both = (m.contacts_truth["LF"] & m.contacts_truth["RF"])[w].mean()
+            width = np.median(np.abs(m.points_world_m["LF"][:, 1] - m.points_world_m["RF"][:, 1]))
+            out.append((m.meta["step_length_m"], m.meta["cadence_steps_per_min"], both, width))
+        return np.mean(out, axis=0)
+
+    level, beam = figures(by_task["walk"]), figures(by_task["beam_handrail"] + by_task["beam_table"])
+    assert beam[0] < 0.75 * level[0] and beam[1] < 0.8 * level[1] and beam[2] > level[2] and beam[3] < 0.05
+    for m in by_task["beam_table"]:
+        stance = m.contacts_truth["LF"]
+        assert np.all(np.abs(m.points_world_m["LF"][stance, 2] - 0.10) < 0.012)  # on the beam's top
+
+
+def test_soles_rest_on_their_surface_in_stance_and_clear_it_in_swing(by_task):
+    for m in by_task["walk"][:6]:
+        for limb in ("LF", "RF"):
+            z = m.points_world_m[limb][:, 2]
+            stance = m.contacts_truth[limb]
+            assert np.all(np.abs(z[stance]) < 0.012)  # a few mm of marker noise
+            for s, e in _runs(~stance):
+                assert z[s:e].max() > 0.05
+
+
+def test_com_stands_at_about_055_h_and_bobs_and_sways_per_step(by_task):
+    for m in by_task["walk"]:
+        assert 0.54 * H <= m.com_world_m[0, 2] <= 0.60 * H
+        w = _walking(m)
+        mid = slice(w.start + (w.stop - w.start) // 4, w.stop - (w.stop - w.start) // 4)
+        bob = np.ptp(m.com_world_m[mid, 2])
+        assert 0.015 <= bob <= 0.07
+        lateral = m.com_world_m[mid, 1] - np.mean(m.com_world_m[mid, 1])
+        assert 0.01 <= np.ptp(lateral) <= 0.07  # a few cm, over the stance foot
+
+
+def test_walks_start_and_end_standing_feet_side_by_side(motions):
+    for m in motions[::7]:
+        for t in (0, -1):
+            lf, rf = m.points_world_m["LF"][t], m.points_world_m["RF"][t]
+            assert abs(lf[0] - rf[0]) < 0.02
+            assert all(m.contacts_truth[limb][t] for limb in ("LF", "RF"))
+            assert not m.contacts_truth["LH"][t] and not m.contacts_truth["RH"][t]
+
+
+def test_holding_hands_sit_on_the_support_at_its_height(by_task):
+    seen = set()
+    for task in ("handrail", "table", "handrail_table"):
+        for m in by_task[task]:
+            for limb in ("LH", "RH"):
+                hold = m.contacts_truth[limb]
+                if not hold.any():
+                    continue
+                p = m.points_world_m[limb][hold]
+                d = np.min([s.distance_m(p) for s in m.surfaces if s.kind in ("handrail", "table")], axis=0)
+                assert np.all(d < 0.025)
+                z = np.median(p[:, 2])
+                kind = "handrail" if z > 0.82 else "table"
+                seen.add(kind)
+                assert (0.86 <= z <= 0.99) if kind == "handrail" else (0.72 <= z <= 0.78)
+    assert seen == {"handrail", "table"}
+
+
+def test_hands_are_placed_ahead_held_while_the_body_passes_and_regrasped(by_task):
+    n_regrasped = 0
+    for m in by_task["beam_handrail"]:
+        limb = "LH" if m.meta["direction"] == "forward" else "RH"
+        holds = _runs(m.contacts_truth[limb])
+        assert len(holds) >= 1
+        n_regrasped += len(holds) >= 2  # released and grasped again further on
+        for s, e in holds:
+            rel_start = m.end_effectors_body_m(s)[6:9] if limb == "LH" else m.end_effectors_body_m(s)[9:12]
+            rel_end = m.end_effectors_body_m(e - 1)[6:9] if limb == "LH" else m.end_effectors_body_m(e - 1)[9:12]
+            assert rel_start[0] > 0.2  # placed well ahead of the pelvis
+            assert rel_end[0] < rel_start[0] - 0.3  # the body passed over it
+    assert n_regrasped >= 0.8 * len(by_task["beam_handrail"])
+
+
+def test_hand_and_foot_contacts_change_at_different_moments(by_task):
+    gaps = []
+    for m in by_task["beam_handrail_table"]:
+        foot_events = np.flatnonzero(np.diff(m.contacts_truth["LF"].astype(int)) != 0)
+        foot_events = np.concatenate([foot_events, np.flatnonzero(np.diff(m.contacts_truth["RF"].astype(int)) != 0)])
+        for limb in ("LH", "RH"):
+            for ev in np.flatnonzero(np.diff(m.contacts_truth[limb].astype(int)) != 0):
+                gaps.append(np.min(np.abs(foot_events - ev)))
+    gaps = np.array(gaps)
+    assert gaps.size > 100
+    assert np.mean(gaps == 0) < 0.1  # not locked to the steps
+    assert np.median(gaps) >= 5  # typically more than 50 ms apart
+
+
+def test_free_arms_swing_opposite_to_the_legs(by_task):
+    m = by_task["walk"][0]
+    lh_x = m.end_effectors_body_m()[:, 6]
+    lf_minus_rf = m.points_world_m["LF"][:, 0] - m.points_world_m["RF"][:, 0]
+    w = _walking(m)
+    assert np.corrcoef(lh_x[w], lf_minus_rf[w])[0, 1] < -0.8
+    assert 0.1 <= np.ptp(lh_x[w]) <= 0.35
+
+
+def test_skeleton_segments_keep_their_lengths(motions):
+    m = motions[60]
+    p = m.skeleton.p_world_m
+    idx = {n: i for i, n in enumerate(SKELETON_NAMES)}
+    for a, b, frac in (("hip_L", "knee_L", 0.245), ("shoulder_R", "elbow_R", 0.188)):
+        length = np.linalg.norm(p[:, idx[a]] - p[:, idx[b]], axis=1)
+        assert np.allclose(length, frac * H, atol=1e-6)
+    assert np.allclose(p[:, idx["hand_L"]], m.points_world_m["LH"])
+
+
+# ---- contacts_truth vs the detector ---------------------------------------------------------
+
+
+def test_the_detector_recovers_the_generators_contact_schedule(motions):
+    errors = []
+    agree = []
+    for m in motions[::4]:
+        tracks = detect_contacts(m)
+        for limb in LIMBS:
+            truth = ContactTracks.from_bool(m.times_s, m.contacts_truth)
+            assert len(tracks.intervals(limb)) == len(truth.intervals(limb)), (m.meta["source"], limb)
+            for det, ref in zip(tracks.events_s(limb), truth.events_s(limb)):
+                errors.extend(np.abs(det - ref))
+            agree.append(np.mean(tracks.tracks[limb] == m.contacts_truth[limb]))
+    assert np.max(errors) <= 0.2 and np.median(errors) <= 0.05
+    assert np.mean(agree) > 0.95
+
+
+# ---- determinism ----------------------------------------------------------------------------
+
+
+def test_same_seed_same_motion_other_seed_other_motion():
+    cfg = dataclasses.replace(SyntheticConfig(), trials_per_task=2)
+    a = list(generate_motions(cfg, seed=5))
+    b = list(generate_motions(cfg, seed=5))
+    c = list(generate_motions(cfg, seed=6))
+    for x, y in zip(a, b):
+        assert np.array_equal(x.points_world_m["LF"], y.points_world_m["LF"])
+        assert np.array_equal(x.com_world_m, y.com_world_m) and x.meta == y.meta
+    assert not np.array_equal(a[0].points_world_m["LH"], c[0].points_world_m["LH"])
+
+
+def test_a_trial_does_not_depend_on_how_many_trials_are_generated():
+    small = list(generate_motions(dataclasses.replace(SyntheticConfig(), trials_per_task=2), seed=1))
+    large = list(generate_motions(dataclasses.replace(SyntheticConfig(), trials_per_task=6), seed=1))
+    assert np.array_equal(small[2].com_world_m, large[6].com_world_m)  # task 1, trial 0 in both
+
+
+def test_generate_trial_takes_its_randomness_from_the_generator_passed_in():
+    cfg = SyntheticConfig()
+    spec = trial_plan(cfg)[40]
+    m1 = generate_trial(cfg, spec, rng=np.random.default_rng(1))
+    m2 = generate_trial(cfg, spec, rng=np.random.default_rng(1))
+    m3 = generate_trial(cfg, spec, rng=np.random.default_rng(2))
+    assert np.array_equal(m1.points_world_m["RH"], m2.points_world_m["RH"])
+    assert not np.array_equal(m1.points_world_m["RH"], m3.points_world_m["RH"])
+    d1, n1 = trial_rngs(0, spec)
+    assert d1.random() != n1.random()
+
+
+# ---- configuration --------------------------------------------------------------------------
+
+
+def test_the_yaml_holds_every_parameter_at_its_library_default():
+    d = OmegaConf.to_container(OmegaConf.load(PROJECT_ROOT / "conf" / "data" / "synthetic.yaml"))
+    assert d.pop("source") == "synthetic" and d.pop("n_motions") is None
+    assert SyntheticConfig.from_dict(d) == SyntheticConfig()
+    assert set(d) == set(SyntheticConfig().to_dict())
+    for group in ("geometry", "hands", "body"):
+        assert set(d[group]) == set(SyntheticConfig().to_dict()[group])
+
+
+@pytest.mark.parametrize("override, fragment", [
+    ({"trials_per_task": 0}, "data.trials_per_task"),
+    ({"trial_count": 3}, "unknown synthetic-generator key 'trial_count'"),
+    ({"geometry": {"table_height_m": [0.8, 0.7]}}, "data.geometry.table_height_m: expected low <= high"),
+    ({"geometry": {"table_heigth_m": [0.7, 0.8]}}, "data.geometry: unknown key 'table_heigth_m'"),
+    ({"geometry": {"walk_length_m": "long"}}, "data.geometry.walk_length_m: expected a [low, high] pair"),
+    ({"noise_std_m": -0.001}, "data.noise_std_m: expected a non-negative number"),
+    ({"frame_rate_hz": 10.0}, "data.frame_rate_hz"),
+    ({"tasks": {"odd": {"gait": "running", "beam": False, "supports": []}}}, "data.tasks.odd.gait: 'running'"),
+    ({"tasks": {"odd": {"gait": "level", "beam": False, "supports": ["wall"]}}}, "'wall' is not a hand support"),
+    ({"tasks": {"odd": {"gait": "level", "beam": "yes", "supports": []}}}, "data.tasks.odd.beam: expected true or false"),
+    ({"hands": {"ipsilateral_frac": 1.5}}, "data.hands.ipsilateral_frac"),
+    ({"body": {"subject_height_m": 17.5}}, "data.body.subject_height_m"),
+    ({"gaits": {"level": {"cadence_steps_per_min": [100, 120]}}}, "data.gaits.level: missing key(s)"),
+])
+def test_bad_config_values_raise_config_error_naming_the_key(override, fragment):
+    with pytest.raises(ConfigError) as exc:
+        SyntheticConfig.from_dict(override)
+    assert fragment in str(exc.value)
+
+
+def test_a_bad_seed_is_a_config_error():
+    with pytest.raises(ConfigError, match="seed: expected a non-negative integer"):
+        next(generate_motions(seed=-1))
+
+
+# ---- invariants over seeds and tasks (hypothesis) -----------------------------------------------
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+@settings(max_examples=15, deadline=None)
+@given(seed=st.integers(min_value=0, max_value=2**31 - 1), index=st.integers(min_value=0, max_value=139))
+def test_every_trial_keeps_the_contact_invariants(seed, index):
+    cfg = SyntheticConfig()
+    spec = trial_plan(cfg)[index]
+    draws, noise = trial_rngs(seed, spec)
+    m = generate_trial(cfg, spec, rng=draws, noise_rng=noise, seed=seed)
+    truth = m.contacts_truth
+    assert (truth["LF"] | truth["RF"]).all()  # walking: a foot always supports the body
+    ground = 0.10 if cfg.tasks[spec.task].beam else 0.0
+    for limb in ("LF", "RF"):
+        assert np.all(np.abs(m.points_world_m[limb][truth[limb], 2] - ground) < 0.015)
+    hand_surfaces = [s for s in m.surfaces if s.kind in ("handrail", "table")]
+    for limb in ("LH", "RH"):
+        if truth[limb].any():
+            d = np.min([s.distance_m(m.points_world_m[limb][truth[limb]]) for s in hand_surfaces], axis=0)
+            assert np.all(d < 0.025)
+        assert not truth[limb][0] and not truth[limb][-1]
+    assert np.all(np.isfinite(m.com_world_m)) and np.all(np.diff(m.times_s) > 0)
