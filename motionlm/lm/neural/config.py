@@ -1,0 +1,144 @@
+"""NeuralConfig: every setting of a neural pose LM (architecture and training), as plain values.
+
+One frozen dataclass serves both architectures (conf/model/lstm.yaml, conf/model/transformer.yaml);
+keys that one architecture does not use (``n_heads``, ``d_ff`` for the LSTM) are ignored by it.
+``NeuralConfig.from_mapping`` is the checked entry from a Hydra/YAML mapping: an unknown key or a
+value of the wrong type or range raises :class:`motionlm.errors.ConfigError` naming the key.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+from motionlm.errors import ConfigError
+
+KINDS = ("lstm", "transformer")
+
+#: Settings that change neither the trained weights nor the architecture (excluded from the
+#: resume fingerprint, so a resumed run may switch its progress bar off or its thread count).
+NON_SEMANTIC_KEYS = ("progress", "resume", "checkpoint", "num_threads")
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class NeuralConfig:
+    """Architecture and training settings of a word-level neural LM over pose tokens.
+
+    kind: 'lstm' | 'transformer'.
+    d_model: embedding size = hidden size (input and output embeddings are tied).
+    n_layers: LSTM layers or Transformer blocks.
+    n_heads, d_ff: attention heads and feed-forward width (Transformer only).
+    dropout: on embeddings, between layers and before the output layer (and attention weights).
+    lr: peak AdamW learning rate; warmup_steps of linear warm-up, then cosine decay to
+        lr * min_lr_ratio at the last step of ``epochs``.
+    weight_decay: AdamW decoupled weight decay, applied to matrices only (not biases, norms).
+    clip_grad_norm: gradients are clipped to this global L2 norm.
+    epochs, batch_size (sentences per step), patience (epochs without validation improvement
+        before stopping; the weights of the best validation epoch are kept).
+    val_fraction: share of the TRAINING sentences held out for early stopping (at least one
+        sentence when > 0); 0 disables early stopping.
+    open_vocab: if False (default) ``<unk>`` gets probability 0, so test words outside the
+        training vocabulary are OOVs, as for SRILM's closed-vocabulary n-grams.
+    checkpoint: load this checkpoint instead of training (see ``fit_from_config``).
+    resume: continue from ``run_dir/last.pt`` when it exists and belongs to the same run.
+    progress: show a tqdm bar.  num_threads: torch threads while training (0: leave as is).
+    """
+
+    kind: str
+    d_model: int = 64
+    n_layers: int = 1
+    n_heads: int = 4
+    d_ff: int = 128
+    dropout: float = 0.3
+    lr: float = 3e-3
+    weight_decay: float = 0.01
+    clip_grad_norm: float = 1.0
+    warmup_steps: int = 20
+    min_lr_ratio: float = 0.1
+    epochs: int = 60
+    batch_size: int = 16
+    patience: int = 8
+    val_fraction: float = 0.1
+    open_vocab: bool = False
+    checkpoint: str | None = None
+    resume: bool = True
+    progress: bool = True
+    num_threads: int = 1
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise ConfigError(f"model.kind: must be one of {list(KINDS)}, got {self.kind!r}")
+        positive = ("d_model", "n_layers", "n_heads", "d_ff", "epochs", "batch_size")
+        for name in positive:
+            if getattr(self, name) < 1:
+                raise ConfigError(f"model.{name}: must be >= 1, got {getattr(self, name)}")
+        for name in ("patience", "warmup_steps", "num_threads"):
+            if getattr(self, name) < 0:
+                raise ConfigError(f"model.{name}: must be >= 0, got {getattr(self, name)}")
+        if not 0.0 <= self.dropout < 1.0:
+            raise ConfigError(f"model.dropout: must be in [0, 1), got {self.dropout}")
+        if not 0.0 <= self.val_fraction < 1.0:
+            raise ConfigError(f"model.val_fraction: must be in [0, 1), got {self.val_fraction}")
+        if not self.lr > 0.0:
+            raise ConfigError(f"model.lr: must be > 0, got {self.lr}")
+        if self.weight_decay < 0.0 or self.clip_grad_norm <= 0.0:
+            raise ConfigError(f"model.weight_decay must be >= 0 and model.clip_grad_norm > 0, got "
+                              f"{self.weight_decay} and {self.clip_grad_norm}")
+        if not 0.0 <= self.min_lr_ratio <= 1.0:
+            raise ConfigError(f"model.min_lr_ratio: must be in [0, 1], got {self.min_lr_ratio}")
+        if self.kind == "transformer" and self.d_model % self.n_heads:
+            raise ConfigError(f"model.d_model={self.d_model} must be a multiple of model.n_heads={self.n_heads}")
+
+    @classmethod
+    def from_mapping(cls, cfg: Mapping[str, Any]) -> "NeuralConfig":
+        """Build from a plain mapping (a resolved Hydra ``model`` node); unknown keys are errors."""
+        fields = {f.name: f for f in dataclasses.fields(cls)}
+        unknown = sorted(set(cfg) - set(fields))
+        if unknown:
+            raise ConfigError(f"model.{unknown[0]}: unknown neural config key (known keys: {sorted(fields)})")
+        if "kind" not in cfg:
+            raise ConfigError(f"model.kind: missing; give one of {list(KINDS)}")
+        values: dict[str, Any] = {}
+        for name, value in cfg.items():
+            values[name] = _coerce(name, value, fields[name].type)
+        return cls(**values)
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    def semantic_dict(self) -> dict[str, Any]:
+        """The settings that determine the trained weights (the resume fingerprint)."""
+        return {k: v for k, v in self.to_dict().items() if k not in NON_SEMANTIC_KEYS}
+
+    def architecture_dict(self) -> dict[str, Any]:
+        """The settings that determine the shapes of the state_dict."""
+        return {k: getattr(self, k) for k in ("kind", "d_model", "n_layers", "n_heads", "d_ff")}
+
+
+def _coerce(name: str, value: Any, type_name: str) -> Any:
+    """Check one value against the field's annotation (a string under ``from __future__``)."""
+    if type_name == "str | None":
+        if value is None:
+            return None
+        type_name = "str"
+    if type_name == "bool":
+        if not isinstance(value, bool):
+            raise ConfigError(f"model.{name}: expected true/false, got {value!r}")
+        return value
+    if type_name == "int":
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"model.{name}: expected an integer, got {value!r}")
+        return value
+    if type_name == "float":
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"model.{name}: expected a number, got {value!r}")
+        return float(value)
+    if type_name == "str":
+        if isinstance(value, os.PathLike):
+            value = os.fspath(value)
+        if not isinstance(value, str):
+            raise ConfigError(f"model.{name}: expected a string, got {value!r}")
+        return value
+    raise AssertionError(f"unhandled field type {type_name}")  # internal invariant
