@@ -227,6 +227,9 @@ def perplexity(
     unk_id = vocab.unk_id
     sents = [list(s) for s in sentences]
     n_words = sum(len(s) for s in sents)
+    fast = getattr(scorer, "flat_log10_probs", None)
+    if fast is not None:  # vectorised models (n-grams) score whole sentences at once; same rules
+        return _perplexity_from_sentence_scores(scorer, sents, n_words, per_token)
     n_oov = n_zero = 0
     total = 0.0
     records: list[TokenScore] = []
@@ -261,4 +264,40 @@ def perplexity(
     return PerplexityResult(
         sentences=len(sents), words=n_words, oovs=n_oov, zeroprobs=n_zero, logprob=total,
         tokens=tuple(records) if per_token else None,
+    )
+
+
+def _perplexity_from_sentence_scores(scorer, sents: list[list[str]], n_words: int, per_token: bool) -> PerplexityResult:
+    """perplexity() for a scorer with ``flat_log10_probs(ids, lengths) -> log10 probs``: the
+    concatenated token ids of all sentences (each ending in ``</s>``) scored in one call, with
+    the values logprobs/advance would give. The SRILM rules below are those of perplexity()."""
+    from itertools import chain, repeat
+
+    vocab = scorer.vocab
+    unk_id, eos_id = vocab.unk_id, vocab.eos_id
+    lengths = np.fromiter(map(len, sents), dtype=np.int64, count=len(sents)) + 1
+    ends = np.cumsum(lengths)
+    tok = np.full(int(ends[-1]) if len(ends) else 0, eos_id, dtype=np.int64)
+    is_word = np.ones(len(tok), dtype=bool)
+    is_word[ends - 1] = False
+    tok[is_word] = np.fromiter(map(vocab._index.get, chain.from_iterable(sents), repeat(unk_id)),  # noqa: SLF001
+                               dtype=np.int64, count=n_words)
+    flat = np.asarray(scorer.flat_log10_probs(tok, lengths), dtype=np.float64)
+    finite = np.isfinite(flat)
+    oov = ~finite & (tok == unk_id) & is_word
+    zero = ~finite & ~oov
+    total = math.fsum(flat[finite].tolist())
+    records = None
+    if per_token:
+        kinds = np.where(finite, "ok", np.where(oov, "oov", "zeroprob"))
+        recs = []
+        i = 0
+        for si, s in enumerate(sents):
+            for w in s + [EOS]:
+                recs.append(TokenScore(si, w, float(flat[i]), str(kinds[i])))
+                i += 1
+        records = tuple(recs)
+    return PerplexityResult(
+        sentences=len(sents), words=n_words, oovs=int(oov.sum()), zeroprobs=int(zero.sum()), logprob=total,
+        tokens=records,
     )

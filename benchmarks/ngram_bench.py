@@ -1,0 +1,196 @@
+"""Benchmark of motionlm's n-gram engine against nltk.lm and the kenlm module, side by side.
+
+    python benchmarks/ngram_bench.py            # ~1M training tokens (a few minutes at most)
+    python benchmarks/ngram_bench.py --quick    # ~200k tokens
+
+(a) estimating 3- and 5-gram Witten-Bell and Kneser-Ney models vs nltk.lm fitting the same data
+    (nltk's fit only counts, identically for WB and KN, so it is timed once per order);
+(b) perplexity of held-out text vs nltk.lm's WittenBellInterpolated (on a slice: it is slow) and
+    vs the kenlm module's score() on the same ARPA file (ours: motionlm.lm.scoring.perplexity on
+    the model read back from that ARPA, as motionlm-ngram does);
+(c) Scorer.logprobs rows per second for a batch of 1,000 distinct states (row cache cleared);
+(d) peak memory (tracemalloc) of the 5-gram Kneser-Ney estimation.
+Throughputs are tokens/s; ratios > 1 mean motionlm is faster.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import gc
+import io
+import os
+import platform
+import sys
+import tempfile
+import time
+import tracemalloc
+
+import numpy as np
+
+
+def generate_corpus(n_tokens: int, *, vocab_size: int = 20000, seed: int = 0) -> list[list[str]]:
+    """A Zipfian first-order Markov text (sentences of 5..29 tokens), deterministic for a seed."""
+    rng = np.random.default_rng(seed)
+    p = 1.0 / np.arange(1, vocab_size + 1) ** 1.1
+    p /= p.sum()
+    follow_table = rng.choice(vocab_size, size=(vocab_size, 4), p=p)
+    uni = rng.choice(vocab_size, size=n_tokens, p=p)
+    pick = rng.integers(0, 4, size=n_tokens)
+    follow = rng.random(n_tokens) < 0.6
+    toks = np.empty(n_tokens, dtype=np.int64)
+    prev = 0
+    for i in range(n_tokens):  # generator only (not timed)
+        prev = follow_table[prev, pick[i]] if follow[i] else uni[i]
+        toks[i] = prev
+    lens = rng.integers(5, 30, size=n_tokens // 5 + 1)
+    cuts = np.cumsum(lens)
+    cuts = cuts[cuts < n_tokens]
+    words = np.array([f"w{i}" for i in range(vocab_size)])
+    return [x.tolist() for x in np.split(words[toks], cuts)]
+
+
+def timed(fn, *args, **kwargs):
+    gc.collect()
+    t = time.perf_counter()
+    out = fn(*args, **kwargs)
+    return out, time.perf_counter() - t
+
+
+def nltk_fit(order: int, sents):
+    from nltk.lm import WittenBellInterpolated
+    from nltk.lm.preprocessing import padded_everygram_pipeline
+
+    train, vocab = padded_everygram_pipeline(order, sents)
+    lm = WittenBellInterpolated(order)
+    lm.fit(train, vocab)
+    return lm
+
+
+def nltk_perplexity_tokens_per_s(lm, order: int, sents, budget_s: float) -> tuple[float, int]:
+    from nltk.lm.preprocessing import pad_both_ends
+    from nltk.util import ngrams
+
+    n = 0
+    t = time.perf_counter()
+    for s in sents:
+        grams = list(ngrams(pad_both_ends(s, n=order), order))
+        for g in grams:
+            lm.logscore(g[-1], g[:-1])
+        n += len(s) + 1
+        if time.perf_counter() - t > budget_s:
+            break
+    return n / (time.perf_counter() - t), n
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="~200k training tokens instead of ~1M")
+    ap.add_argument("--tokens", type=int, default=None, help="training tokens (overrides --quick)")
+    args = ap.parse_args(argv)
+    n_train = args.tokens or (200_000 if args.quick else 1_000_000)
+    n_test = 50_000
+
+    from motionlm.lm.ngram import NgramLM, estimate
+    from motionlm.lm.scoring import perplexity
+
+    print(f"motionlm n-gram benchmark: {platform.processor() or platform.machine()}, python {platform.python_version()}, "
+          f"numpy {np.__version__}, {os.cpu_count()} cpus")
+    sents = generate_corpus(n_train + n_test, seed=0)
+    cut, acc = 0, 0
+    while acc < n_train:
+        acc += len(sents[cut])
+        cut += 1
+    train, test = sents[:cut], sents[cut:]
+    n_tr = sum(map(len, train))
+    n_te = sum(map(len, test)) + len(test)  # scored events (words + </s>)
+    print(f"corpus: {n_tr} training tokens in {len(train)} sentences, {n_te} held-out events, "
+          f"{len(set(w for s in train for w in s))} word types\n")
+
+    rows = []
+
+    # (a) estimation
+    ours = {}
+    for order in (3, 5):
+        for method in ("wb", "kn"):
+            lm, dt = timed(estimate, train, order=order, smoothing=method)
+            ours[(order, method)] = (lm, dt)
+    for order in (3, 5):
+        _, dt_nltk = timed(nltk_fit, order, train)
+        for method in ("wb", "kn"):
+            dt = ours[(order, method)][1]
+            rows.append((f"(a) estimate {order}-gram {method.upper()} (s)", dt, dt_nltk, dt_nltk / dt, "nltk.lm fit", ">= 10x"))
+    nltk_lm3 = nltk_fit(3, train)
+
+    # (b) perplexity
+    tmp = tempfile.mkdtemp()
+    arpa = os.path.join(tmp, "wb3.arpa")
+    ours[(3, "wb")][0].write_arpa(arpa)
+    model = NgramLM.read_arpa(arpa, order=3)
+    res, dt = timed(perplexity, model, test)
+    ours_tps = n_te / dt
+    nltk_tps, nltk_n = nltk_perplexity_tokens_per_s(nltk_lm3, 3, test, budget_s=10.0)
+    rows.append(("(b) perplexity 3-gram WB (tokens/s)", ours_tps, nltk_tps, ours_tps / nltk_tps,
+                 f"nltk.lm WB logscore ({nltk_n} tok)", ">= 100x"))
+    try:
+        import kenlm
+
+        with contextlib.redirect_stderr(io.StringIO()):
+            km = kenlm.Model(arpa)
+        lines = [" ".join(s) for s in test]
+
+        def kenlm_all():
+            return sum(km.score(line) for line in lines)
+
+        total_k, dt_k = timed(kenlm_all)
+        kenlm_tps = n_te / dt_k
+        rows.append(("(b) perplexity 3-gram WB (tokens/s)", ours_tps, kenlm_tps, ours_tps / kenlm_tps,
+                     "kenlm Model.score", ">= 0.5x"))
+        print(f"logprob check: ours {res.logprob:.4f} (OOVs {res.oovs}), kenlm (OOVs as <unk>) {total_k:.4f}")
+    except ImportError:
+        print("kenlm module not installed: skipping the kenlm comparison")
+
+    # (c) logprobs rows per second, for this corpus's 5-gram and for a pose-sized vocabulary
+    small = generate_corpus(60_000, vocab_size=111, seed=1)
+    for lm5 in (ours[(5, "kn")][0], estimate(small, order=5, smoothing="wb")):
+        states = []
+        for s in (train if len(lm5.vocab) > 1000 else small):
+            st = lm5.initial_state()
+            for w in s:
+                st = lm5.advance(st, lm5.vocab.id(w))
+                states.append(st)
+            if len(set(states)) >= 1000:
+                break
+        batch = list(dict.fromkeys(states))[:1000]
+        lm5._lp_cache.clear()  # noqa: SLF001 - measure the computation, not the cache
+        _, dt = timed(lm5.logprobs, batch)
+        _, dt_cached = timed(lm5.logprobs, batch)
+        rows.append((f"(c) logprobs rows/s, {len(batch)} states, V={len(lm5.vocab)}", len(batch) / dt,
+                     len(batch) / dt_cached, float("nan"), "same batch again (cached)", "-"))
+
+    # (d) peak memory of the 5-gram estimation
+    del ours
+    gc.collect()
+    tracemalloc.start()
+    estimate(train, order=5, smoothing="kn")
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    try:
+        import resource
+
+        rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    except ImportError:  # pragma: no cover
+        rss = float("nan")
+
+    print()
+    print(f"{'measure':44s} {'motionlm':>12s} {'peer':>12s} {'ratio':>8s}  {'peer':28s} target")
+    for name, a, b, r, peer, target in rows:
+        ratio = f"{r:8.1f}x" if r == r else f"{'-':>9s}"
+        print(f"{name:44s} {a:12.4g} {b:12.4g} {ratio}  {peer:28s} {target}")
+    print(f"{'(d) peak memory 5-gram KN estimation (MB)':44s} {peak / 2**20:12.1f} {'':12s} {'':8s}   "
+          f"{'(process max RSS %.0f MB)' % rss:28s} <= 2048")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

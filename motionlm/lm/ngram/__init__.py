@@ -1,0 +1,12 @@
+"""SRILM-exact n-gram language models: counting, discounting (Good-Turing/Katz, Witten-Bell,
+modified and original Kneser-Ney, backoff or interpolated), the backoff model, ARPA I/O and an
+SRILM-style command line (``motionlm-ngram-count``, ``motionlm-ngram``).
+
+    from motionlm.lm.ngram import NgramLM, estimate
+    lm = estimate(sentences, order=3, smoothing="wb")      # SRILM: ngram-count -wbdiscount
+    lm.write_arpa("lm.arpa"); lm2 = NgramLM.read_arpa("lm.arpa", order=3)
+"""
+
+from motionlm.lm.ngram.model import NgramLM, estimate
+
+__all__ = ["NgramLM", "estimate"]
