@@ -116,6 +116,11 @@ class Scorer(Protocol):
     initial_state(): the state after ``<s>``.
     logprobs(states): (B, V) float64 array, log10 P(next | state) for every token id.
     advance(state, token_id): the state after ``token_id``; hashable.
+
+    Optional vectorised hook: ``flat_log10_probs(ids, lengths)`` scores many whole sentences
+    (concatenated ids, each sentence ending in ``</s>``) in one call with exactly the values
+    ``logprobs``/``advance`` give; ``perplexity`` uses it when present (n-gram and neural models
+    both provide it, and their tests check it against the step-by-step path).
     """
 
     vocab: Vocabulary

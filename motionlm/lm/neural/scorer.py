@@ -124,6 +124,14 @@ class NeuralScorer:
                     out.append(log10[i, : len(s)].to(torch.float64).numpy().copy())
         return out
 
+    def flat_log10_probs(self, flat: NDArray[np.int64], lengths: NDArray[np.int64]) -> NDArray[np.float64]:
+        """:meth:`sentence_log10_probs` on the concatenated ids of all sentences (each ending in
+        ``</s>``): the optional vectorised hook ``motionlm.lm.scoring.perplexity`` uses."""
+        if len(lengths) == 0:
+            return np.zeros(0)
+        parts = np.split(np.asarray(flat, dtype=np.int64), np.cumsum(lengths)[:-1])
+        return np.concatenate(self.sentence_log10_probs([p.tolist() for p in parts]))
+
     def batch_log10_prob(self, sentences: Sequence[Sequence[int]]) -> NDArray[np.float64]:
         """(B,) log10 p(tokens </s> | <s>) of each id sequence (without ``</s>``), by full forward passes."""
         eos = self.vocab.eos_id
