@@ -1,0 +1,67 @@
+"""The logic of the Hydra apps ``experiments/sweep.py`` and ``experiments/compare.py``, as plain
+functions of the resolved configuration (a dict), so tests call them without Hydra."""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+from typing import Callable, Mapping
+
+from motionlm._io import atomic_write_json, provenance
+from motionlm.errors import ConfigError
+from motionlm.study.compare import CompareOutputs, scan_runs, write_comparison
+from motionlm.study.data import CorpusSpec, load_corpus
+from motionlm.study.jobs import CVSettings, JobOutcome, run_cv_job
+
+log = logging.getLogger(__name__)
+
+
+def _require(cfg: Mapping, key: str):
+    if key not in cfg:
+        raise ConfigError(f"configuration: missing key {key!r}")
+    return cfg[key]
+
+
+def sweep_job(cfg: Mapping, run_dir: str | Path, *, fit: Callable | None = None,
+              progress: Callable[[str], None] | None = None) -> JobOutcome:
+    """One job of experiments/sweep.py: cross-validate ``cfg['model']`` on ``cfg['corpus']``.
+
+    Writes ``metrics.json`` (+ TensorBoard); a finished job of the same configuration is reused.
+    """
+    spec = CorpusSpec.from_mapping(_require(cfg, "corpus"))
+    cv_cfg = dict(_require(cfg, "cv"))
+    cv = CVSettings(n_folds=int(cv_cfg.get("n_folds", 5)), fold_seed=cv_cfg.get("fold_seed"),
+                    seed=int(_require(cfg, "seed")))
+    corpus = load_corpus(spec)
+    return run_cv_job(corpus, dict(_require(cfg, "model")), run_dir=run_dir, cv=cv, corpus_spec=spec.to_dict(),
+                      fit=fit, tensorboard=bool(cfg.get("tensorboard", True)), progress=progress or log.info)
+
+
+def compare_runs(cfg: Mapping, out_dir: str | Path, *, root_dir: str | Path = ".") -> CompareOutputs:
+    """experiments/compare.py: scan ``cfg['runs']`` (relative to ``root_dir``) and write the tables."""
+    root = Path(root_dir)
+    runs = [Path(p) if Path(p).is_absolute() else root / p for p in _require(cfg, "runs")]
+    df = scan_runs(runs)
+    if df.empty:
+        raise ConfigError(f"compare: no model metrics.json under {', '.join(map(str, runs))}; "
+                          "run experiments/sweep.py or experiments/train.py first")
+    value = str(cfg.get("value", "pooled_ppl"))
+    if cfg.get("corpus_sha256"):
+        df = df[df["corpus_sha256"].fillna("").str.startswith(str(cfg["corpus_sha256"]))]
+    outputs = write_comparison(df, out_dir, value=value, paper=bool(cfg.get("paper", True)),
+                               figure=bool(cfg.get("figure", True)))
+    tab = outputs.table
+    best = tab.best if tab is not None else None
+    metrics = {
+        "kind": "compare", "status": "ok", "n_runs": int(len(df)),
+        "n_failed": int((df["status"] != "ok").sum()),
+        "best": ({"order": best[0], "column": best[1], "value": float(tab.values.loc[best[0], best[1]])}
+                 if best else None),
+        "files": {k: str(Path(v).name) for k, v in outputs.files.items()},
+        "config": dict(cfg), "provenance": provenance(cfg.get("seed")),
+    }
+    atomic_write_json(Path(out_dir) / "metrics.json", metrics)
+    return outputs
+
+
+__all__ = ["sweep_job", "compare_runs"]

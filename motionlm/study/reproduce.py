@@ -1,0 +1,393 @@
+"""The project's main job as a plain function: corpus -> Table I -> Table II sweep -> best model ->
+plans (Table III, Fig. 5) -> LSTM and Transformer CV -> neural-vs-n-gram table -> learning curve
+-> ``report.md``.
+
+Every stage writes into the run directory (layout below) and the report gathers them, with the
+paper's values beside ours where the paper has them. Every number comes from this run; rerunning
+with the same configuration reproduces every number (timings aside).
+
+    <run>/corpus.json, corpus.txt       the corpus (PoseCorpus JSON, SRILM text)
+    <run>/sweep/<job>/metrics.json      Table II jobs (the same job as experiments/sweep.py)
+    <run>/compare/                      table2.{md,csv,tex}, table2_heatmap.png, runs.csv
+    <run>/best.arpa                     the best n-gram model, trained on the whole corpus
+    <run>/plans/task<k>.{json,md}, task<k>_poses.png, task<k>_contacts.png   plans (Table III, Fig. 5)
+    <run>/neural/<kind>/metrics.json    neural CV jobs
+    <run>/learning_curve/n=<N>/<model>/ learning-curve jobs; learning_curve.{csv,png}
+    <run>/tb/                           TensorBoard: the plans as figures
+    <run>/report.md, metrics.json
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Mapping
+
+import pandas as pd
+
+from motionlm._io import atomic_write_json, atomic_write_text, provenance
+from motionlm.corpus import PoseCorpus
+from motionlm.errors import ConfigError, MotionLMError
+from motionlm.study.compare import PAPER_TABLE2, best_ngram, frame_to_markdown, model_table, scan_runs, write_comparison
+from motionlm.study.data import CorpusSpec, load_corpus, synthetic_corpus
+from motionlm.study.jobs import CVSettings, grid, job_dirname, run_cv_job, run_sweep
+from motionlm.study.learning_curve import curve_table, run_learning_curve, verdict
+from motionlm.study.report import Report, table1_markdown
+
+STAGES = ("table1", "table2", "plans", "neural", "learning_curve")
+PAPER_ITERATIONS = {1: 5171, 2: 7046, 3: 14052}
+PAPER_PLAN_DISTANCE_M = {1: 6.0, 2: 8.06, 3: 6.34}
+
+
+class Progress:
+    """Prints ``[mm:ss] message`` lines (flushed), the progress a long job shows."""
+
+    def __init__(self, echo: Callable[[str], None] | None = None) -> None:
+        self.start = time.perf_counter()
+        self.echo = echo or (lambda s: print(s, flush=True))
+
+    def __call__(self, message: str) -> None:
+        t = time.perf_counter() - self.start
+        self.echo(f"[{int(t // 60):02d}:{t % 60:04.1f}] {message}")
+
+    @property
+    def elapsed_s(self) -> float:
+        return time.perf_counter() - self.start
+
+
+@dataclass
+class ReproduceResult:
+    run_dir: Path
+    report_path: Path
+    metrics: dict = field(default_factory=dict)
+
+
+def _models(cfg: Mapping) -> dict[str, dict]:
+    models = dict(cfg.get("models") or {})
+    if "ngram" not in models:
+        raise ConfigError("reproduce: models.ngram is missing (conf/reproduce.yaml's defaults put conf/model/ngram.yaml there)")
+    return {k: dict(v) for k, v in models.items() if v}
+
+
+def _neural_cfg(base: Mapping, overrides: Mapping | None) -> dict:
+    return {**dict(base), **dict(overrides or {})}
+
+
+def run_reproduce(cfg: Mapping, run_dir: str | Path, *, fit: Callable | None = None,
+                  corpus: PoseCorpus | None = None, catalogue: object | None = None,
+                  corpus_for_size: Callable[[int], PoseCorpus] | None = None,
+                  progress: Callable[[str], None] | None = None) -> ReproduceResult:
+    """Run the stages ``cfg['stages']`` into ``run_dir`` and write ``report.md``.
+
+    cfg: the resolved conf/reproduce.yaml as a dict. ``corpus``/``catalogue`` override the corpus
+    the config names, ``corpus_for_size(n)`` the learning curve's generator, ``fit`` the model
+    factory's ``fit_scorer`` (tests use all three to run a miniature).
+    """
+    run = Path(run_dir)
+    run.mkdir(parents=True, exist_ok=True)
+    say = progress or Progress()
+    stages = list(cfg.get("stages") or STAGES)
+    unknown = sorted(set(stages) - set(STAGES))
+    if unknown:
+        raise ConfigError(f"reproduce.stages: unknown stage(s) {unknown}; known: {list(STAGES)}")
+    seed = int(cfg.get("seed", 0))
+    cv_cfg = dict(cfg.get("cv") or {})
+    cv = CVSettings(n_folds=int(cv_cfg.get("n_folds", 5)), fold_seed=cv_cfg.get("fold_seed"), seed=seed)
+    models = _models(cfg)
+    tb = bool(cfg.get("tensorboard", True))
+    rep = Report(run / "report.md", "motionlm: reproducing Mandery et al. (IROS 2016) on synthetic data")
+    summary: dict = {"kind": "reproduce", "status": "ok", "stages": stages}
+    t0 = time.perf_counter()
+
+    # ---- corpus ------------------------------------------------------------------------------
+    spec = CorpusSpec.from_mapping(cfg.get("corpus") or {"source": "default", "seed": seed})
+    if corpus is None:
+        say(f"corpus: loading ({spec.source}, seed {spec.seed})")
+        if spec.source == "default":
+            from motionlm.prepare import default_corpus
+
+            corpus, catalogue = default_corpus(seed=spec.seed)
+        else:
+            corpus = load_corpus(spec)
+    corpus.to_json(run / "corpus.json")
+    corpus.to_srilm_text(run / "corpus.txt")
+    say(f"corpus: {len(corpus)} motions, {corpus.n_tokens} tokens, {len(corpus.vocabulary())} shape poses")
+    rep.text(f"Run directory: `{run}`. Seed {seed}. Corpus: {spec.source} ({len(corpus)} motions, "
+             f"{corpus.n_tokens} pose tokens, {len(corpus.vocabulary())} distinct shape poses). "
+             f"Cross-validation: {cv.n_folds}-fold by motion "
+             f"({'motion i in fold i % k' if cv.fold_seed is None else f'shuffled with seed {cv.fold_seed}'}).")
+    summary["corpus"] = {"n_motions": len(corpus), "n_tokens": corpus.n_tokens, "vocabulary": len(corpus.vocabulary())}
+
+    # ---- Table I -----------------------------------------------------------------------------
+    if "table1" in stages:
+        stats = corpus.stats()
+        stats.to_csv(run / "table1.csv", index=False)
+        rep.heading("Table I: support poses and shape poses").text(
+            "Occurrences of each support pose and number of distinct shape poses in our corpus, with the "
+            "paper's values (KIT whole-body database, 2813 support-pose occurrences) beside them.\n\n"
+            + table1_markdown(stats))
+        say("Table I written")
+
+    # ---- Table II ----------------------------------------------------------------------------
+    best_cfg: dict | None = None
+    df_sweep = None
+    t2 = dict(cfg.get("table2") or {})
+    if "table2" in stages or "plans" in stages or "neural" in stages or "learning_curve" in stages:
+        orders = list(t2.get("orders", [2, 3, 4, 5, 6]))
+        smoothings = list(t2.get("smoothing", ["gt", "kn", "wb"]))
+        axes = {"order": orders, "smoothing": smoothings}
+        for extra in ("interpolate", "cutoffs"):
+            if t2.get(extra) is not None:
+                axes[extra] = list(t2[extra]) if isinstance(t2[extra], (list, tuple)) else [t2[extra]]
+        cfgs = grid(models["ngram"], **axes)
+        say(f"Table II: {len(cfgs)} n-gram configurations x {cv.n_folds} folds")
+        run_sweep(corpus, cfgs, root_dir=run / "sweep", cv=cv, corpus_spec=spec.to_dict(), fit=fit,
+                  tensorboard=tb, progress=say)
+        df_sweep = scan_runs([run / "sweep"])
+        out = write_comparison(df_sweep, run / "compare", value=str(t2.get("value", "pooled_ppl")))
+        tab = out.table
+        best = best_ngram(df_sweep, value=str(t2.get("value", "pooled_ppl")))
+        if best is None:
+            raise ConfigError("Table II: every n-gram configuration failed; see the errors in "
+                              f"{run / 'compare' / 'table2.md'}")
+        best_cfg = {**models["ngram"], "order": int(best["order"]), "smoothing": str(best["smoothing"]),
+                    "interpolate": bool(best["interpolate"]), "cutoffs": best["cutoffs"]}
+        summary["table2"] = {"best": best["label"], "best_pooled_ppl": float(best["pooled_ppl"]),
+                             "n_failed": tab.n_failed if tab else 0,
+                             "cells": {f"{o}/{c}": (None if math.isnan(v) else float(v))
+                                       for (o, c), v in tab.values.stack(future_stack=True).items()}}
+        if "table2" in stages:
+            rep.heading("Table II: n-gram perplexities, 5-fold cross-validation").text(
+                f"Pooled perplexity over all {cv.n_folds} test folds (the paper's \"combined perplexities\"), "
+                "± the standard deviation of the per-fold perplexities; best in bold; the paper's value in "
+                "parentheses; `failed` = the model could not be estimated (SRILM's reason below). The paper's "
+                "best is the 5-gram Witten-Bell model (3.7493).\n\n" + tab.to_markdown(paper=PAPER_TABLE2)
+                + f"\nBest here: **{best['label']}**, pooled ppl {best['pooled_ppl']:.4f}.")
+            rep.figure(out.files["table2_png"], "Table II as a heat map (hatched: failed)")
+        say(f"Table II: best {best['label']} (pooled ppl {best['pooled_ppl']:.4f})")
+
+    # ---- plans -------------------------------------------------------------------------------
+    if "plans" in stages:
+        _plans_stage(cfg, run, corpus, catalogue, best_cfg, fit, rep, summary, say, tb)
+
+    # ---- neural ------------------------------------------------------------------------------
+    neural_names = [k for k in models if k != "ngram"]
+    neural = dict(cfg.get("neural") or {})
+    if "neural" in stages:
+        if not neural_names:
+            rep.missing("LSTM and Transformer cross-validation", "conf/model/lstm.yaml and transformer.yaml "
+                        "are absent (the neural models are not installed)")
+        for name in neural_names:
+            mcfg = _neural_cfg(models[name], neural.get("overrides"))
+            say(f"neural: {name} {cv.n_folds}-fold CV ({_brief(mcfg)})")
+            o = run_cv_job(corpus, mcfg, run_dir=run / "neural" / name, cv=cv, corpus_spec=spec.to_dict(), fit=fit,
+                           tensorboard=tb, progress=say)
+            say(f"neural: {name} pooled ppl {o.pooled_ppl:.4f} ({o.metrics.get('elapsed_s')} s)")
+        dfm = scan_runs([p for p in (run / "sweep", run / "neural") if p.exists()])
+        table = model_table(dfm)
+        table.to_csv(run / "neural_vs_ngram.csv", index=False)
+        summary["neural_vs_ngram"] = {r["model"]: (None if math.isnan(r["pooled_ppl"]) else float(r["pooled_ppl"]))
+                                      for _, r in table.iterrows()}
+        rep.heading("Neural vs n-gram").text(
+            "The best n-gram configuration of Table II against the LSTM and the Transformer, on the same folds "
+            "and with the same perplexity function (SRILM's rules: `</s>` counted, OOVs excluded). Neural "
+            f"settings in this run: {_brief(neural.get('overrides') or {})} (see conf/reproduce.yaml; small "
+            "to keep the main job under ten minutes). The paper has no neural models.\n\n"
+            + frame_to_markdown(table, columns=["model", "pooled_ppl", "mean_ppl", "std_ppl", "pooled_ppl1", "folds",
+                                                "status"], bold_min="pooled_ppl"))
+
+    # ---- learning curve ----------------------------------------------------------------------
+    if "learning_curve" in stages:
+        _learning_curve_stage(cfg, run, corpus, spec, best_cfg, models, neural, fit, rep, summary, say, tb,
+                              corpus_for_size)
+
+    summary["elapsed_s"] = round(time.perf_counter() - t0, 1)
+    rep.heading("How this report was made").text(
+        f"`python experiments/reproduce.py` (conf/reproduce.yaml), stages {stages}, in {summary['elapsed_s']} s. "
+        "Provenance (package version, git commit, seed) is in metrics.json; the resolved configuration in "
+        "config.yaml. `tensorboard --logdir " + str(run) + "` shows every job's hyperparameters and metrics.")
+    report_path = rep.write()
+    metrics = {**summary, "config": dict(cfg), "provenance": provenance(seed)}
+    atomic_write_json(run / "metrics.json", metrics)
+    say(f"report written: {report_path}")
+    return ReproduceResult(run_dir=run, report_path=report_path, metrics=metrics)
+
+
+def _brief(cfg: Mapping) -> str:
+    keys = ("kind", "d_model", "n_layers", "epochs", "batch_size", "patience")
+    return ", ".join(f"{k}={cfg[k]}" for k in keys if k in cfg) or "defaults"
+
+
+def _plans_stage(cfg, run, corpus, catalogue, best_cfg, fit, rep, summary, say, tb) -> None:
+    rep.heading("Plans for the paper's three tasks (Table III, Fig. 5)")
+    try:
+        from motionlm.planning.search import plan as plan_task
+        from motionlm.planning.task import paper_task
+        from motionlm.planning.translation import TranslationModel
+    except ImportError as exc:
+        rep.missing("Table III and Fig. 5", f"the planner is not installed ({exc})")
+        return
+    from motionlm.lm.factory import fit_scorer
+
+    if best_cfg is None:
+        raise ConfigError("reproduce: the plans stage needs the table2 stage (the best model)")
+    pcfg = dict(cfg.get("plans") or {})
+    options = dict(cfg.get("planner") or {"strategy": "astar"})  # conf/planner/<strategy>.yaml
+    strategy = str(options.pop("strategy", "astar"))
+    say(f"plans: training {best_cfg['order']}-gram {best_cfg['smoothing']} on all {len(corpus)} motions")
+    lm = (fit or fit_scorer)(best_cfg, corpus.token_lists(), seed=int(cfg.get("seed", 0)), run_dir=run / "best")
+    if hasattr(lm, "write_arpa"):
+        lm.write_arpa(run / "best.arpa")
+    reps = getattr(catalogue, "representatives_", None)
+    tcfg = dict(pcfg.get("translation") or {})
+    translation = TranslationModel(**tcfg).fit(corpus, reps if tcfg.get("geometric_estimate") else None)
+    plans_dir = run / "plans"
+    plans_dir.mkdir(exist_ok=True)
+    summary["plans"] = {}
+    rep.text(f"Model: the best Table II configuration ({best_cfg['order']}-gram {best_cfg['smoothing']}) trained on "
+             f"the whole corpus; search: `{strategy}` ({_brief_options(options)}). The paper (5-gram Witten-Bell, KIT data) needs "
+             "5171, 7046 and 14052 iterations and covers 6.0 m, 8.06 m and 6.34 m.")
+    writer = _tb_writer(run / "tb") if tb else None
+    for k in list(pcfg.get("tasks", [1, 2, 3])):
+        task = paper_task(int(k))
+        say(f"plans: task {k} ({task.distance_m:g} m, {strategy})")
+        try:
+            p = plan_task(task, lm, translation, strategy=strategy, **options)
+        except MotionLMError as exc:
+            summary["plans"][f"task{k}"] = {"status": "failed", "error": f"{type(exc).__name__}: {exc}"}
+            rep.heading(f"Task {k}", 3).text(f"**No plan found**: {type(exc).__name__}: {exc}")
+            say(f"plans: task {k} FAILED: {exc}")
+            continue
+        p.save_json(plans_dir / f"task{k}.json")
+        md = p.to_markdown()
+        atomic_write_text(plans_dir / f"task{k}.md", md)
+        st = p.stats
+        summary["plans"][f"task{k}"] = {"status": "ok", "tokens": list(p.tokens), "distance_m": p.distance_m,
+                                        "log10_prob": p.log10_prob, "penalty": p.penalty,
+                                        "iterations": st.iterations}
+        title = "Table III: plan of task 1" if int(k) == 1 else f"Plan of task {k}"
+        rep.heading(title, 3).text(
+            f"{len(p.tokens)} poses, {p.distance_m:.2f} m (paper {PAPER_PLAN_DISTANCE_M.get(int(k), '–')} m), "
+            f"{st.iterations} iterations (paper {PAPER_ITERATIONS.get(int(k), '–')}).\n\n" + md)
+        for fig_path, caption in _plan_figures(p, task, plans_dir, k, reps):
+            rep.figure(fig_path, caption)
+            if writer is not None:
+                _log_figure(writer, f"plans/task{k}/{fig_path.stem}", fig_path)
+        say(f"plans: task {k}: {len(p.tokens)} poses, {p.distance_m:.2f} m, {st.iterations} iterations")
+    if writer is not None:
+        writer.close()
+
+
+def _brief_options(options: Mapping) -> str:
+    return ", ".join(f"{k}={v}" for k, v in options.items()) or "defaults"
+
+
+def _tb_writer(log_dir: Path):
+    from torch.utils.tensorboard import SummaryWriter
+
+    return SummaryWriter(log_dir=str(log_dir))
+
+
+def _plan_figures(p, task, plans_dir: Path, k, representatives) -> list[tuple[Path, str]]:
+    """Fig. 5 for one task: the planner's skeleton figure (motionlm.viz.plan, when installed) and
+    the contact chart of this module's viz (which limb supports where)."""
+    from motionlm.viz.tables import plan_strip
+
+    out = []
+    try:
+        from motionlm.viz.plan import plan_figure
+    except ImportError:
+        plan_figure = None
+    if plan_figure is not None:
+        path = plans_dir / f"task{k}_poses.png"
+        plan_figure(p, task, representatives=representatives, path=path)
+        out.append((path, f"Fig. 5, task {k}: the planned shape poses at their CoM distance (support limbs red)"))
+    path = plan_strip(p, task, plans_dir / f"task{k}_contacts.png")
+    out.append((path, f"Fig. 5, task {k}: support contacts along the walk (shaded: allowed hand contacts)"))
+    return out
+
+
+def _log_figure(writer, tag: str, path: Path) -> None:
+    import matplotlib.image as mpimg
+    import numpy as np
+
+    img = mpimg.imread(str(path))
+    if img.dtype != np.uint8:
+        img = (np.clip(img, 0, 1) * 255).astype(np.uint8)
+    writer.add_image(tag, img[..., :3], dataformats="HWC")
+
+
+def _learning_curve_stage(cfg, run, corpus, spec, best_cfg, models, neural, fit, rep, summary, say, tb,
+                          generator=None) -> None:
+    lc = dict(cfg.get("learning_curve") or {})
+    sizes = [int(s) for s in lc.get("sizes", [140, 700, 1400, 7000])]
+    if best_cfg is None:
+        raise ConfigError("reproduce: the learning_curve stage needs the table2 stage (the best n-gram)")
+    label = f"{best_cfg['order']}-gram {best_cfg['smoothing']}"
+    curve_models = {label: best_cfg}
+    for name in models:
+        if name != "ngram":
+            curve_models[name] = _neural_cfg(models[name], neural.get("overrides"))
+    folds_cfg = lc.get("n_folds", 5)
+    n_folds = {int(k): int(v) for k, v in folds_cfg.items()} if isinstance(folds_cfg, Mapping) else int(folds_cfg)
+    overrides = {int(n): {m: dict(v) for m, v in (per or {}).items()}
+                 for n, per in (lc.get("neural_overrides") or {}).items()}
+    base_n = len(corpus)
+    seed = int(spec.seed)
+    cache: dict[int, PoseCorpus] = {}
+
+    def corpus_for_size(n: int) -> PoseCorpus:
+        if n not in cache:
+            say(f"learning curve: generating {n} motions")
+            if generator is not None:
+                cache[n] = generator(n)
+            elif n == base_n and spec.source == "default":
+                cache[n] = corpus
+            else:
+                cache[n] = synthetic_corpus(n, seed=seed)
+        return cache[n]
+
+    # the point of the main corpus is the Table II / neural job already done: reuse it
+    cv_cfg = dict(cfg.get("cv") or {})
+    fold_seed = cv_cfg.get("fold_seed")
+    main_is_default = generator is None and spec.source == "default"
+    job_dirs = {}
+    folds_at_base = n_folds.get(base_n) if isinstance(n_folds, Mapping) else n_folds
+    if main_is_default and folds_at_base == int(cv_cfg.get("n_folds", 5)):
+        job_dirs[(base_n, label)] = run / "sweep" / job_dirname(best_cfg)
+        for name in curve_models:
+            if name != label and (run / "neural" / name / "metrics.json").exists():
+                job_dirs[(base_n, name)] = run / "neural" / name
+
+    def corpus_spec(n: int) -> dict:
+        if n == base_n and main_is_default:
+            return spec.to_dict()
+        return {"source": "synthetic", "path": None, "seed": seed, "n_motions": n}
+
+    df = run_learning_curve(corpus_for_size, sizes, curve_models, root_dir=run / "learning_curve",
+                            n_folds=n_folds, seed=int(cfg.get("seed", 0)), fold_seed=fold_seed,
+                            corpus_spec=corpus_spec, job_dirs=job_dirs, size_overrides=overrides,
+                            fit=fit, tensorboard=tb, progress=say)
+    df.to_csv(run / "learning_curve" / "learning_curve.csv", index=False)
+    from motionlm.viz.tables import learning_curve_figure
+
+    fig = learning_curve_figure(df, run / "learning_curve" / "learning_curve.png")
+    tab = curve_table(df)
+    sizes_info = df.groupby("n_motions")[["n_tokens", "vocabulary", "n_folds"]].first()
+    tab = pd.concat([sizes_info, tab], axis=1).reset_index()
+    text = verdict(df, baseline=label) if len(curve_models) > 1 else ""
+    summary["learning_curve"] = {f"{int(r['n_motions'])}/{r['model']}": (None if math.isnan(r["pooled_ppl"])
+                                                                          else float(r["pooled_ppl"]))
+                                 for _, r in df.iterrows()}
+    rep.heading("Learning curve: do neural models overtake n-grams?").text(
+        f"Corpora of {', '.join(map(str, sizes))} generated motions (the generator of the default corpus, seed "
+        f"{seed}); the best Table II n-gram configuration ({label}) and both neural models at each size. "
+        f"Folds per size: {n_folds}; per-size neural caps: {overrides or 'none'} (the budget of the main job; "
+        "see conf/reproduce.yaml). Pooled CV perplexity:\n\n"
+        + frame_to_markdown(tab, columns=list(tab.columns)) + (f"\n{text}\n" if text else ""))
+    rep.figure(fig, "Learning curve: pooled CV perplexity against corpus size (error bars: std over folds)")
+
+
+__all__ = ["run_reproduce", "ReproduceResult", "Progress", "STAGES"]

@@ -1,0 +1,141 @@
+"""The main job's library function on a miniature: stages, report sections, reruns reproduce."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from motionlm.corpus import PoseCorpus
+from motionlm.errors import ConfigError
+from motionlm.study.reproduce import Progress, run_reproduce
+
+from test_experiments_fakes import fake_fit
+from conftest import shared_path
+
+MINI = {
+    "seed": 0,
+    "stages": ["table2", "neural", "learning_curve"],
+    "corpus": {"source": "srilm_text", "path": "unused", "seed": 0, "n_motions": None},
+    "cv": {"n_folds": 3, "fold_seed": None},
+    "tensorboard": False,
+    "models": {"ngram": {"kind": "ngram", "order": 3, "smoothing": "wb", "interpolate": False, "cutoffs": "default"},
+               "lstm": {"kind": "lstm", "epochs": 50}},
+    "table2": {"orders": [2, 3, 4], "smoothing": ["gt", "kn", "wb"], "value": "pooled_ppl"},
+    "neural": {"overrides": {"epochs": 2}},
+    "learning_curve": {"sizes": [30, 60], "n_folds": {30: 2, 60: 3}, "neural_overrides": {60: {"lstm": {"epochs": 1}}}},
+}
+
+
+@pytest.fixture(scope="module")
+def corpus() -> PoseCorpus:
+    return PoseCorpus.from_srilm_text(shared_path("reference", "srilm", "corpora", "shapepose.txt")).subset(range(60))
+
+
+def _run(corpus, tmp_path, cfg=MINI, name="run"):
+    lines = []
+    seen_cfgs = []
+
+    def fit(model_cfg, train, **kw):
+        seen_cfgs.append(dict(model_cfg))
+        return fake_fit(model_cfg, train, **kw)
+
+    res = run_reproduce(cfg, tmp_path / name, fit=fit, corpus=corpus,
+                        corpus_for_size=lambda n: corpus.subset(range(n)), progress=Progress(lines.append))
+    return res, lines, seen_cfgs
+
+
+def test_miniature_reproduce_writes_every_requested_section(corpus, tmp_path):
+    res, lines, seen = _run(corpus, tmp_path)
+    text = res.report_path.read_text()
+    assert "## Table II" in text and "(paper 3.7684)" in text
+    assert "| 4 | " in text and "failed" in text  # the fake's KN failure is shown as failed
+    assert "## Neural vs n-gram" in text and "| lstm |" in text
+    assert "## Learning curve" in text and "learning_curve/learning_curve.png" in text
+    assert (res.run_dir / "compare" / "table2_heatmap.png").exists()
+    assert (res.run_dir / "learning_curve" / "learning_curve.png").exists()
+    m = json.loads((res.run_dir / "metrics.json").read_text())
+    assert m["table2"]["best"] == "4-gram gt" and m["table2"]["n_failed"] == 1
+    assert set(m["learning_curve"]) == {"30/4-gram gt", "30/lstm", "60/4-gram gt", "60/lstm"}
+    # neural overrides reach the model configuration, the per-size caps only at their size
+    lstm_epochs = [c["epochs"] for c in seen if c["kind"] == "lstm"]
+    assert set(lstm_epochs) == {2, 1}
+    assert any(line.startswith("[00:") and "Table II" in line for line in lines)  # progress with elapsed time
+
+
+def test_rerunning_reproduce_gives_the_same_numbers(corpus, tmp_path):
+    a, _, _ = _run(corpus, tmp_path, name="a")
+    b, _, _ = _run(corpus, tmp_path, name="b")
+    ma, mb = (json.loads((r.run_dir / "metrics.json").read_text()) for r in (a, b))
+    for key in ("table2", "neural_vs_ngram", "learning_curve", "corpus"):
+        assert ma[key] == mb[key]
+
+
+def test_unknown_stage_is_rejected_with_the_known_ones(corpus, tmp_path):
+    with pytest.raises(ConfigError, match=r"unknown stage\(s\) \['tabel2'\]; known: \['table1'"):
+        run_reproduce({**MINI, "stages": ["tabel2"]}, tmp_path, fit=fake_fit, corpus=corpus, progress=lambda s: None)
+
+
+# ---- the app itself, with the real engines ---------------------------------------------------
+
+def _engines_missing() -> list[str]:
+    import importlib
+
+    missing = []
+    for mod, attr in (("motionlm.prepare", "default_corpus"), ("motionlm.lm.ngram", "estimate"),
+                      ("motionlm.lm.neural", "fit_from_config"), ("motionlm.planning.search", "plan")):
+        try:
+            if not hasattr(importlib.import_module(mod), attr):
+                missing.append(f"{mod}.{attr}")
+        except ImportError:
+            missing.append(mod)
+    return missing
+
+
+def _reproduce_app(tmp_path, *overrides, timeout=600):
+    import os
+    import subprocess
+    import sys
+
+    from conftest import PROJECT_ROOT
+
+    missing = _engines_missing()
+    if missing:
+        pytest.skip(f"reproduce needs {missing}")
+    proc = subprocess.run([sys.executable, "experiments/reproduce.py", f"hydra.run.dir={tmp_path}", *overrides],
+                          cwd=PROJECT_ROOT, env={**os.environ, "HYDRA_FULL_ERROR": "1"}, capture_output=True,
+                          text=True, timeout=timeout)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    return proc
+
+
+MINIATURE = ["table2.orders=[2,3]", "table2.smoothing=[wb,kn]", "cv.n_folds=2", "plans.tasks=[1]",
+             "neural.overrides.epochs=1", "learning_curve.sizes=[70,140]", "learning_curve.n_folds=2",
+             "learning_curve.neural_overrides={}"]
+
+
+def test_reproduce_app_miniature_writes_report_with_every_section(tmp_path):
+    proc = _reproduce_app(tmp_path, *MINIATURE)
+    assert "[00:" in proc.stdout  # progress with elapsed time
+    text = (tmp_path / "report.md").read_text()
+    for section in ("## Table I", "## Table II", "### Table III: plan of task 1", "## Neural vs n-gram",
+                    "## Learning curve"):
+        assert section in text, section
+    assert "| 2Feet | LFRF |" in text and "(paper 662)" not in text  # paper values sit in their own column
+    for fig in ("compare/table2_heatmap.png", "plans/task1_contacts.png", "learning_curve/learning_curve.png"):
+        assert f"]({fig})" in text and (tmp_path / fig).exists()
+    m = json.loads((tmp_path / "metrics.json").read_text())
+    assert m["plans"]["task1"]["status"] == "ok" and m["plans"]["task1"]["distance_m"] >= 6.0 - 1e-6
+    assert set(m["neural_vs_ngram"]) >= {"lstm", "transformer"}
+    assert (tmp_path / "config.yaml").exists() and m["provenance"]["seed"] == 0
+
+
+@pytest.mark.slow
+def test_reproduce_app_reduced_run_is_repeatable(tmp_path):
+    reduced = ["neural.overrides.epochs=5", "learning_curve.sizes=[140,280]", "learning_curve.n_folds=3",
+               "learning_curve.neural_overrides={}"]
+    _reproduce_app(tmp_path / "a", *reduced)
+    _reproduce_app(tmp_path / "b", *reduced)
+    ma, mb = (json.loads((tmp_path / r / "metrics.json").read_text()) for r in ("a", "b"))
+    for key in ("corpus", "table2", "plans", "neural_vs_ngram", "learning_curve"):
+        assert ma[key] == mb[key], key
