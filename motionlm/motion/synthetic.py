@@ -797,6 +797,10 @@ def generate_trial(cfg: SyntheticConfig, spec: TrialSpec, *, rng: np.random.Gene
                   contacts_truth=truth, meta=meta)
 
 
+#: How far a grasping hand centre may sit beside a handrail's axis (the grasp jitter is clipped to it).
+RAIL_GRIP_LATERAL_M = 0.01
+
+
 def _plan_hand(times_s: NDArray, shoulder_u: NDArray, free: NDArray, sup: _HandSupport | None,
                cfg: SyntheticConfig, rng: np.random.Generator, side: float,
                contra_swings: list[tuple[float, float]],
@@ -837,8 +841,10 @@ def _plan_hand(times_s: NDArray, shoulder_u: NDArray, free: NDArray, sup: _HandS
     lift_idx, swing_n = pick_leg()
 
     def grasp_point(i_land: int, ahead: float) -> NDArray:
-        return np.array([shoulder_u[min(i_land, n - 1)] + ahead,
-                         sup.v_m + side * hp.grasp_jitter_m * rng.standard_normal(), sup.z_m])
+        lateral = hp.grasp_jitter_m * rng.standard_normal()
+        if sup.kind == "handrail":  # a hand wraps the rail: its centre cannot stray beside it
+            lateral = float(np.clip(lateral, -RAIL_GRIP_LATERAL_M, RAIL_GRIP_LATERAL_M))
+        return np.array([shoulder_u[min(i_land, n - 1)] + ahead, sup.v_m + side * lateral, sup.z_m])
 
     def move(i0: int, n_tr: int, start: NDArray | None, end: NDArray | None) -> int:
         """Fill frames i0..i0+n_tr with a minimum-jerk move; None means "the free swing"."""
