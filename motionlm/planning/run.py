@@ -1,0 +1,78 @@
+"""The library side of ``experiments/plan.py``: plan one task and write the run directory.
+
+Writes ``plan.md`` (Table III), ``plan.json``, ``plan.png`` (Fig. 5 style) and ``metrics.json``
+(the project schema, built by ``CVResult.to_metrics``; the planning figures go under ``plan``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Mapping
+
+from motionlm._io import atomic_write_json, atomic_write_text, provenance
+from motionlm.errors import ConfigError, NoPlanFound
+from motionlm.lm.scoring import Scorer
+from motionlm.planning.plan import Plan
+from motionlm.planning.search import STRATEGIES, plan
+from motionlm.planning.task import Task
+from motionlm.planning.translation import TranslationModel
+from motionlm.planning.validate import validate
+
+_OPTIONS = {
+    "best_first": {"prune_period", "prune_thresh_m", "max_iterations", "time_limit_s", "merge_states"},
+    "astar": {"heuristic", "max_iterations", "time_limit_s", "max_heuristic_states", "cell_m", "context"},
+    "beam": {"width", "heuristic", "max_iterations", "time_limit_s", "max_heuristic_states", "cell_m", "context"},
+}
+
+
+def planner_options(planner_cfg: Mapping) -> tuple[str, dict]:
+    """(strategy, keyword options) from a conf/planner/*.yaml mapping; unknown keys are refused."""
+    cfg = dict(planner_cfg)
+    strategy = cfg.pop("strategy", None)
+    if strategy not in STRATEGIES:
+        raise ConfigError(f"planner.strategy must be one of {sorted(STRATEGIES)}, got {strategy!r}")
+    unknown = sorted(set(cfg) - _OPTIONS[strategy])
+    if unknown:
+        raise ConfigError(f"planner ({strategy}): unknown keys {unknown}; expected some of {sorted(_OPTIONS[strategy])}")
+    return strategy, cfg
+
+
+def run_plan(*, task: Task, scorer: Scorer, translation: TranslationModel, planner_cfg: Mapping,
+             run_dir: str | Path, model_kind: str, config: Mapping | None = None, seed: int = 0,
+             representatives: Mapping | None = None, x_stretch: float = 3.0) -> dict:
+    """Plan ``task``; write plan.md/json/png and metrics.json into ``run_dir``; return the metrics."""
+    from motionlm.lm.crossval import CVResult
+    from motionlm.viz.plan import plan_figure
+
+    run_dir = Path(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    if representatives is not None:
+        task = task.resolve_neutral(representatives)
+    strategy, options = planner_options(planner_cfg)
+    result: Plan | None = None
+    error = reason = None
+    try:
+        result = plan(task, scorer, translation, strategy=strategy, **options)
+    except NoPlanFound as exc:
+        error, reason = str(exc), exc.reason
+        result = exc.best_partial
+    extra: dict = {"task": task.to_dict(), "strategy": strategy}
+    if result is not None:
+        violations = validate(result, task, translation=translation, scorer=scorer) if result.complete else []
+        result.save_json(run_dir / "plan.json")
+        atomic_write_text(run_dir / "plan.md", f"# {task.name or 'task'} ({strategy})\n\n" + result.to_markdown())
+        plan_figure(result, task, representatives=representatives, path=run_dir / "plan.png", x_stretch=x_stretch)
+        extra["plan"] = {
+            "complete": result.complete, "tokens": list(result.tokens), "n_poses": len(result.tokens),
+            "score": result.score, "log10_prob": result.log10_prob, "penalty": result.penalty,
+            "distance_m": result.distance_m, "valid": not violations, "violations": violations,
+            "stats": result.to_dict()["stats"],
+        }
+    else:
+        extra["plan"] = None
+    metrics = CVResult(folds=()).to_metrics(kind=model_kind, config=dict(config or {}), provenance=provenance(seed),
+                                            extra=extra)
+    if error is not None:
+        metrics["status"], metrics["error"], metrics["no_plan_reason"] = "failed", error, reason
+    atomic_write_json(run_dir / "metrics.json", metrics)
+    return metrics

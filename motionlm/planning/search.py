@@ -1,0 +1,647 @@
+"""Pose-sequence search: argmax_W log10 P(W) - penalty(W) under the paper's constraints 1-4.
+
+Three strategies over one objective, for any Scorer (the planner sees models only through
+motionlm.lm.scoring.Scorer):
+
+- :func:`best_first`: Algorithm 1 as written. A heap of paths; each iteration takes the best path,
+  prunes (every ``prune_period`` iterations) the paths more than ``prune_thresh_m`` behind it,
+  returns it if it covers the distance and ends in the end pose, else expands it by every
+  successor allowed where it would stand. ``iterations`` is the paper's ``i`` at return.
+  ``prune_period=0`` disables pruning: an exhaustive uniform-cost search, hence exact.
+- :func:`astar`: the same search with f = cost + h, h an admissible lower bound on the cost to go
+  (:class:`Heuristic`), duplicate search states merged, no pruning: exact.
+- :func:`beam`: width-k search that scores the whole frontier with one batched ``logprobs`` call
+  per step and keeps the k best by f = cost + h; for models whose per-call cost is high.
+
+Cost of a path = -log10 P(W) + penalty(W) >= 0 and grows along a path, so minimising it is
+expression (1). A path expands only by transitions the translation model knows (observed, or
+geometrically estimated when enabled).
+
+Search state (what a path's future depends on): the model state, the last pose, the position and,
+per limb in contact, where its current contact began (constraint 3).
+"""
+
+from __future__ import annotations
+
+import bisect
+import heapq
+import math
+import time
+from dataclasses import dataclass
+from typing import Hashable, Sequence
+
+import numpy as np
+
+from motionlm.errors import ConfigError, NoPlanFound, TaskError
+from motionlm.lm.scoring import BOS, EOS, UNK, Scorer
+from motionlm.planning.plan import Plan, PlanStep, SearchStats
+from motionlm.planning.task import LIMB_ORDER, NEUTRAL, POSITION_TOL_M, Task, token_mask
+from motionlm.planning.translation import TranslationModel
+from motionlm.errors import UnknownTokenError
+
+INF = math.inf
+#: the longest pose context the heuristic may condition on
+MAX_CONTEXT = 4
+_NO_HOLD = -1.0
+_POPCOUNT = [bin(m).count("1") for m in range(16)]
+
+
+# ---------------------------------------------------------------------------------------------
+# the compiled problem
+
+
+class _AllowedLookup:
+    """allowed_mask(position) in O(log n): masks at every window bound and on the open pieces."""
+
+    def __init__(self, task: Task) -> None:
+        self.bps = list(task.breakpoints_m())
+        self.at = [task.allowed_mask(b) for b in self.bps]
+        mids = [(a + b) / 2 for a, b in zip(self.bps, self.bps[1:])] + [self.bps[-1] + 1.0]
+        self.between = [task.allowed_mask(m) for m in mids]  # between[i]: (bps[i], bps[i+1])
+        self.before = task.allowed_mask(self.bps[0] - 1.0)
+
+    def __call__(self, p: float) -> int:
+        i = bisect.bisect_left(self.bps, p - POSITION_TOL_M)
+        if i < len(self.bps) and self.bps[i] - p <= POSITION_TOL_M:
+            return self.at[i]
+        return self.before if i == 0 else self.between[i - 1]
+
+    def masks_in(self, lo: float, hi: float) -> set[int]:
+        """Every allowed mask taken at some position in [lo, hi]."""
+        pts = [lo, hi] + [b for b in self.bps if lo < b < hi]
+        pts.sort()
+        pts += [(a + b) / 2 for a, b in zip(pts, pts[1:])]
+        return {self(p) for p in pts}
+
+
+class Problem:
+    """A task bound to a scorer and a translation model: ids, successor lists, masks.
+
+    Immutable after construction; every search call keeps its frontier local.
+    """
+
+    def __init__(self, task: Task, scorer: Scorer, translation: TranslationModel) -> None:
+        self.task, self.scorer, self.translation = task, scorer, translation
+        vocab = scorer.vocab
+        self.vocab = vocab
+        self.scale = translation.scale(task.robot_height_m)
+        usable = task.usable_limbs()
+        for name in ("start_token", "end_token"):
+            tok = getattr(task, name)
+            if tok == NEUTRAL:
+                raise TaskError(f"task {task.name or '(unnamed)'}: {name} is 'neutral'; resolve it first with "
+                                "task.resolve_neutral(catalogue.representatives_)")
+            if tok not in vocab:
+                raise TaskError(f"task {task.name or '(unnamed)'}: {name} {tok!r} is not in the model's vocabulary "
+                                f"of {len(vocab)} tokens")
+            if tok not in translation.tokens_:
+                raise TaskError(f"task {task.name or '(unnamed)'}: {name} {tok!r} has no known transition in the "
+                                "translation model (the corpus never shows it next to another pose)")
+        self.mask = np.zeros(len(vocab), dtype=np.int64)
+        self.usable = np.zeros(len(vocab), dtype=bool)
+        for i, tok in enumerate(vocab.tokens):
+            if tok in (BOS, EOS, UNK):
+                continue
+            try:
+                m = token_mask(tok)
+            except UnknownTokenError:
+                continue
+            self.mask[i] = m
+            self.usable[i] = (m & ~usable) == 0 and m != 0
+        self.succ: list[list[tuple[int, float, bool]]] = [[] for _ in range(len(vocab))]
+        for (a, b), t in translation.translations_.items():
+            ia, ib = vocab.get(a), vocab.get(b)
+            if ia is None or ib is None or not self.usable[ia] or not self.usable[ib]:
+                continue
+            self.succ[ia].append((ib, t * self.scale, translation.is_estimated(a, b)))
+        for lst in self.succ:
+            lst.sort()
+        self.start_id = vocab.id(task.start_token)
+        self.end_id = vocab.id(task.end_token)
+        self.distance_m = task.distance_m
+        self.allowed = _AllowedLookup(task)
+        self.max_hold = tuple(task.max_hold_m[limb] for limb in LIMB_ORDER)
+        self.weight = task.penalty_per_unused_contact
+
+    def reachable_tokens(self) -> set[int]:
+        seen, stack = {self.start_id}, [self.start_id]
+        while stack:
+            a = stack.pop()
+            for b, _, _ in self.succ[a]:
+                if b not in seen:
+                    seen.add(b)
+                    stack.append(b)
+        return seen
+
+
+# ---------------------------------------------------------------------------------------------
+# the admissible heuristic
+
+
+def optimistic_lm_costs(problem: Problem, *, max_states: int = 50_000, context: int = 3
+                        ) -> dict[tuple[tuple[int, ...], int], float] | None:
+    """min over reachable model states s of -log10 P(b | s), per (last ``context`` poses, next pose).
+
+    Enumerates the (state, last poses) pairs reachable from ``<s> start`` along known
+    transitions, one batched ``logprobs`` call per layer; poses before the start are -1 (``<s>``).
+    Exact for finite-state models (n-grams, whose state is the shortest context); returns None
+    when more than ``max_states`` pairs exist (a neural model's states never merge), and the
+    caller falls back to a penalty-only bound.
+    """
+    scorer = problem.scorer
+    s0 = scorer.advance(scorer.initial_state(), problem.start_id)
+    c0 = (-1,) * (context - 1) + (problem.start_id,)
+    seen = {(s0, c0)}
+    layer = [(s0, c0)]
+    cost: dict[tuple[tuple[int, ...], int], float] = {}
+    while layer:
+        nxt = []
+        for chunk_start in range(0, len(layer), 1024):
+            chunk = layer[chunk_start:chunk_start + 1024]
+            rows = scorer.logprobs([s for s, _ in chunk])
+            for (s, ctx), row in zip(chunk, rows):
+                for b, _, _ in problem.succ[ctx[-1]]:
+                    lp = float(row[b])
+                    if lp == -INF:
+                        continue
+                    if -lp < cost.get((ctx, b), INF):
+                        cost[(ctx, b)] = -lp
+                    key = (scorer.advance(s, b), ctx[1:] + (b,))
+                    if key not in seen:
+                        seen.add(key)
+                        if len(seen) > max_states:
+                            return None
+                        nxt.append(key)
+        layer = nxt
+    return cost
+
+
+class Heuristic:
+    """An admissible lower bound h(previous pose, pose, position) on the cost still to pay.
+
+    Dynamic programming over (context, cell of remaining distance), cells ``cell_m`` wide. A context
+    is the pair (previous pose, pose) when the model's states can be enumerated (the bound then
+    uses the model's smallest -log10 P(b | .. p a) over every reachable state ending in p a), else
+    the pose alone with transition cost 0 (penalty-only). The cost to go from a context with
+    remaining distance r is at least that optimistic transition cost plus the smallest penalty b
+    can have anywhere the step may land, plus the bound from the next context. Translations are
+    rounded in the planner's favour (up to whole cells), hold limits are ignored: every real
+    continuation maps to a path of this relaxation with no larger cost, so h never overestimates,
+    and h = inf proves the end cannot be reached.
+    """
+
+    def __init__(self, problem: Problem, lm_costs: dict[tuple[tuple[int, ...], int], float] | None, *,
+                 cell_m: float = 0.025, context: int = 3) -> None:
+        if not (isinstance(cell_m, (int, float)) and cell_m > 0):
+            raise ConfigError(f"planner.cell_m must be > 0, got {cell_m!r}")
+        self.kind = "lm+penalty" if lm_costs is not None else "penalty"
+        self.cell_m = float(cell_m)
+        D, V = problem.distance_m, len(problem.vocab)
+        K = int(math.floor(D / cell_m)) + 1  # cells 0..K-1 cover remaining distance (0, D]
+        self.K = K
+        # abstract nodes: contexts; edges: context -> next context with (translation, optimistic cost)
+        self.context = context if lm_costs is not None else 1
+        ctx_index: dict[tuple[int, ...], int] = {}
+        ctx_last: list[int] = []
+
+        def ctx(key: tuple[int, ...]) -> int:
+            i = ctx_index.get(key)
+            if i is None:
+                i = ctx_index[key] = len(ctx_last)
+                ctx_last.append(key[-1])
+            return i
+
+        src, dst, tr, cst = [], [], [], []
+        if lm_costs is None:
+            for a, lst in enumerate(problem.succ):
+                for b, t, _ in lst:
+                    src.append(ctx((a,))), dst.append(ctx((b,))), tr.append(t), cst.append(0.0)
+        else:
+            succ_t = {(a, b): t for a, lst in enumerate(problem.succ) for b, t, _ in lst}
+            for (key, b), c in sorted(lm_costs.items()):
+                src.append(ctx(key)), dst.append(ctx(key[1:] + (b,))), tr.append(succ_t[(key[-1], b)])
+                cst.append(c)
+        ctx((-1,) * (self.context - 1) + (problem.start_id,))
+        self._ctx = ctx_index
+        last = np.array(ctx_last, dtype=np.int64)
+        N = len(ctx_last)
+        src_a, dst_a = np.array(src, dtype=np.int64), np.array(dst, dtype=np.int64)
+        t_a, c_a = np.array(tr, dtype=float), np.array(cst, dtype=float)
+        # penalty table: allowed mask -> (V,) penalty of each pose (inf where it uses a forbidden limb)
+        pen_of_mask = np.full((16, V), INF)
+        unused_all = np.array([[_POPCOUNT[m & ~int(x) & 15] for x in problem.mask] for m in range(16)])
+        for m in range(16):
+            ok = ((problem.mask & ~m) == 0) & problem.usable
+            pen_of_mask[m, ok] = problem.weight * unused_all[m, ok]
+        # MP[j + 1]: min penalty over the positions of cell j; MP[0]: the done cell (position >= D)
+        MPt = np.full((K + 1, V), INF)
+        look = problem.allowed
+        far = max(look.bps[-1], D) + 1.0
+        MPt[0] = np.min([pen_of_mask[m] for m in look.masks_in(D - POSITION_TOL_M, far)], axis=0)
+        for j in range(K):
+            lo, hi = D - (j + 1) * cell_m, D - j * cell_m
+            MPt[j + 1] = np.min([pen_of_mask[m] for m in look.masks_in(max(lo, 0.0), hi)], axis=0)
+        MP = MPt[:, last]
+        H = np.full((K + 1, N), INF)
+        G = np.full((K + 1, N), INF)  # G = MP + H, kept row by row
+        H[0, last == problem.end_id] = 0.0  # done cell: the end pose ends the plan
+        G[0] = MP[0] + H[0]
+        zeros = np.zeros_like(src_a)
+        self._relax(H, G, MP, 0, src_a, dst_a, c_a, zeros, zeros, zeros)
+        for k in range(K):
+            r_lo, r_hi = k * cell_m - t_a, (k + 1) * cell_m - t_a
+            jlo = np.where(r_lo <= POSITION_TOL_M, -1, np.floor(r_lo / cell_m)).astype(np.int64)
+            jhi = np.where(r_hi <= POSITION_TOL_M, -1, np.ceil(r_hi / cell_m) - 1).astype(np.int64)
+            jhi = np.maximum(jhi, jlo)
+            jmid = np.minimum(jlo + 1, jhi)
+            self._relax(H, G, MP, k + 1, src_a, dst_a, c_a, jlo + 1, jmid + 1, jhi + 1)
+        self.H = H
+        self.D = D
+
+    @staticmethod
+    def _relax(H, G, MP, row, src, dst, c, i0, i1, i2) -> None:
+        """Value iteration of H[row] to its fixed point (rows below are final)."""
+        if src.size == 0:
+            return
+        intra = (i0 == row) | (i1 == row) | (i2 == row)
+        for it in range(H.shape[1] + 2):
+            sel = slice(None) if it == 0 else intra  # after the first pass only same-row edges can improve
+            val = c[sel] + np.minimum(np.minimum(G[i0[sel], dst[sel]], G[i1[sel], dst[sel]]), G[i2[sel], dst[sel]])
+            new = H[row].copy()
+            np.minimum.at(new, src[sel], val)
+            if it > 0 and np.array_equal(new, H[row]):
+                return
+            H[row] = new
+            G[row] = MP[row] + new
+            if not intra.any():
+                return
+        raise RuntimeError("Heuristic: value iteration did not converge (a negative cost?)")  # pragma: no cover
+
+    def __call__(self, last: tuple[int, ...], position_m: float) -> float:
+        """h for a path whose last poses are ``last`` (at least ``context`` of them, -1 = <s>),
+        standing at ``position_m``."""
+        i = self._ctx.get(tuple(last[-self.context:]))
+        if i is None:
+            return INF  # a context no reachable model state has: the path cannot occur
+        r = self.D - position_m
+        if r <= POSITION_TOL_M:
+            return float(self.H[0, i])
+        j = min(int(r // self.cell_m), self.K - 1)
+        return float(self.H[j + 1, i])
+
+
+_HEURISTIC_CACHE: dict[tuple, tuple] = {}
+
+
+def build_heuristic(problem: Problem, kind: str = "auto", *, max_states: int = 50_000,
+                    cell_m: float = 0.01, context: int = 3) -> Heuristic | None:
+    """kind: 'auto' (the model bound when its states can be enumerated, else penalty-only),
+    'lm' (the model bound, ConfigError if it cannot be enumerated), 'penalty', or 'none'.
+
+    Cached per (scorer, translation, task): computed once per model and task."""
+    if kind not in ("auto", "lm", "penalty", "none"):
+        raise ConfigError(f"planner.heuristic must be auto, lm, penalty or none, got {kind!r}")
+    if kind == "none":
+        return None
+    if not isinstance(context, int) or not 1 <= context <= MAX_CONTEXT:
+        raise ConfigError(f"planner.context must be an int in 1..{MAX_CONTEXT}, got {context!r}")
+    key = (id(problem.scorer), id(problem.translation), problem.task, kind, max_states, cell_m, context)
+    hit = _HEURISTIC_CACHE.get(key)
+    if hit is not None and hit[0] is problem.scorer and hit[1] is problem.translation:
+        return hit[2]
+    lm_costs = None
+    if kind in ("auto", "lm"):
+        lm_costs = optimistic_lm_costs(problem, max_states=max_states, context=context)
+        if lm_costs is None and kind == "lm":
+            raise ConfigError(f"planner.heuristic=lm: the model has more than {max_states} reachable states "
+                              "(a neural model?); use heuristic=auto or penalty")
+    h = Heuristic(problem, lm_costs, cell_m=cell_m, context=context)
+    if len(_HEURISTIC_CACHE) > 64:
+        _HEURISTIC_CACHE.clear()
+    _HEURISTIC_CACHE[key] = (problem.scorer, problem.translation, h)
+    return h
+
+
+# ---------------------------------------------------------------------------------------------
+# paths
+
+
+def _start_last(problem: Problem) -> tuple[int, ...]:
+    return (-1,) * (MAX_CONTEXT - 1) + (problem.start_id,)
+
+
+class _Node:
+    __slots__ = ("cost", "pos", "tok", "state", "holds", "parent", "lp", "pen", "t", "est", "depth", "last")
+
+    def __init__(self, cost, pos, tok, state, holds, parent, lp, pen, t, est, depth):
+        self.cost, self.pos, self.tok, self.state, self.holds = cost, pos, tok, state, holds
+        self.parent, self.lp, self.pen, self.t, self.est, self.depth = parent, lp, pen, t, est, depth
+        self.last = (parent.last[1:] + (tok,)) if parent is not None else None
+
+    def key(self) -> tuple:
+        return (self.state, self.tok, round(self.pos, 9), self.holds)
+
+
+class _Search:
+    """Shared machinery: the start path, expansion under constraints 2-3, goal test, plans."""
+
+    def __init__(self, problem: Problem, strategy: str, *, max_iterations: int, time_limit_s: float,
+                 heuristic: Heuristic | None) -> None:
+        if not isinstance(max_iterations, int) or max_iterations < 1:
+            raise ConfigError(f"planner.max_iterations must be an int >= 1, got {max_iterations!r}")
+        if not (isinstance(time_limit_s, (int, float)) and time_limit_s > 0):
+            raise ConfigError(f"planner.time_limit_s must be > 0, got {time_limit_s!r}")
+        self.p, self.strategy = problem, strategy
+        self.max_iterations, self.time_limit_s = max_iterations, float(time_limit_s)
+        self.h = heuristic
+        self.t0 = time.perf_counter()
+        self.iterations = self.expansions = self.lm_calls = self.pruned = 0
+        self.heuristic_time_s = 0.0
+        self._rows: dict[Hashable, np.ndarray] = {}
+
+    # -- model rows, cached per state
+    def rows(self, states: Sequence[Hashable]) -> list[np.ndarray]:
+        missing = [s for s in dict.fromkeys(states) if s not in self._rows]
+        if missing:
+            out = self.p.scorer.logprobs(missing)
+            self.lm_calls += 1
+            for s, row in zip(missing, out):
+                self._rows[s] = np.asarray(row, dtype=np.float64)
+        return [self._rows[s] for s in states]
+
+    def start(self) -> _Node:
+        p = self.p
+        s_init = p.scorer.initial_state()
+        lp = float(self.rows([s_init])[0][p.start_id])
+        if lp == -INF:
+            raise NoPlanFound(f"the model gives the start pose {p.task.start_token} probability 0 after <s>",
+                              reason="end_unreachable")
+        m = int(p.mask[p.start_id])
+        allowed = p.allowed(0.0)
+        pen = p.weight * _POPCOUNT[allowed & ~m & 15]
+        holds = tuple(0.0 if m & (1 << i) else _NO_HOLD for i in range(4))
+        node = _Node(-lp + pen, 0.0, p.start_id, p.scorer.advance(s_init, p.start_id), holds, None, lp, pen, 0.0,
+                     False, 0)
+        node.last = _start_last(p)
+        return node
+
+    def children(self, node: _Node, row: np.ndarray) -> list[_Node]:
+        p = self.p
+        out = []
+        m_a = int(p.mask[node.tok])
+        for b, t, est in p.succ[node.tok]:
+            lp = row[b]
+            if lp == -INF:
+                continue
+            pos = node.pos + t
+            allowed = p.allowed(pos)
+            m_b = int(p.mask[b])
+            if m_b & ~allowed:
+                continue  # constraint 2
+            holds = []
+            ok = True
+            for i in range(4):
+                bit = 1 << i
+                if m_b & bit:
+                    if m_a & bit:
+                        h0 = node.holds[i]
+                        if pos - h0 > p.max_hold[i] + POSITION_TOL_M:
+                            ok = False  # constraint 3
+                            break
+                        holds.append(h0)
+                    else:
+                        holds.append(pos)
+                else:
+                    holds.append(_NO_HOLD)
+            if not ok:
+                continue
+            pen = p.weight * _POPCOUNT[allowed & ~m_b & 15]
+            lp = float(lp)
+            out.append(_Node(node.cost - lp + pen, pos, b, None, tuple(holds), node, lp, pen, t, est,
+                             node.depth + 1))
+        # advance the model state only for the children kept
+        for ch in out:
+            ch.state = p.scorer.advance(node.state, ch.tok)
+        self.expansions += len(out)
+        return out
+
+    def is_goal(self, node: _Node) -> bool:
+        return node.tok == self.p.end_id and node.pos >= self.p.distance_m - POSITION_TOL_M
+
+    def out_of_budget(self) -> str | None:
+        if self.iterations >= self.max_iterations:
+            return f"the iteration budget of {self.max_iterations} is spent"
+        if time.perf_counter() - self.t0 > self.time_limit_s:
+            return f"the time budget of {self.time_limit_s:g} s is spent"
+        return None
+
+    def stats(self) -> SearchStats:
+        return SearchStats(strategy=self.strategy, iterations=self.iterations, expansions=self.expansions,
+                           lm_calls=self.lm_calls, time_s=time.perf_counter() - self.t0,
+                           heuristic=self.h.kind if self.h is not None else "none", pruned=self.pruned,
+                           heuristic_time_s=self.heuristic_time_s)
+
+    def plan(self, node: _Node | None, *, complete: bool = True) -> Plan | None:
+        if node is None:
+            return None
+        chain = []
+        while node is not None:
+            chain.append(node)
+            node = node.parent
+        chain.reverse()
+        vocab = self.p.vocab
+        steps = tuple(PlanStep(index=i, origin=vocab.token(a.tok), destination=vocab.token(b.tok),
+                               translation_m=b.t, distance_m=b.pos, log10_prob=b.lp, penalty=b.pen,
+                               estimated=b.est)
+                      for i, (a, b) in enumerate(zip(chain, chain[1:]), start=1))
+        return Plan(tokens=tuple(vocab.token(n.tok) for n in chain), steps=steps, start_log10_prob=chain[0].lp,
+                    start_penalty=chain[0].pen, stats=self.stats(), task_name=self.p.task.name,
+                    translation_scale=self.p.scale, complete=complete)
+
+    def fail(self, reason: str, why: str, best: _Node | None) -> NoPlanFound:
+        task = self.p.task
+        return NoPlanFound(f"{self.strategy}: no plan for task {task.name or '(unnamed)'} "
+                           f"({task.distance_m} m, {task.start_token} -> {task.end_token}): {why}",
+                           reason=reason, best_partial=self.plan(best, complete=False))
+
+    def exhausted(self, best: _Node | None, *, sound: bool) -> NoPlanFound:
+        if sound:
+            return self.fail("hold_limit", "every path breaks a hold limit (constraint 3) before reaching the end; "
+                             f"max_hold_m={dict(self.p.task.max_hold_m)}", best)
+        return self.fail("budget", f"the search space is exhausted after dropping {self.pruned} paths "
+                         "(pruning or beam width); widen the beam or loosen the pruning", best)
+
+
+def diagnose(problem: Problem, heuristic: Heuristic | None) -> None:
+    """Raise NoPlanFound when the task is provably infeasible before any search."""
+    if problem.end_id not in problem.reachable_tokens():
+        raise NoPlanFound(f"end pose {problem.task.end_token} is unreachable from {problem.task.start_token}: "
+                          "no chain of known transitions (with the limbs this task allows) leads there",
+                          reason="end_unreachable")
+    h = heuristic if heuristic is not None else build_heuristic(problem, "penalty")
+    if h(_start_last(problem), 0.0) == INF:
+        raise NoPlanFound(f"the distance of {problem.task.distance_m} m cannot be covered: no chain of known "
+                          f"transitions from {problem.task.start_token} reaches it and ends in "
+                          f"{problem.task.end_token} with every pose allowed where it stands (constraint 2)",
+                          reason="distance_unreachable")
+
+
+# ---------------------------------------------------------------------------------------------
+# the strategies
+
+
+def best_first(problem: Problem, *, prune_period: int = 10, prune_thresh_m: float = 0.5,
+               max_iterations: int = 200_000, time_limit_s: float = 60.0, merge_states: bool = False) -> Plan:
+    """Algorithm 1 (see the module docstring). ``prune_period=0``: no pruning (exhaustive, exact).
+
+    ``merge_states=True`` (not in the paper) keeps only the cheapest of the paths that reach the
+    same search state (equal futures), which leaves the result exact and makes the exhaustive
+    search tractable on large models.
+    """
+    if not isinstance(prune_period, int) or prune_period < 0:
+        raise ConfigError(f"planner.prune_period must be an int >= 0 (0 = no pruning), got {prune_period!r}")
+    if not (isinstance(prune_thresh_m, (int, float)) and prune_thresh_m >= 0):
+        raise ConfigError(f"planner.prune_thresh_m must be >= 0, got {prune_thresh_m!r}")
+    diagnose(problem, None)
+    name = "best_first" if prune_period else "best_first(exhaustive)"
+    s = _Search(problem, name + ("+merge" if merge_states else ""),
+                max_iterations=max_iterations, time_limit_s=time_limit_s, heuristic=None)
+    counter = 0
+    start = s.start()
+    heap = [(start.cost, counter, start)]
+    seen: dict[tuple, float] = {start.key(): start.cost}
+    best = None
+    i = 1
+    while True:
+        if not heap:
+            raise s.exhausted(best, sound=s.pruned == 0)
+        why = s.out_of_budget()
+        if why:
+            raise s.fail("budget", why, best)
+        _, _, best = heapq.heappop(heap)  # line 5
+        if merge_states and best.cost > seen.get(best.key(), INF):
+            continue  # a cheaper path to the same state was taken
+        s.iterations = i
+        if prune_period and i % prune_period == 0:  # lines 6-15
+            prune_dist = best.pos - prune_thresh_m
+            kept = [e for e in heap if e[2].pos >= prune_dist]
+            s.pruned += len(heap) - len(kept)
+            heap = kept
+            heapq.heapify(heap)
+        if s.is_goal(best):  # lines 16-17
+            return s.plan(best)
+        row = s.rows([best.state])[0]
+        for ch in s.children(best, row):  # lines 19-23
+            if merge_states:
+                k = ch.key()
+                if ch.cost >= seen.get(k, INF):
+                    continue
+                seen[k] = ch.cost
+            counter += 1
+            heapq.heappush(heap, (ch.cost, counter, ch))
+        i += 1
+
+
+def astar(problem: Problem, *, heuristic: str = "auto", max_iterations: int = 200_000,
+          time_limit_s: float = 60.0, max_heuristic_states: int = 50_000, cell_m: float = 0.01,
+          context: int = 3) -> Plan:
+    """Exact A*: f = cost + h with an admissible h, duplicate states merged, no pruning."""
+    t0 = time.perf_counter()
+    h = build_heuristic(problem, heuristic, max_states=max_heuristic_states, cell_m=cell_m, context=context)
+    diagnose(problem, h)
+    s = _Search(problem, "astar", max_iterations=max_iterations, time_limit_s=time_limit_s, heuristic=h)
+    s.heuristic_time_s = s.t0 - t0
+    hf = h if h is not None else (lambda last, pos: 0.0)
+    start = s.start()
+    counter = 0
+    # ties in f go to the path further along (then insertion order): fewer iterations, same optimum
+    heap = [(start.cost + hf(start.last, start.pos), -start.pos, counter, start)]
+    best_cost = {start.key(): start.cost}
+    best = None
+    while True:
+        if not heap:
+            raise s.exhausted(best, sound=True)
+        why = s.out_of_budget()
+        if why:
+            raise s.fail("budget", why, best)
+        node = heapq.heappop(heap)[-1]
+        if node.cost > best_cost.get(node.key(), INF):
+            continue  # a better path to the same state was expanded
+        best = node
+        s.iterations += 1
+        if s.is_goal(node):
+            return s.plan(node)
+        row = s.rows([node.state])[0]
+        for ch in s.children(node, row):
+            hv = hf(ch.last, ch.pos)
+            if hv == INF:
+                continue
+            k = ch.key()
+            if ch.cost >= best_cost.get(k, INF):
+                continue
+            best_cost[k] = ch.cost
+            counter += 1
+            heapq.heappush(heap, (ch.cost + hv, -ch.pos, counter, ch))
+
+
+def beam(problem: Problem, *, width: int = 16, heuristic: str = "auto", max_iterations: int = 1_000,
+         time_limit_s: float = 60.0, max_heuristic_states: int = 50_000, cell_m: float = 0.01,
+         context: int = 3) -> Plan:
+    """Width-``width`` beam: per step one batched ``logprobs`` over the frontier, keep the best by f.
+
+    Stops when no frontier path can beat the best complete plan (f >= its cost) or the frontier
+    is empty. Not exact: the beam may drop the optimum.
+    """
+    if not isinstance(width, int) or width < 1:
+        raise ConfigError(f"planner.width must be an int >= 1, got {width!r}")
+    t0 = time.perf_counter()
+    h = build_heuristic(problem, heuristic, max_states=max_heuristic_states, cell_m=cell_m, context=context)
+    diagnose(problem, h)
+    s = _Search(problem, "beam", max_iterations=max_iterations, time_limit_s=time_limit_s, heuristic=h)
+    s.heuristic_time_s = s.t0 - t0
+    hf = h if h is not None else (lambda last, pos: 0.0)
+    frontier = [s.start()]
+    done: _Node | None = None
+    best = frontier[0]
+    while True:
+        if not frontier:
+            if done is not None:
+                return s.plan(done)
+            raise s.exhausted(best, sound=False)
+        why = s.out_of_budget()
+        if why:
+            if done is not None:
+                return s.plan(done)
+            raise s.fail("budget", why, best)
+        s.iterations += 1
+        rows = s.rows([n.state for n in frontier])  # one batched call for the whole frontier
+        cands: dict[tuple, tuple[float, int, _Node]] = {}
+        order = 0
+        for n, row in zip(frontier, rows):
+            for ch in s.children(n, row):
+                if s.is_goal(ch) and (done is None or ch.cost < done.cost):
+                    done = ch
+                f = ch.cost + hf(ch.last, ch.pos)
+                if f == INF:
+                    continue
+                k = ch.key()
+                if k not in cands or f < cands[k][0]:
+                    order += 1
+                    cands[k] = (f, order, ch)
+        ranked = sorted(cands.values(), key=lambda e: (e[0], e[1]))
+        s.pruned += max(0, len(ranked) - width)
+        if done is not None:
+            ranked = [e for e in ranked if e[0] < done.cost]
+        frontier = [e[2] for e in ranked[:width]]
+        if frontier:
+            best = frontier[0]
+
+
+STRATEGIES = {"best_first": best_first, "astar": astar, "beam": beam}
+
+
+def plan(task: Task, scorer: Scorer, translation: TranslationModel, *, strategy: str = "astar", **options) -> Plan:
+    """Plan ``task`` with ``strategy`` ('best_first' | 'astar' | 'beam') and its options."""
+    if strategy not in STRATEGIES:
+        raise ConfigError(f"planner.strategy must be one of {sorted(STRATEGIES)}, got {strategy!r}")
+    return STRATEGIES[strategy](Problem(task, scorer, translation), **options)

@@ -1,0 +1,277 @@
+"""The planning task (paper Section IV): a straight walk with per-limb support windows.
+
+A :class:`Task` is immutable and validated on construction. Distances are measured along the walk
+from the start CoM position, in metres.
+
+- ``distance_m``: the walk; constraint 1 asks the plan's translations to sum to at least this.
+- ``windows``: where a limb may provide support (constraint 2). A limb without a window is
+  governed by the defaults: feet on the floor everywhere (``[0, inf)``), hands nowhere. Giving a
+  window for a foot replaces its default.
+- ``max_hold_m``: the longest distance a limb may stay in one continuous contact (constraint 3).
+- ``start_token`` / ``end_token``: w_1 and w_n (constraint 4); the default is the neutral
+  double-foot shape pose ``LFRF_1`` (the paper's blue pose of Fig. 4).
+- ``penalty_per_unused_contact``: added for every limb that could support a pose (a window covers
+  the pose's position) but does not; 2 per limb gives Table III's Pen. column.
+- ``robot_height_m``: when set, the translation model scales its translations by
+  ``robot_height_m / subject_height_m`` (paper Section V).
+
+Good: Task(distance_m=6.0, windows=(ContactWindow("RH", 1.0, 3.0),))
+Bad:  Task(distance_m=6.0, windows=(ContactWindow("RH", 5.0, 7.0),))   # TaskError: outside the walk
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import types
+from dataclasses import dataclass, field
+from typing import Iterable, Mapping
+
+from motionlm.errors import TaskError, UnknownTokenError
+from motionlm.segmentation.taxonomy import support_limbs, token_support
+
+LIMB_ORDER: tuple[str, ...] = ("LF", "RF", "LH", "RH")
+LIMB_BIT: dict[str, int] = {limb: 1 << i for i, limb in enumerate(LIMB_ORDER)}
+FEET: tuple[str, ...] = ("LF", "RF")
+HANDS: tuple[str, ...] = ("LH", "RH")
+DEFAULT_MAX_HOLD_M: dict[str, float] = {"LF": 2.0, "RF": 2.0, "LH": 1.5, "RH": 1.5}
+NEUTRAL_TOKEN = "LFRF_1"
+#: start_token / end_token value resolved by :meth:`Task.resolve_neutral` from the catalogue
+NEUTRAL = "neutral"
+#: positions closer than this are equal (translations are sums of float means)
+POSITION_TOL_M = 1e-9
+
+
+def limbs_mask(limbs: Iterable[str]) -> int:
+    """Bit mask of limbs: LF=1, RF=2, LH=4, RH=8."""
+    m = 0
+    for limb in limbs:
+        m |= LIMB_BIT[limb]
+    return m
+
+
+def token_mask(token: str) -> int:
+    """The bit mask of the limbs in contact in shape pose ``token`` ('LFRH_2' -> LF|RH)."""
+    return limbs_mask(support_limbs(token_support(token)))
+
+
+def mask_limbs(mask: int) -> tuple[str, ...]:
+    return tuple(limb for limb in LIMB_ORDER if mask & LIMB_BIT[limb])
+
+
+@dataclass(frozen=True, slots=True)
+class ContactWindow:
+    """Limb ``limb`` may provide support at positions ``start_m <= x <= end_m`` (closed)."""
+
+    limb: str
+    start_m: float
+    end_m: float
+
+    def __post_init__(self) -> None:
+        if self.limb not in LIMB_BIT:
+            raise TaskError(f"ContactWindow.limb must be one of {LIMB_ORDER}, got {self.limb!r}")
+        for name in ("start_m", "end_m"):
+            v = getattr(self, name)
+            if not isinstance(v, (int, float)) or math.isnan(v):
+                raise TaskError(f"ContactWindow({self.limb}).{name} must be a number, got {v!r}")
+            object.__setattr__(self, name, float(v))
+        if self.start_m < 0:
+            raise TaskError(f"ContactWindow({self.limb}): start_m={self.start_m} is before the start of the walk (0 m)")
+        if self.end_m < self.start_m:
+            raise TaskError(f"ContactWindow({self.limb}): end_m={self.end_m} < start_m={self.start_m}; "
+                            "give the window as [start_m, end_m] with start_m <= end_m")
+
+    def covers(self, position_m: float) -> bool:
+        return self.start_m - POSITION_TOL_M <= position_m <= self.end_m + POSITION_TOL_M
+
+
+@dataclass(frozen=True, kw_only=True)
+class Task:
+    """A straight-line locomotion task (see the module docstring)."""
+
+    distance_m: float
+    windows: tuple[ContactWindow, ...] = ()
+    max_hold_m: Mapping[str, float] = field(default_factory=lambda: dict(DEFAULT_MAX_HOLD_M))
+    start_token: str = NEUTRAL_TOKEN
+    end_token: str = NEUTRAL_TOKEN
+    penalty_per_unused_contact: float = 2.0
+    robot_height_m: float | None = None
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        d = self.distance_m
+        if not isinstance(d, (int, float)) or not math.isfinite(d) or d <= 0:
+            raise TaskError(f"Task {self.name or '(unnamed)'}: distance_m must be a finite number > 0, got {d!r}")
+        object.__setattr__(self, "distance_m", float(d))
+        wins = tuple(w if isinstance(w, ContactWindow) else ContactWindow(**dict(w)) for w in self.windows)
+        for w in wins:
+            if w.limb in HANDS or math.isfinite(w.end_m):
+                if w.end_m > self.distance_m + POSITION_TOL_M:
+                    raise TaskError(
+                        f"Task {self.name or '(unnamed)'}: window {w.limb} [{w.start_m}, {w.end_m}] m ends outside "
+                        f"the walk of {self.distance_m} m; windows must lie within [0, distance_m]")
+        object.__setattr__(self, "windows", tuple(sorted(wins, key=lambda w: (LIMB_ORDER.index(w.limb), w.start_m, w.end_m))))
+        holds = dict(DEFAULT_MAX_HOLD_M)
+        unknown = set(self.max_hold_m) - set(LIMB_BIT)
+        if unknown:
+            raise TaskError(f"Task {self.name or '(unnamed)'}: max_hold_m names unknown limbs {sorted(unknown)}; "
+                            f"limbs are {LIMB_ORDER}")
+        for limb, v in self.max_hold_m.items():
+            if not isinstance(v, (int, float)) or math.isnan(v) or v < 0:
+                raise TaskError(f"Task {self.name or '(unnamed)'}: max_hold_m[{limb}] must be a number >= 0, got {v!r}")
+            holds[limb] = float(v)
+        object.__setattr__(self, "max_hold_m", types.MappingProxyType(holds))  # read-only
+        for name in ("start_token", "end_token"):
+            tok = getattr(self, name)
+            if tok == NEUTRAL:
+                continue
+            try:
+                token_support(tok)
+            except UnknownTokenError as exc:
+                raise TaskError(f"Task {self.name or '(unnamed)'}: {name}: {exc}") from None
+        p = self.penalty_per_unused_contact
+        if not isinstance(p, (int, float)) or not math.isfinite(p) or p < 0:
+            raise TaskError(f"Task {self.name or '(unnamed)'}: penalty_per_unused_contact must be a finite number >= 0, got {p!r}")
+        object.__setattr__(self, "penalty_per_unused_contact", float(p))
+        if self.robot_height_m is not None:
+            h = self.robot_height_m
+            if not isinstance(h, (int, float)) or not math.isfinite(h) or h <= 0:
+                raise TaskError(f"Task {self.name or '(unnamed)'}: robot_height_m must be > 0 or null, got {h!r}")
+            object.__setattr__(self, "robot_height_m", float(h))
+        # constraint 4 against constraint 2: start at 0 m, end at distance_m must be allowed
+        start_mask, end_mask = _token_or_neutral_mask(self.start_token), _token_or_neutral_mask(self.end_token)
+        if start_mask & ~self.allowed_mask(0.0):
+            raise TaskError(f"Task {self.name or '(unnamed)'}: start_token {self.start_token} uses "
+                            f"{mask_limbs(start_mask & ~self.allowed_mask(0.0))}, not available at 0 m")
+        if end_mask & ~self.allowed_mask(self.distance_m):
+            raise TaskError(f"Task {self.name or '(unnamed)'}: end_token {self.end_token} uses "
+                            f"{mask_limbs(end_mask & ~self.allowed_mask(self.distance_m))}, not available at "
+                            f"{self.distance_m} m")
+
+    def __hash__(self) -> int:
+        return hash((self.distance_m, self.windows, tuple(sorted(self.max_hold_m.items())), self.start_token,
+                     self.end_token, self.penalty_per_unused_contact, self.robot_height_m, self.name))
+
+    # ---- constraint 2 ---------------------------------------------------------------------
+    def limb_windows(self, limb: str) -> tuple[ContactWindow, ...]:
+        """The windows of ``limb``, defaults applied (feet everywhere, hands nowhere)."""
+        own = tuple(w for w in self.windows if w.limb == limb)
+        if own or limb in HANDS:
+            return own
+        return (ContactWindow(limb, 0.0, math.inf),)
+
+    def allowed_mask(self, position_m: float) -> int:
+        """Bit mask of the limbs that may support a pose at ``position_m``."""
+        m = 0
+        for limb in LIMB_ORDER:
+            if any(w.covers(position_m) for w in self.limb_windows(limb)):
+                m |= LIMB_BIT[limb]
+        return m
+
+    def allowed_limbs(self, position_m: float) -> tuple[str, ...]:
+        return mask_limbs(self.allowed_mask(position_m))
+
+    def breakpoints_m(self) -> tuple[float, ...]:
+        """Every finite window bound, sorted: ``allowed_mask`` is constant between them."""
+        pts = {0.0}
+        for limb in LIMB_ORDER:
+            for w in self.limb_windows(limb):
+                pts.add(w.start_m)
+                if math.isfinite(w.end_m):
+                    pts.add(w.end_m)
+        return tuple(sorted(pts))
+
+    def penalty(self, token: str, position_m: float) -> float:
+        """The penalty of pose ``token`` at ``position_m``: per available limb it does not use."""
+        unused = self.allowed_mask(position_m) & ~token_mask(token)
+        return self.penalty_per_unused_contact * bin(unused).count("1")
+
+    def usable_limbs(self) -> int:
+        """Bit mask of the limbs available somewhere on the walk."""
+        m = 0
+        for limb in LIMB_ORDER:
+            if self.limb_windows(limb):
+                m |= LIMB_BIT[limb]
+        return m
+
+    def resolve_neutral(self, representatives: Mapping[str, object]) -> "Task":
+        """Replace start/end ``"neutral"`` by the double-foot shape pose with the feet side by side
+        (the LFRF representative with the smallest |x_LF - x_RF| in the body frame)."""
+        if NEUTRAL not in (self.start_token, self.end_token):
+            return self
+        tok = neutral_token(representatives)
+        return dataclasses.replace(
+            self, start_token=tok if self.start_token == NEUTRAL else self.start_token,
+            end_token=tok if self.end_token == NEUTRAL else self.end_token)
+
+    # ---- config I/O -----------------------------------------------------------------------
+    @classmethod
+    def from_config(cls, cfg: Mapping) -> "Task":
+        """Build from a mapping (conf/task/*.yaml): windows as a list of {limb, start_m, end_m}."""
+        cfg = dict(cfg)
+        known = {"name", "distance_m", "windows", "max_hold_m", "start_token", "end_token",
+                 "penalty_per_unused_contact", "robot_height_m"}
+        unknown = sorted(set(cfg) - known)
+        if unknown:
+            raise TaskError(f"task config: unknown keys {unknown}; expected some of {sorted(known)}")
+        if "distance_m" not in cfg:
+            raise TaskError("task config: distance_m is required (the length of the walk in metres)")
+        wins = []
+        for i, w in enumerate(cfg.pop("windows", None) or ()):
+            w = dict(w)
+            missing = {"limb", "start_m", "end_m"} - set(w)
+            if missing or set(w) - {"limb", "start_m", "end_m"}:
+                raise TaskError(f"task config: windows[{i}] must have exactly limb, start_m, end_m; got {sorted(w)}")
+            wins.append(ContactWindow(str(w["limb"]), w["start_m"], w["end_m"]))
+        holds = dict(cfg.pop("max_hold_m", None) or {})
+        return cls(windows=tuple(wins), max_hold_m=holds, **cfg)
+
+    def to_dict(self) -> dict:
+        return {
+            "name": self.name, "distance_m": self.distance_m,
+            "windows": [{"limb": w.limb, "start_m": w.start_m, "end_m": w.end_m} for w in self.windows],
+            "max_hold_m": dict(self.max_hold_m), "start_token": self.start_token, "end_token": self.end_token,
+            "penalty_per_unused_contact": self.penalty_per_unused_contact, "robot_height_m": self.robot_height_m,
+        }
+
+
+def _token_or_neutral_mask(token: str) -> int:
+    return limbs_mask(FEET) if token == NEUTRAL else token_mask(token)
+
+
+def neutral_token(representatives: Mapping[str, object]) -> str:
+    """The LFRF shape pose whose feet are closest along the forward axis (ties: the token name)."""
+    best = None
+    for tok in sorted(representatives):
+        try:
+            if token_support(tok) != "LFRF":
+                continue
+        except UnknownTokenError:
+            continue
+        v = [float(x) for x in list(representatives[tok])]
+        if len(v) != 12:
+            raise TaskError(f"neutral_token: representative of {tok} has {len(v)} values, expected 12 (LF, RF, LH, RH xyz)")
+        gap = abs(v[0] - v[3])
+        if best is None or gap < best[0]:
+            best = (gap, tok)
+    if best is None:
+        raise TaskError("start_token/end_token 'neutral': the catalogue has no LFRF shape pose to stand in")
+    return best[1]
+
+
+def paper_task(number: int, representatives: Mapping[str, object] | None = None) -> Task:
+    """The paper's three tasks (Section V). Start and end are ``LFRF_1``, or, given the
+    catalogue's representatives, the neutral double-foot pose (:func:`neutral_token`)."""
+    if number == 1:
+        task = Task(name="paper_task1", distance_m=6.0, windows=(ContactWindow("RH", 1.0, 3.0),))
+    elif number == 2:
+        task = Task(name="paper_task2", distance_m=8.0,
+                    windows=(ContactWindow("RH", 1.0, 3.0), ContactWindow("LH", 4.0, 6.0)))
+    elif number == 3:
+        task = Task(name="paper_task3", distance_m=6.0,
+                    windows=(ContactWindow("LH", 2.0, 4.0), ContactWindow("RH", 2.0, 4.0)))
+    else:
+        raise TaskError(f"paper_task: the paper has tasks 1, 2 and 3, got {number!r}")
+    if representatives is not None:
+        task = dataclasses.replace(task, start_token=NEUTRAL, end_token=NEUTRAL).resolve_neutral(representatives)
+    return task
