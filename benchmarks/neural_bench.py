@@ -15,6 +15,7 @@ import argparse
 import os
 import platform
 import statistics
+import tempfile
 import time
 from pathlib import Path
 
@@ -23,8 +24,9 @@ import yaml
 
 from motionlm.corpus import PoseCorpus
 from motionlm.lm.crossval import cross_validate
-from motionlm.lm.neural import cross_validate_neural, fit_from_config
+from motionlm.lm.neural import fit_from_config
 from motionlm.lm.scoring import perplexity
+from motionlm.study.jobs import CVSettings, run_cv_job
 
 ROOT = Path(__file__).resolve().parents[1]
 SHAPEPOSE = ROOT.parent / "shared" / "reference" / "srilm" / "corpora" / "shapepose.txt"
@@ -106,12 +108,14 @@ def main() -> None:
     for kind in ("lstm", "transformer"):
         cfg = model_cfg(kind)
         for seed in args.seeds:
-            cv = cross_validate_neural(corpus, cfg, seed=seed, run_dir=None, n_folds=args.folds)
-            secs = [f.extra["train_seconds"] for f in cv.folds]
-            epochs = [f.extra["epochs_run"] for f in cv.folds]
-            pooled_by_kind.setdefault(kind, []).append(cv.pooled.ppl)
+            with tempfile.TemporaryDirectory() as run_dir:  # the train app's job (checkpoints per fold)
+                cv = run_cv_job(corpus, cfg, run_dir=run_dir, cv=CVSettings(n_folds=args.folds, seed=seed),
+                                tensorboard=False).metrics
+            secs = [f["train_seconds"] for f in cv["folds"]]
+            epochs = [f["epochs_run"] for f in cv["folds"]]
+            pooled_by_kind.setdefault(kind, []).append(cv["pooled"]["ppl"])
             print(f"{kind:12s} {seed:4d} {sum(secs) / len(secs):11.2f} {min(secs):6.2f} {max(secs):6.2f} "
-                  f"{str(epochs):>22s} {cv.pooled.ppl:10.3f} {cv.mean_ppl:10.3f} +- {cv.std_ppl:5.3f}")
+                  f"{str(epochs):>22s} {cv['pooled']['ppl']:10.3f} {cv['mean_ppl']:10.3f} +- {cv['std_ppl']:5.3f}")
         trained[kind] = cfg
     ngram_rows = ngram_grid(corpus, args.folds)
     print(f"\n== CV perplexity, {args.folds} folds (SRILM rule: fold k = motions i with i % {args.folds} == k) ==")

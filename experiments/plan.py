@@ -15,29 +15,28 @@ from omegaconf import DictConfig, OmegaConf
 
 
 def load_inputs(cfg: DictConfig):
-    """(corpus, representatives or None, scorer, model kind) for the config."""
+    """(corpus, catalogue or None, scorer, model kind) for the config."""
     from motionlm.corpus import PoseCorpus
     from motionlm.lm.factory import fit_scorer, load_scorer
 
     if cfg.corpus.prepare_dir:
         d = Path(str(cfg.corpus.prepare_dir))
         corpus = PoseCorpus.from_json(d / "corpus.json")
-        reps = None
+        catalogue = None
         if (d / "catalogue.json").exists():
             from motionlm.segmentation.shapes import ShapePoseCatalogue
 
-            reps = ShapePoseCatalogue.load(d / "catalogue.json").representatives_
+            catalogue = ShapePoseCatalogue.load(d / "catalogue.json")
     else:
         from motionlm.prepare import default_corpus
 
         corpus, catalogue = default_corpus(int(cfg.corpus.seed))
-        reps = catalogue.representatives_
     model_cfg = OmegaConf.to_container(cfg.model, resolve=True)
     if model_cfg.get("arpa") or model_cfg.get("checkpoint"):
         scorer = load_scorer(model_cfg)
     else:
         scorer = fit_scorer(model_cfg, corpus.token_lists(), seed=int(cfg.seed))
-    return corpus, reps, scorer, str(model_cfg["kind"])
+    return corpus, catalogue, scorer, str(model_cfg["kind"])
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="plan")
@@ -52,7 +51,9 @@ def main(cfg: DictConfig) -> float:
     run_dir = Path(HydraConfig.get().runtime.output_dir)
     atomic_write_text(run_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True) +
                       "# provenance: " + str(provenance(int(cfg.seed))) + "\n")
-    corpus, reps, scorer, kind = load_inputs(cfg)
+    corpus, catalogue, scorer, kind = load_inputs(cfg)
+    reps = catalogue.representatives_ if catalogue is not None else None
+    skeletons = catalogue.skeletons_ if catalogue is not None else None
     translation = TranslationModel(min_count=int(cfg.translation.min_count),
                                    geometric_estimate=bool(cfg.translation.geometric_estimate)).fit(
         corpus, representatives=reps if cfg.translation.geometric_estimate else None)
@@ -60,7 +61,7 @@ def main(cfg: DictConfig) -> float:
     metrics = run_plan(task=task, scorer=scorer, translation=translation,
                        planner_cfg=OmegaConf.to_container(cfg.planner, resolve=True), run_dir=run_dir,
                        model_kind=kind, config=OmegaConf.to_container(cfg, resolve=True), seed=int(cfg.seed),
-                       representatives=reps, x_stretch=float(cfg.figure.x_stretch))
+                       representatives=reps, skeletons=skeletons, x_stretch=float(cfg.figure.x_stretch))
     plan = metrics.get("plan") or {}
     print(f"{task.name}: {metrics['status']} score={plan.get('score')} -> {run_dir}")
     return float(plan.get("score") or float("-inf"))

@@ -23,7 +23,8 @@ from motionlm.study.jobs import CVSettings, grid, job_dirname, read_finished, ru
 from motionlm.study.learning_curve import curve_table, run_learning_curve, verdict
 from motionlm.study.report import Report, table1_markdown
 
-from test_experiments_fakes import KN_FAILURE, AddKBigram, fake_fit
+from test_experiments_fakes import KN_FAILURE, fake_fit
+from test_planning_fixtures import BigramScorer
 from conftest import shared_path
 
 NGRAM = {"kind": "ngram", "order": 3, "smoothing": "wb", "interpolate": False, "cutoffs": "default", "unk": False}
@@ -64,7 +65,7 @@ def test_job_writes_per_fold_mean_and_pooled_perplexity(corpus, tmp_path):
     sents = corpus.token_lists()
     test = [s for i, s in enumerate(sents) if i % 5 == 2]
     train = [s for i, s in enumerate(sents) if i % 5 != 2]
-    assert m["folds"][2]["ppl"] == pytest.approx(perplexity(AddKBigram(train, 1 / 3), test).ppl)
+    assert m["folds"][2]["ppl"] == pytest.approx(perplexity(BigramScorer(train, 1 / 3), test).ppl)
     assert m["pooled"]["sentences"] == len(corpus)
     assert m["mean_ppl"] == pytest.approx(sum(f["ppl"] for f in m["folds"]) / 5)
     assert m["config"]["model.order"] == 3 and m["config"]["cv.n_folds"] == 5
@@ -191,7 +192,7 @@ def test_write_comparison_files_and_heatmap(swept, tmp_path):
 
 def test_scan_runs_reads_neural_runs_beside_ngrams(swept, corpus, tmp_path):
     run_cv_job(corpus, {"kind": "lstm", "hidden_size": 8}, run_dir=tmp_path / "lstm",
-               fit=lambda cfg, train, **kw: AddKBigram(train, 0.01), tensorboard=False)
+               fit=lambda cfg, train, **kw: BigramScorer(train, 0.01), tensorboard=False)
     df = scan_runs([swept, tmp_path])
     assert set(df["kind"]) == {"ngram", "lstm"}
     models = model_table(df)
@@ -244,7 +245,7 @@ def test_learning_curve_has_one_point_per_size_and_model(corpus, tmp_path):
 
     def fit(cfg, train, **kw):
         # the 'neural' stand-in is worse on small corpora and better on large ones
-        return AddKBigram(train, 1.0 if cfg["kind"] == "ngram" else (3.0 if len(train) < 60 else 0.01))
+        return BigramScorer(train, 1.0 if cfg["kind"] == "ngram" else (3.0 if len(train) < 60 else 0.01))
 
     df = run_learning_curve(lambda n: corpus.subset(range(n)), [40, 140], models, root_dir=tmp_path,
                             n_folds={40: 2, 140: 5}, fit=fit, tensorboard=False)
@@ -282,7 +283,7 @@ def test_report_puts_paper_table1_beside_ours(tmp_path):
 
 
 def test_neural_grid_runs_stay_apart_and_reruns_of_one_config_collapse(corpus, tmp_path):
-    fit = lambda cfg, train, **kw: AddKBigram(train, 0.01 * cfg["d_model"])  # noqa: E731
+    fit = lambda cfg, train, **kw: BigramScorer(train, 0.01 * cfg["d_model"])  # noqa: E731
     for d in (8, 16):
         run_cv_job(corpus, {"kind": "lstm", "d_model": d}, run_dir=tmp_path / f"d{d}", fit=fit, tensorboard=False)
     run_cv_job(corpus, {"kind": "lstm", "d_model": 8, "progress": False}, run_dir=tmp_path / "again", fit=fit,

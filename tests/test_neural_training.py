@@ -16,9 +16,10 @@ import torch
 from motionlm.corpus import PoseCorpus
 from motionlm.errors import CheckpointError
 from motionlm.lm.crossval import cross_validate
-from motionlm.lm.neural import NeuralConfig, cross_validate_neural, fit_from_config, load_scorer, train
-from motionlm.lm.neural.job import train_job
+from motionlm.lm.neural import NeuralConfig, fit_from_config, load_scorer, train
 from motionlm.lm.scoring import Vocabulary
+from motionlm.study.apps import train_job
+from motionlm.study.jobs import CVSettings, run_cv_job
 
 from conftest import shared_path
 
@@ -178,7 +179,7 @@ def test_both_architectures_beat_the_unigram_on_two_folds(shapepose):
 @pytest.mark.slow
 @pytest.mark.parametrize("corpus_name", ["shapepose", "default"])
 @pytest.mark.parametrize("kind", KINDS)
-def test_default_sizes_beat_the_unigram_in_five_fold_cv(shapepose, kind, corpus_name):
+def test_default_sizes_beat_the_unigram_in_five_fold_cv(tmp_path, shapepose, kind, corpus_name):
     import yaml
 
     if corpus_name == "default":
@@ -189,9 +190,9 @@ def test_default_sizes_beat_the_unigram_in_five_fold_cv(shapepose, kind, corpus_
     cfg = yaml.safe_load((PROJECT_ROOT / "conf" / "model" / f"{kind}.yaml").read_text())
     cfg["progress"] = False
     unigram = cross_validate(corpus, _unigram_fit, n_folds=5)
-    neural = cross_validate_neural(corpus, cfg, seed=0, run_dir=None)
-    assert neural.status == "ok" and neural.pooled.ppl < unigram.pooled.ppl
-    assert all(f.extra["best_epoch"] >= 1 for f in neural.folds)
+    neural = run_cv_job(corpus, cfg, run_dir=tmp_path, cv=CVSettings(n_folds=5, seed=0), tensorboard=False).metrics
+    assert neural["status"] == "ok" and neural["pooled"]["ppl"] < unigram.pooled.ppl
+    assert all(f["best_epoch"] >= 1 for f in neural["folds"])
 
 
 def test_an_empty_training_fold_is_recorded_as_a_failed_fold(shapepose):
@@ -205,23 +206,37 @@ def test_an_empty_training_fold_is_recorded_as_a_failed_fold(shapepose):
 
 # ---- the app ---------------------------------------------------------------------------------------
 def test_train_job_writes_metrics_in_the_sweep_schema_and_loadable_fold_checkpoints(tmp_path, shapepose):
-    small = shapepose.subset(range(30))
-    cfg = {"model": tiny("lstm", epochs=2).to_dict(), "seed": 0, "n_folds": 3, "fold_seed": None, "corpus": "x"}
-    metrics = train_job(small, cfg, tmp_path)
-    on_disk = json.loads((tmp_path / "metrics.json").read_text())
+    small = tmp_path / "small.txt"
+    small.write_text(shapepose.subset(range(30)).to_srilm_text())
+    cfg = {"model": tiny("lstm", epochs=2).to_dict(), "seed": 0, "n_folds": 3, "fold_seed": None,
+           "corpus": str(small), "corpus_seed": 0}
+    run = tmp_path / "run"
+    metrics = train_job(cfg, run).metrics
+    on_disk = json.loads((run / "metrics.json").read_text())
     assert on_disk["kind"] == "lstm" and on_disk["status"] == "ok" and on_disk["n_folds"] == 3
     assert on_disk["config"]["model.d_model"] == 16 and on_disk["provenance"]["seed"] == 0
+    assert on_disk["config"]["corpus.n_motions"] == 30 and on_disk["config"]["corpus.source"] == "srilm_text"
     assert {"ppl", "ppl1", "oovs", "best_epoch", "train_seconds"} <= set(on_disk["folds"][0])
     assert math.isclose(on_disk["pooled"]["ppl"], metrics["pooled"]["ppl"])
+    assert json.loads((run / "provenance.json").read_text()) == on_disk["provenance"]
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
-    acc = EventAccumulator(str(tmp_path / "tb"))
+    acc = EventAccumulator(str(run / "tb"))
     acc.Reload()
-    assert "hparam/cv_pooled_ppl" in acc.Tags()["scalars"] and acc.PluginTagToContent("hparams")
-    assert math.isclose(acc.Scalars("hparam/cv_pooled_ppl")[0].value, metrics["pooled"]["ppl"], rel_tol=1e-6)
+    assert "cv/pooled_ppl" in acc.Tags()["scalars"] and acc.PluginTagToContent("hparams")
+    assert math.isclose(acc.Scalars("cv/pooled_ppl")[0].value, metrics["pooled"]["ppl"], rel_tol=1e-6)
     for k in range(3):
-        scorer = load_scorer(tmp_path / f"fold{k}" / "model.pt")
-        assert (tmp_path / f"fold{k}" / "tb").is_dir() and scorer.config.kind == "lstm"
+        scorer = load_scorer(run / f"fold{k}" / "model.pt")
+        assert (run / f"fold{k}" / "tb").is_dir() and scorer.config.kind == "lstm"
+
+
+def test_train_job_refuses_a_misspelt_model_key_before_any_fold(tmp_path, shapepose):
+    from motionlm.errors import ConfigError
+
+    cfg = {"model": {**tiny("lstm").to_dict(), "d_modle": 16}, "seed": 0, "n_folds": 3, "corpus": "default"}
+    with pytest.raises(ConfigError, match="d_modle"):
+        train_job(cfg, tmp_path)
+    assert not any(tmp_path.iterdir())
 
 
 @pytest.mark.slow

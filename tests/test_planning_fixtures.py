@@ -1,4 +1,5 @@
-"""(No tests here.) Hand-made corpora and a count-based bigram Scorer for the planning tests (no n-gram engine needed)."""
+"""(No tests here.) Hand-made corpora and count-based Scorers for the planning and experiments tests
+(no n-gram engine needed)."""
 
 from __future__ import annotations
 

@@ -52,8 +52,17 @@ def _load_neural(cfg: Mapping) -> Scorer:
     return load_scorer(path)
 
 
+def _check_neural(cfg: Mapping) -> None:
+    from motionlm.lm.neural import NeuralConfig
+
+    NeuralConfig.from_mapping(cfg)
+
+
 _FIT: dict[str, Callable] = {"ngram": _fit_ngram, "lstm": _fit_neural, "transformer": _fit_neural}
 _LOAD: dict[str, Callable] = {"ngram": _load_ngram, "lstm": _load_neural, "transformer": _load_neural}
+
+
+_CHECK: dict[str, Callable] = {"lstm": _check_neural, "transformer": _check_neural}
 
 
 def _kind(cfg: Mapping) -> str:
@@ -67,6 +76,14 @@ def fit_scorer(cfg: Mapping, train: Sequence[Sequence[str]], *, seed: int = 0, r
                val: Sequence[Sequence[str]] | None = None) -> Scorer:
     """Train the model ``cfg`` describes on ``train`` sentences (token strings)."""
     return _FIT[_kind(cfg)](cfg, train, seed=seed, run_dir=Path(run_dir) if run_dir else None, val=val)
+
+
+def check_model_config(cfg: Mapping) -> None:
+    """Raise ConfigError now for a configuration ``fit_scorer`` would refuse (an unknown kind, a
+    misspelt or mistyped neural key), so a job fails before its first fold."""
+    check = _CHECK.get(_kind(cfg))
+    if check is not None:
+        check(cfg)
 
 
 def load_scorer(cfg: Mapping) -> Scorer:

@@ -39,8 +39,13 @@ def planner_options(planner_cfg: Mapping) -> tuple[str, dict]:
 
 def run_plan(*, task: Task, scorer: Scorer, translation: TranslationModel, planner_cfg: Mapping,
              run_dir: str | Path, model_kind: str, config: Mapping | None = None, seed: int = 0,
-             representatives: Mapping | None = None, x_stretch: float = 3.0) -> dict:
-    """Plan ``task``; write plan.md/json/png and metrics.json into ``run_dir``; return the metrics."""
+             representatives: Mapping | None = None, skeletons: Mapping | None = None,
+             x_stretch: float = 3.0) -> dict:
+    """Plan ``task``; write plan.md/json/png and metrics.json into ``run_dir``; return the metrics.
+
+    representatives, skeletons: the catalogue's ``representatives_`` (resolve a 'neutral' start or
+    end, draw the poses) and ``skeletons_`` (draw full skeletons where the catalogue has them).
+    """
     from motionlm.lm.crossval import CVResult
     from motionlm.viz.plan import plan_figure
 
@@ -61,7 +66,8 @@ def run_plan(*, task: Task, scorer: Scorer, translation: TranslationModel, plann
         violations = validate(result, task, translation=translation, scorer=scorer) if result.complete else []
         result.save_json(run_dir / "plan.json")
         atomic_write_text(run_dir / "plan.md", f"# {task.name or 'task'} ({strategy})\n\n" + result.to_markdown())
-        plan_figure(result, task, representatives=representatives, path=run_dir / "plan.png", x_stretch=x_stretch)
+        plan_figure(result, task, representatives=representatives, skeletons=skeletons, path=run_dir / "plan.png",
+                    x_stretch=x_stretch)
         extra["plan"] = {
             "complete": result.complete, "tokens": list(result.tokens), "n_poses": len(result.tokens),
             "score": result.score, "log10_prob": result.log10_prob, "penalty": result.penalty,

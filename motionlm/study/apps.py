@@ -1,5 +1,6 @@
-"""The logic of the Hydra apps ``experiments/sweep.py`` and ``experiments/compare.py``, as plain
-functions of the resolved configuration (a dict), so tests call them without Hydra."""
+"""The logic of the Hydra apps ``experiments/sweep.py``, ``experiments/train.py`` and
+``experiments/compare.py``, as plain functions of the resolved configuration (a dict), so tests
+call them without Hydra."""
 
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ from motionlm._io import atomic_write_json, provenance
 from motionlm.errors import ConfigError
 from motionlm.study.compare import CompareOutputs, scan_runs, write_comparison
 from motionlm.study.data import CorpusSpec, load_corpus
+from motionlm.lm.factory import check_model_config
 from motionlm.study.jobs import CVSettings, JobOutcome, run_cv_job
 
 log = logging.getLogger(__name__)
@@ -35,6 +37,39 @@ def sweep_job(cfg: Mapping, run_dir: str | Path, *, fit: Callable | None = None,
     corpus = load_corpus(spec)
     return run_cv_job(corpus, dict(_require(cfg, "model")), run_dir=run_dir, cv=cv, corpus_spec=spec.to_dict(),
                       fit=fit, tensorboard=bool(cfg.get("tensorboard", True)), progress=progress or log.info)
+
+
+def train_corpus_spec(corpus: str, *, seed: int = 0) -> CorpusSpec:
+    """conf/train.yaml's ``corpus``: 'default' (seeded by ``corpus_seed``), a PoseCorpus ``.json``
+    or an SRILM text file (any other name)."""
+    if corpus == "default":
+        return CorpusSpec(source="default", seed=seed)
+    return CorpusSpec(source="json" if Path(corpus).suffix == ".json" else "srilm_text", path=str(corpus), seed=seed)
+
+
+def train_job(cfg: Mapping, run_dir: str | Path, *, fit: Callable | None = None,
+              progress: Callable[[str], None] | None = None) -> JobOutcome:
+    """One job of experiments/train.py: cross-validate the neural ``cfg['model']`` (conf/train.yaml).
+
+    The same job as :func:`sweep_job` (``run_cv_job`` with ``fit_scorer``: metrics.json, tb/, one
+    ``fold<k>/`` per fold holding model.pt, last.pt and the fold's TensorBoard log, so a killed run
+    resumes); the configuration reads ``corpus`` (see :func:`train_corpus_spec`), ``corpus_seed``,
+    ``n_folds``, ``fold_seed`` and ``seed``, and ``provenance.json`` is written beside metrics.json.
+    """
+    for key in ("model", "seed", "n_folds"):
+        if key not in cfg:
+            raise ConfigError(f"train: the config lacks {key!r} (see conf/train.yaml)")
+    if cfg["seed"] is None:
+        raise ConfigError("train: seed must be an integer (seed: 0 in conf/train.yaml), got null")
+    model_cfg = dict(cfg["model"])
+    check_model_config(model_cfg)  # fail before any fold on a bad key
+    spec = train_corpus_spec(str(cfg.get("corpus", "default")), seed=int(cfg.get("corpus_seed", 0)))
+    cv = CVSettings(n_folds=int(cfg["n_folds"]), fold_seed=cfg.get("fold_seed"), seed=int(cfg["seed"]))
+    outcome = run_cv_job(load_corpus(spec), model_cfg, run_dir=run_dir, cv=cv, corpus_spec=spec.to_dict(),
+                         fit=fit, tensorboard=bool(cfg.get("tensorboard", True)), progress=progress or log.info)
+    if not outcome.reused:
+        atomic_write_json(Path(run_dir) / "provenance.json", outcome.metrics["provenance"])
+    return outcome
 
 
 def compare_runs(cfg: Mapping, out_dir: str | Path, *, root_dir: str | Path = ".") -> CompareOutputs:
@@ -64,4 +99,4 @@ def compare_runs(cfg: Mapping, out_dir: str | Path, *, root_dir: str | Path = ".
     return outputs
 
 
-__all__ = ["sweep_job", "compare_runs"]
+__all__ = ["sweep_job", "train_job", "train_corpus_spec", "compare_runs"]

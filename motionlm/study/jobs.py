@@ -21,6 +21,7 @@ Run-directory layout of a job::
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import itertools
 import json
@@ -156,7 +157,10 @@ def run_cv_job(
     """Cross-validate the model ``model_cfg`` describes on ``corpus``; write ``run_dir/metrics.json``.
 
     model_cfg: the model configuration (conf/model/<kind>.yaml as a dict, ``kind`` included).
-    fit: ``fit(model_cfg, train, *, seed, run_dir) -> Scorer``; default ``fit_scorer``.
+    fit: ``fit(model_cfg, train, *, seed, run_dir) -> Scorer``; default ``fit_scorer``. Fold k
+        fits with ``seed = cv.seed + k`` and ``run_dir = run_dir/fold<k>``. A scorer with a
+        ``fit_summary`` mapping (a trained neural model: best_epoch, epochs_run, best_val_ppl,
+        train_seconds) adds it to its fold's entry in metrics.json.
     resume: reuse a finished metrics.json of the same job configuration (else ConfigError).
 
     Raises:
@@ -179,9 +183,14 @@ def run_cv_job(
         from motionlm.lm.factory import fit_scorer as fit
 
     model_cfg = dict(model_cfg)
+    summaries: dict[int, Mapping] = {}
 
     def fit_fold(train: list[list[str]], fold: Fold) -> Scorer:
-        return fit(model_cfg, train, seed=cv.seed + fold.index, run_dir=run_dir / f"fold{fold.index}")
+        scorer = fit(model_cfg, train, seed=cv.seed + fold.index, run_dir=run_dir / f"fold{fold.index}")
+        summary = getattr(scorer, "fit_summary", None)
+        if isinstance(summary, Mapping):
+            summaries[fold.index] = summary
+        return scorer
 
     def on_fold(index: int, fr: FoldResult) -> None:
         text = f"ppl={fr.result.ppl:.4f}" if fr.ok else f"FAILED: {fr.error}"
@@ -192,6 +201,8 @@ def run_cv_job(
     start = time.perf_counter()
     folds = corpus.folds(cv.n_folds, seed=cv.fold_seed)
     result = cross_validate(corpus, fit_fold, folds=folds, progress=on_fold)
+    result = CVResult(tuple(dataclasses.replace(fr, extra={**dict(fr.extra), **summaries[fr.fold]})
+                            if fr.fold in summaries else fr for fr in result.folds))
     elapsed_s = time.perf_counter() - start
     metrics = result.to_metrics(
         kind=str(model_cfg.get("kind", "unknown")), config=config, provenance=provenance(cv.seed),

@@ -241,6 +241,7 @@ def _plans_stage(cfg, run, corpus, catalogue, best_cfg, fit, rep, summary, say, 
     if hasattr(lm, "write_arpa"):
         lm.write_arpa(run / "best.arpa")
     reps = getattr(catalogue, "representatives_", None)
+    skeletons = getattr(catalogue, "skeletons_", None)
     tcfg = dict(pcfg.get("translation") or {})
     translation = TranslationModel(**tcfg).fit(corpus, reps if tcfg.get("geometric_estimate") else None)
     plans_dir = run / "plans"
@@ -251,7 +252,7 @@ def _plans_stage(cfg, run, corpus, catalogue, best_cfg, fit, rep, summary, say, 
              "5171, 7046 and 14052 iterations and covers 6.0 m, 8.06 m and 6.34 m.")
     writer = _tb_writer(run / "tb") if tb else None
     for k in list(pcfg.get("tasks", [1, 2, 3])):
-        task = paper_task(int(k))
+        task = paper_task(int(k), representatives=reps)  # the neutral double-foot pose, as experiments/plan.py
         say(f"plans: task {k} ({task.distance_m:g} m, {strategy})")
         try:
             p = plan_task(task, lm, translation, strategy=strategy, **options)
@@ -271,7 +272,7 @@ def _plans_stage(cfg, run, corpus, catalogue, best_cfg, fit, rep, summary, say, 
         rep.heading(title, 3).text(
             f"{len(p.tokens)} poses, {p.distance_m:.2f} m (paper {PAPER_PLAN_DISTANCE_M.get(int(k), '–')} m), "
             f"{st.iterations} iterations (paper {PAPER_ITERATIONS.get(int(k), '–')}).\n\n" + md)
-        for fig_path, caption in _plan_figures(p, task, plans_dir, k, reps):
+        for fig_path, caption in _plan_figures(p, task, plans_dir, k, reps, skeletons):
             rep.figure(fig_path, caption)
             if writer is not None:
                 _log_figure(writer, f"plans/task{k}/{fig_path.stem}", fig_path)
@@ -290,7 +291,7 @@ def _tb_writer(log_dir: Path):
     return SummaryWriter(log_dir=str(log_dir))
 
 
-def _plan_figures(p, task, plans_dir: Path, k, representatives) -> list[tuple[Path, str]]:
+def _plan_figures(p, task, plans_dir: Path, k, representatives, skeletons=None) -> list[tuple[Path, str]]:
     """Fig. 5 for one task: the planner's skeleton figure (motionlm.viz.plan, when installed) and
     the contact chart of this module's viz (which limb supports where)."""
     from motionlm.viz.tables import plan_strip
@@ -302,7 +303,7 @@ def _plan_figures(p, task, plans_dir: Path, k, representatives) -> list[tuple[Pa
         plan_figure = None
     if plan_figure is not None:
         path = plans_dir / f"task{k}_poses.png"
-        plan_figure(p, task, representatives=representatives, path=path)
+        plan_figure(p, task, representatives=representatives, skeletons=skeletons, path=path)
         out.append((path, f"Fig. 5, task {k}: the planned shape poses at their CoM distance (support limbs red)"))
     path = plan_strip(p, task, plans_dir / f"task{k}_contacts.png")
     out.append((path, f"Fig. 5, task {k}: support contacts along the walk (shaded: allowed hand contacts)"))

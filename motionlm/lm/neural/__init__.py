@@ -7,10 +7,10 @@
   stopping on a split of the training sentences, atomic resumable checkpoints, TensorBoard logs.
 - ``NeuralScorer``: ``initial_state`` / batched ``logprobs`` / ``advance`` over a prefix cache.
 - ``fit_from_config`` / ``load_scorer``: what ``motionlm.lm.factory`` calls.
-- ``cross_validate_neural``: k-fold CV via ``motionlm.lm.crossval.cross_validate``.
+- k-fold CV (the train app): ``motionlm.study.jobs.run_cv_job`` with ``motionlm.lm.factory.fit_scorer``.
 """
 
-from motionlm.lm.neural.api import cross_validate_neural, fit_from_config, load_scorer
+from motionlm.lm.neural.api import fit_from_config, load_scorer
 from motionlm.lm.neural.checkpoint import read_checkpoint, save_checkpoint
 from motionlm.lm.neural.config import NeuralConfig
 from motionlm.lm.neural.model import LSTMLM, TransformerLM, build_model
@@ -26,5 +26,5 @@ from motionlm.lm.neural.training import (
 __all__ = [
     "NeuralConfig", "LSTMLM", "TransformerLM", "build_model", "NeuralScorer", "train", "TrainResult",
     "EpochStats", "EmptyTrainingSetError", "build_vocabulary", "fit_from_config", "load_scorer",
-    "cross_validate_neural", "read_checkpoint", "save_checkpoint",
+    "read_checkpoint", "save_checkpoint",
 ]

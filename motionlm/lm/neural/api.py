@@ -1,19 +1,17 @@
-"""The neural model's entry points for the model factory and apps: fit, load, cross-validate.
+"""The neural model's entry points for the model factory: fit and load.
 
 ``fit_from_config(model_cfg, train_sentences, seed=..., run_dir=...)`` and
 ``load_scorer(checkpoint_path)`` are what ``motionlm.lm.factory`` calls for ``kind: lstm`` and
-``kind: transformer``; both return a :class:`NeuralScorer`.
+``kind: transformer``; both return a :class:`NeuralScorer`. Cross-validation (the train app) is
+``motionlm.study.jobs.run_cv_job`` with ``motionlm.lm.factory.fit_scorer``, as for every model.
 """
 
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
-from typing import Callable, Mapping, Sequence
+from typing import Mapping, Sequence
 
-from motionlm.corpus import PoseCorpus
 from motionlm.errors import CheckpointError
-from motionlm.lm.crossval import CVResult, FoldResult, cross_validate
 from motionlm.lm.neural.checkpoint import checkpoint_config, checkpoint_vocab, load_weights, read_checkpoint
 from motionlm.lm.neural.config import NeuralConfig
 from motionlm.lm.neural.model import build_model
@@ -63,30 +61,3 @@ def fit_from_config(model_cfg: Mapping, train_sentences: Sequence[Sequence[str]]
     scorer = NeuralScorer(result.model, result.vocab, config)
     scorer.train_result = result  # how it was trained, for reports
     return scorer
-
-
-def cross_validate_neural(corpus: PoseCorpus, model_cfg: Mapping, *, seed: int, run_dir: str | Path | None,
-                          n_folds: int = 5, fold_seed: int | None = None,
-                          progress: Callable[[int, FoldResult], None] | None = None) -> CVResult:
-    """k-fold CV of a neural model through ``motionlm.lm.crossval.cross_validate``.
-
-    Every fold trains with ``seed`` on its training motions (validation split carved from them),
-    writes ``run_dir/fold<k>/`` (last.pt, model.pt, tb/) and is scored with the shared
-    ``perplexity()``. Each FoldResult's ``extra`` carries best_epoch, epochs_run, best_val_ppl and
-    train_seconds.
-    """
-    run_dir = Path(run_dir) if run_dir is not None else None
-    extras: dict[int, dict] = {}
-
-    def fit(train_sents, fold):
-        fold_dir = run_dir / f"fold{fold.index}" if run_dir is not None else None
-        scorer = fit_from_config(model_cfg, train_sents, seed=seed, run_dir=fold_dir)
-        result = scorer.train_result
-        if result is not None:
-            m = result.metrics()
-            extras[fold.index] = {k: m[k] for k in ("best_epoch", "epochs_run", "best_val_ppl", "train_seconds")}
-        return scorer
-
-    cv = cross_validate(corpus, fit, n_folds=n_folds, seed=fold_seed, progress=progress)
-    folds = tuple(dataclasses.replace(f, extra={**dict(f.extra), **extras.get(f.fold, {})}) for f in cv.folds)
-    return CVResult(folds)

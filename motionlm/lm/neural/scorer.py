@@ -55,9 +55,18 @@ class NeuralScorer:
         prefix that is needed again is recomputed from its nearest cached ancestor, so results
         never change, only the work done.
     train_result: the TrainResult when built by ``fit_from_config`` (None when loaded).
+    fit_summary: how it was trained, for a CV fold's entry in metrics.json (None when loaded).
     """
 
     train_result = None
+
+    @property
+    def fit_summary(self) -> dict | None:
+        """best_epoch, epochs_run, best_val_ppl and train_seconds of ``train_result`` (None when loaded)."""
+        if self.train_result is None:
+            return None
+        m = self.train_result.metrics()
+        return {k: m[k] for k in ("best_epoch", "epochs_run", "best_val_ppl", "train_seconds")}
 
     def __init__(self, model: torch.nn.Module, vocab: Vocabulary, config: NeuralConfig, *,
                  dtype: torch.dtype = torch.float64, max_batch: int = 256, max_cache_mb: float = 512.0) -> None:
