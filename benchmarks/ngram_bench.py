@@ -6,8 +6,16 @@
 (a) estimating 3- and 5-gram Witten-Bell and Kneser-Ney models vs nltk.lm fitting the same data
     (nltk's fit only counts, identically for WB and KN, so it is timed once per order);
 (b) perplexity of held-out text vs nltk.lm's WittenBellInterpolated (on a slice: it is slow) and
-    vs the kenlm module's score() on the same ARPA file (ours: motionlm.lm.scoring.perplexity on
-    the model read back from that ARPA, as motionlm-ngram does);
+    vs the kenlm module's score() on the same ARPA file. Ours: the public
+    ``motionlm.lm.scoring.perplexity(model, sentences)`` on the model read back from that ARPA (as
+    motionlm-ngram does), from the held-out token lists; it includes copying the sentences,
+    mapping every string to its id, scoring, SRILM's OOV/zeroprob counts and the exact sum.
+    kenlm: ``sum(model.score(line))`` over the same sentences joined into lines beforehand (its
+    C++ tokenising, vocabulary hashing, <s>/</s> and scoring; the join is not timed). Rows (b')
+    and (b'') start both sides from the same input: token lists (kenlm's side times the join) and
+    text lines (ours times the split). Both sides get one untimed warm-up call (ours builds its
+    hash indexes then; its time is printed), then ``--repeats`` interleaved runs, each after
+    gc.collect(), the best of each kept;
 (c) Scorer.logprobs rows per second for a batch of 1,000 distinct states (row cache cleared);
 (d) peak memory (tracemalloc) of the 5-gram Kneser-Ney estimation.
 Throughputs are tokens/s; ratios > 1 mean motionlm is faster.
@@ -87,6 +95,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="~200k training tokens instead of ~1M")
     ap.add_argument("--tokens", type=int, default=None, help="training tokens (overrides --quick)")
+    ap.add_argument("--repeats", type=int, default=7, help="timed perplexity runs per side in (b) (best kept)")
     args = ap.parse_args(argv)
     n_train = args.tokens or (200_000 if args.quick else 1_000_000)
     n_test = 50_000
@@ -126,29 +135,55 @@ def main(argv=None) -> int:
     tmp = tempfile.mkdtemp()
     arpa = os.path.join(tmp, "wb3.arpa")
     ours[(3, "wb")][0].write_arpa(arpa)
-    model = NgramLM.read_arpa(arpa, order=3)
-    res, dt = timed(perplexity, model, test)
-    ours_tps = n_te / dt
+    model, dt_read = timed(NgramLM.read_arpa, arpa, order=3)
+    res, dt_first = timed(perplexity, model, test)  # the first call also builds the hash indexes
     nltk_tps, nltk_n = nltk_perplexity_tokens_per_s(nltk_lm3, 3, test, budget_s=10.0)
-    rows.append(("(b) perplexity 3-gram WB (tokens/s)", ours_tps, nltk_tps, ours_tps / nltk_tps,
-                 f"nltk.lm WB logscore ({nltk_n} tok)", ">= 100x"))
     try:
         import kenlm
-
+    except ImportError:
+        kenlm = None
+        print("kenlm module not installed: skipping the kenlm comparison")
+    if kenlm is None:
+        dt = min(timed(perplexity, model, test)[1] for _ in range(args.repeats))
+        rows.append(("(b) perplexity 3-gram WB (tokens/s)", n_te / dt, nltk_tps, n_te / dt / nltk_tps,
+                     f"nltk.lm WB logscore ({nltk_n} tok)", ">= 100x"))
+    else:
         with contextlib.redirect_stderr(io.StringIO()):
-            km = kenlm.Model(arpa)
-        lines = [" ".join(s) for s in test]
+            km, dt_kload = timed(kenlm.Model, arpa)
+        lines = [" ".join(s) for s in test]  # the held-out text as kenlm takes it (one string a sentence)
 
-        def kenlm_all():
+        def kenlm_lines():  # kenlm's own C++ tokenising, vocabulary hashing, <s>/</s> and scoring
             return sum(km.score(line) for line in lines)
 
-        total_k, dt_k = timed(kenlm_all)
-        kenlm_tps = n_te / dt_k
-        rows.append(("(b) perplexity 3-gram WB (tokens/s)", ours_tps, kenlm_tps, ours_tps / kenlm_tps,
-                     "kenlm Model.score", ">= 0.5x"))
+        def kenlm_tokens():  # from the same token lists as ours: the join is kenlm's string handling
+            return sum(km.score(" ".join(s)) for s in test)
+
+        def ours_lines():  # from the same text lines as kenlm: the split is ours
+            return perplexity(model, [line.split() for line in lines])
+
+        kenlm_lines()  # warm-up, as ours had its first call
+        # interleaved repeats, each after gc.collect(); the best of each (this machine is shared)
+        best = {k: float("inf") for k in ("ours", "ours_lines", "kenlm", "kenlm_tokens")}
+        for _ in range(args.repeats):
+            for name, fn in (("ours", lambda: perplexity(model, test)), ("kenlm", kenlm_lines),
+                             ("kenlm_tokens", kenlm_tokens), ("ours_lines", ours_lines)):
+                out, dt = timed(fn)
+                best[name] = min(best[name], dt)
+                if name == "kenlm":
+                    total_k = out
+        tps = {k: n_te / v for k, v in best.items()}
+        rows.append(("(b) perplexity 3-gram WB (tokens/s)", tps["ours"], nltk_tps, tps["ours"] / nltk_tps,
+                     f"nltk.lm WB logscore ({nltk_n} tok)", ">= 100x"))
+        rows.append(("(b) perplexity 3-gram WB (tokens/s)", tps["ours"], tps["kenlm"], tps["ours"] / tps["kenlm"],
+                     "kenlm score(line), lines", ">= 0.5x"))
+        rows.append(("(b') same token lists in (+ join for kenlm)", tps["ours"], tps["kenlm_tokens"],
+                     tps["ours"] / tps["kenlm_tokens"], "kenlm score(' '.join(s))", "-"))
+        rows.append(("(b'') same text lines in (+ split for ours)", tps["ours_lines"], tps["kenlm"],
+                     tps["ours_lines"] / tps["kenlm"], "kenlm score(line)", "-"))
+        print(f"(b) best of {args.repeats} interleaved runs: ours {best['ours'] * 1e3:.1f} ms "
+              f"(first call, building the hash indexes: {dt_first * 1e3:.0f} ms), kenlm {best['kenlm'] * 1e3:.1f} ms; "
+              f"model load: read_arpa {dt_read:.2f} s, kenlm.Model {dt_kload:.2f} s")
         print(f"logprob check: ours {res.logprob:.4f} (OOVs {res.oovs}), kenlm (OOVs as <unk>) {total_k:.4f}")
-    except ImportError:
-        print("kenlm module not installed: skipping the kenlm comparison")
 
     # (c) logprobs rows per second, for this corpus's 5-gram and for a pose-sized vocabulary
     small = generate_corpus(60_000, vocab_size=111, seed=1)
@@ -185,7 +220,7 @@ def main(argv=None) -> int:
     print()
     print(f"{'measure':44s} {'motionlm':>12s} {'peer':>12s} {'ratio':>8s}  {'peer':28s} target")
     for name, a, b, r, peer, target in rows:
-        ratio = f"{r:8.1f}x" if r == r else f"{'-':>9s}"
+        ratio = (f"{r:8.2f}x" if r < 10 else f"{r:8.1f}x") if r == r else f"{'-':>9s}"
         print(f"{name:44s} {a:12.4g} {b:12.4g} {ratio}  {peer:28s} {target}")
     print(f"{'(d) peak memory 5-gram KN estimation (MB)':44s} {peak / 2**20:12.1f} {'':12s} {'':8s}   "
           f"{'(process max RSS %.0f MB)' % rss:28s} <= 2048")

@@ -272,6 +272,22 @@ def perplexity(
     )
 
 
+def _exact_sum(x: np.ndarray) -> float:
+    """math.fsum(x) (the correctly rounded exact sum) for a float64 array, vectorised when every
+    value is a float32 (n-gram scores are): x = m * 2^e with m * 2^24 an integer, so the sums of
+    m * 2^24 per exponent are exact in float64 (fewer than 2^29 values), and fsum over those few
+    exactly scaled partial sums rounds the same exact total. Anything else (and a zero total,
+    whose sign fsum decides) goes to math.fsum itself."""
+    if 0 < len(x) < (1 << 29) and np.array_equal(x.astype(np.float32), x):
+        mant, expo = np.frexp(x)
+        emin = int(expo.min())
+        part = np.bincount(expo - emin, weights=mant * 16777216.0)
+        total = math.fsum(np.ldexp(part, np.arange(len(part)) + (emin - 24)).tolist())
+        if total != 0.0:
+            return total
+    return math.fsum(x.tolist())
+
+
 def _perplexity_from_sentence_scores(scorer, sents: list[list[str]], n_words: int, per_token: bool) -> PerplexityResult:
     """perplexity() for a scorer with ``flat_log10_probs(ids, lengths) -> log10 probs``: the
     concatenated token ids of all sentences (each ending in ``</s>``) scored in one call, with
@@ -291,7 +307,7 @@ def _perplexity_from_sentence_scores(scorer, sents: list[list[str]], n_words: in
     finite = np.isfinite(flat)
     oov = ~finite & (tok == unk_id) & is_word
     zero = ~finite & ~oov
-    total = math.fsum(flat[finite].tolist())
+    total = _exact_sum(flat[finite])
     records = None
     if per_token:
         kinds = np.where(finite, "ok", np.where(oov, "oov", "zeroprob"))

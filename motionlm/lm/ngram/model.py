@@ -22,6 +22,7 @@ from motionlm.lm.ngram.counts import MAX_ORDER, build_vocabulary, count_ngrams, 
 from motionlm.lm.ngram.discount import (
     DEFAULT_GTMAX, DEFAULT_GTMIN, METHODS, PROB_EPSILON, Discount, estimate_discount,
 )
+from motionlm.lm.ngram.index import KeyIndex
 from motionlm.lm.scoring import Vocabulary
 
 LN10 = math.log(10.0)
@@ -141,6 +142,7 @@ class NgramLM:
         if not self.open_vocabulary:
             self._uni[self._unk] = NEG_INF32  # closed vocabulary: <unk> is a non-event
         self._row_cache: dict[tuple, int] = {(): 0}
+        self._fast: list[tuple | None] = [None] * (n + 1)
         self._lp_cache: dict[tuple, np.ndarray] = {}
 
     def _row(self, ids: tuple) -> int:
@@ -289,63 +291,82 @@ class NgramLM:
 
     def flat_log10_probs(self, flat: np.ndarray, lengths: np.ndarray) -> np.ndarray:
         """:meth:`sentence_log10_probs` on the concatenated token ids of all sentences (each
-        ending in ``</s>``) and their lengths; ``motionlm.lm.scoring.perplexity`` uses it."""
+        ending in ``</s>``) and their lengths; ``motionlm.lm.scoring.perplexity`` uses it.
+
+        Every n-gram of the text (``<s>`` prepended to each sentence) is looked up once per order
+        in a hash index over that order's keys (built on first use, see ``index.py``): the
+        k-gram ending at a position is both the k-gram hit of its own token and the context of
+        the next one. The float32 arithmetic is wordProbBO's, level by level, as in ``lookup``."""
         flat = np.asarray(flat, dtype=np.int64)
         lengths = np.asarray(lengths, dtype=np.int64)
         if len(flat) == 0:
             return np.zeros(0)
         B, N = self.base, self.order
-        padded = lengths + 1
-        ends = np.cumsum(padded)
-        starts = ends - padded
-        seq = np.empty(int(ends[-1]), dtype=np.int64)
+        ends = np.cumsum(lengths + 1)
+        starts = ends - lengths - 1
+        n = int(ends[-1])
+        seq = np.empty(n, dtype=np.int64)  # <s> w1 .. </s> <s> w1 .. </s> ...
+        is_tgt = np.ones(n, dtype=bool)
+        is_tgt[starts] = False
         seq[starts] = self.vocab.bos_id
-        sent_of = np.repeat(np.arange(len(lengths), dtype=np.int64), lengths)
-        tpos = np.arange(len(flat), dtype=np.int64) + sent_of + 1  # positions of the targets in seq
-        seq[tpos] = flat
-        # where the usable history starts: the sentence start, or just after a closed-vocabulary OOV
-        cut = np.repeat(starts, padded)
-        if not self.open_vocabulary:
-            is_unk = seq == self._unk
-            cut = np.maximum(cut, np.maximum.accumulate(np.where(is_unk, np.arange(len(seq)) + 1, 0)))
-        avail = tpos - cut[tpos - 1]
-        w = flat
-        lp = self._uni[w].copy()
-        acc = np.zeros(len(w), dtype=F32)
-        # rows of the j-grams starting at every position (prefix chain), j = 1..N-1
-        rows = seq.copy()
+        seq[is_tgt] = flat
+        tgt = seq[1:]  # the token at positions 1..n-1 (position 0 is a <s>, never a target)
+        lp = self._uni.take(tgt)
+        acc = np.zeros(n - 1, dtype=F32)
+        if N > 1:
+            # History cuts: no n-gram of the history may reach back over a sentence start or (closed
+            # vocabulary) over an OOV, where SRILM cuts the history. ctx[p-1] is the row of the
+            # j-gram ending at p-1 (-1: not in the model or not usable); a needle built with a
+            # negative target matches no key, so no usable n-gram ends at a cut.
+            cut = ~is_tgt[1:]
+            ctx = seq[:-1].copy()
+            if not self.open_vocabulary:
+                oov = tgt == self._unk
+                cut |= oov
+                ctx[1:][oov[:-1]] = -1
+            tgt_q = np.where(cut, -(1 << 62), tgt)
         for j in range(1, N):
-            if j > 1:
-                keys = self._keys[j]
-                n = len(seq) - (j - 1)
-                prev = rows[:n]
-                ok_prev = prev >= 0
-                cand = np.where(ok_prev, prev, 0) * B + seq[j - 1:j - 1 + n]
-                nxt = np.full(len(seq), -1, dtype=np.int64)
-                if len(keys):
-                    pos_c, hit = _find(keys, cand)
-                    nxt[:n] = np.where(hit & ok_prev, pos_c, -1)
-                rows = nxt  # rows[p]: the j-gram seq[p:p+j], -1 where it is not in the model
-            if len(self._keys[j]) == 0:
-                break  # no j-grams, hence no longer ones
-            # context of length j for target t starts at t - j; valid only inside the usable history
-            cpos = tpos - j
-            use = (avail >= j) & (cpos >= 0)
-            r = np.where(use, rows[np.maximum(cpos, 0)], -1)
-            r_ok = r >= 0
-            rr = np.where(r_ok, r, 0)
-            acc = np.where(r_ok, (acc + self._bow[j][rr]).astype(F32), acc).astype(F32)
-            keys1 = self._keys[j + 1]
-            if len(keys1):
-                pos_c, hit = _find(keys1, rr * B + w)
-                hit &= r_ok & self._has[j + 1][pos_c]
-                lp = np.where(hit, self._logp[j + 1][pos_c], lp)
-                acc = np.where(hit, F32(0), acc).astype(F32)
-        out = (lp + acc).astype(np.float64)
-        out[w == self.vocab.bos_id] = -np.inf
+            index, lp_or_nan, bow_pad = self._fast_tables(j + 1)
+            np.add(acc, self._fast_tables(j)[2].take(ctx), out=acc)  # row -1 reads -0.0: x + -0.0 == x
+            g = index.rows(ctx * B + tgt_q)  # ctx = -1 gives a negative needle: no match
+            val = lp_or_nan.take(g)  # NaN: no probability (row -1 reads the NaN pad)
+            # on a hit: lp = val, acc = +0.0; selected bit by bit (hits are unpredictable, and a
+            # branch per element costs more than the whole rest of the level)
+            keep = (val == val).view(np.int8).astype(np.int32)
+            keep -= 1  # 0 on a hit, all bits set elsewhere
+            vbits = val.view(np.int32)
+            sel = np.bitwise_xor(vbits, lp.view(np.int32))
+            sel &= keep
+            sel ^= vbits
+            lp = sel.view(F32)
+            acc.view(np.int32)[...] &= keep
+            if j + 1 < N:
+                ctx = np.empty(n - 1, dtype=np.int64)
+                ctx[0] = -1
+                ctx[1:] = g[:-1]
+        out = np.empty(n, dtype=np.float64)
+        out[1:] = lp + acc
+        out = out[is_tgt]
+        out[flat == self.vocab.bos_id] = -np.inf
         if not self.open_vocabulary:
-            out[w == self._unk] = -np.inf
+            out[flat == self._unk] = -np.inf
         return out
+
+    def _fast_tables(self, k: int) -> tuple[KeyIndex | None, np.ndarray | None, np.ndarray]:
+        """Order k's scoring tables, built once per model on first use: the hash index of its keys
+        (k >= 2), its log10 probabilities with NaN where an n-gram has none, and its bows, each
+        padded with one trailing entry (NaN, -0.0) that row -1 reads. (A model never holds a NaN
+        probability: the ARPA reader rejects one and estimation cannot produce one.)"""
+        t = self._fast[k]
+        if t is None:
+            bow_pad = np.append(self._bow[k], F32(-0.0)).astype(F32) if k < self.order else np.zeros(1, F32)
+            if k == 1:
+                t = (None, None, bow_pad)
+            else:
+                lp = np.where(self._has[k], self._logp[k], F32(np.nan)).astype(F32)
+                t = (KeyIndex(self._keys[k]), np.append(lp, F32(np.nan)).astype(F32), bow_pad)
+            self._fast[k] = t
+        return t
 
     def lookup(self, context: Sequence[int], word: int) -> tuple[float, int]:
         """(log10 P(word | context), length of the n-gram used): SRILM's wordProbBO and the
