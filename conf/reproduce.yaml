@@ -38,9 +38,7 @@ plans:
 
 neural:
   overrides:             # applied to conf/model/lstm.yaml and transformer.yaml in this job only:
-    epochs: 40           # capped (the model defaults allow 100 / 80 with early stopping)
-    patience: 6
-    progress: false
+    progress: false      # the default sizes and epochs (100 / 80, early stopping) train in seconds per fold
     num_threads: 1
 
 learning_curve:
@@ -51,9 +49,9 @@ learning_curve:
   # (7000 motions, 3-gram wb: 4.59 with 1625 OOVs at 2 folds vs 2.67 at 5 folds)
   n_folds: {140: 5, 700: 3, 1400: 3, 7000: 3}
   neural_overrides:      # per size and model: caps on training (more data per epoch, fewer epochs)
-    700: {lstm: {epochs: 20}, transformer: {epochs: 20}}
-    1400: {lstm: {epochs: 12}, transformer: {epochs: 12}}
-    7000: {lstm: {epochs: 4, batch_size: 64}, transformer: {epochs: 4, batch_size: 64}}
+    700: {lstm: {epochs: 40}, transformer: {epochs: 40}}
+    1400: {lstm: {epochs: 24}, transformer: {epochs: 24}}
+    7000: {lstm: {epochs: 8, batch_size: 64}, transformer: {epochs: 8, batch_size: 64}}
 
 hydra:
   run:

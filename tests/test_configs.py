@@ -100,7 +100,13 @@ def test_launcher_presets_name_an_importable_launcher(launcher):
 
 def test_reproduce_budget_keeps_neural_training_small():
     cfg = _resolved(_compose("reproduce"))
-    assert cfg["neural"]["overrides"]["epochs"] <= 40
+    # the 140-motion models train at their own sizes and epochs; the larger corpora are capped
+    overrides = cfg["neural"]["overrides"]
+    for name in ("lstm", "transformer"):
+        default_epochs = cfg["models"][name]["epochs"]
+        assert overrides.get("epochs", default_epochs) <= default_epochs
+        for size in (700, 1400, 7000):
+            assert cfg["learning_curve"]["neural_overrides"][size][name]["epochs"] < default_epochs
     assert cfg["learning_curve"]["sizes"] == [140, 700, 1400, 7000]
     assert set(cfg["learning_curve"]["n_folds"]) == {140, 700, 1400, 7000}
     assert cfg["models"]["ngram"]["kind"] == "ngram"

@@ -193,8 +193,8 @@ def run_reproduce(cfg: Mapping, run_dir: str | Path, *, fit: Callable | None = N
         rep.heading("Neural vs n-gram").text(
             "The best n-gram configuration of Table II against the LSTM and the Transformer, on the same folds "
             "and with the same perplexity function (SRILM's rules: `</s>` counted, OOVs excluded). Neural "
-            f"settings in this run: {_brief(neural.get('overrides') or {})} (see conf/reproduce.yaml; small "
-            "to keep the main job under ten minutes). The paper has no neural models.\n\n"
+            f"settings in this run: {_brief(neural.get('overrides') or {})} (see conf/reproduce.yaml: "
+            "the models' own sizes and epochs, with early stopping). The paper has no neural models.\n\n"
             + frame_to_markdown(table, columns=["model", "pooled_ppl", "mean_ppl", "std_ppl", "pooled_ppl1", "folds",
                                                 "status"], bold_min="pooled_ppl"))
 
