@@ -74,7 +74,7 @@ def test_astar_equals_the_exhaustive_optimum(setup, name):
 
 @pytest.mark.parametrize("n", [1, 2, 3])
 def test_astar_optimum_is_the_same_under_every_bound(setup, n):
-    """The paper tasks are too long for the exhaustive search (it grows ~3.5x per 0.5 m and held
+    """The paper tasks are too long for the exhaustive search (it grows about 3x per 0.5 m and held
     7 GB after 5 minutes on task 1, docs/planning.md); A* under four independent admissible
     bounds must agree on the optimum."""
     lm, tm, tasks = setup
