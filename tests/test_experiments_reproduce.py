@@ -110,7 +110,7 @@ def _reproduce_app(tmp_path, *overrides, timeout=600):
 
 
 MINIATURE = ["table2.orders=[2,3]", "table2.smoothing=[wb,kn]", "cv.n_folds=2", "plans.tasks=[1]",
-             "neural.overrides.epochs=1", "learning_curve.sizes=[70,140]", "learning_curve.n_folds=2",
+             "+neural.overrides.epochs=1", "learning_curve.sizes=[70,140]", "learning_curve.n_folds=2",
              "learning_curve.neural_overrides={}"]
 
 
@@ -132,7 +132,7 @@ def test_reproduce_app_miniature_writes_report_with_every_section(tmp_path):
 
 @pytest.mark.slow
 def test_reproduce_app_reduced_run_is_repeatable(tmp_path):
-    reduced = ["neural.overrides.epochs=5", "learning_curve.sizes=[140,280]", "learning_curve.n_folds=3",
+    reduced = ["+neural.overrides.epochs=5", "learning_curve.sizes=[140,280]", "learning_curve.n_folds=3",
                "learning_curve.neural_overrides={}"]
     _reproduce_app(tmp_path / "a", *reduced)
     _reproduce_app(tmp_path / "b", *reduced)

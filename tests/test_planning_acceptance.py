@@ -101,3 +101,16 @@ def test_the_hydra_app_writes_the_run_directory(tmp_path):
         assert (tmp_path / name).exists(), name
     m = json.loads((tmp_path / "metrics.json").read_text())
     assert m["status"] == "ok" and m["plan"]["valid"] and m["kind"] == "ngram"
+    # the plan is logged to TensorBoard as a figure, with its score among the hparams' metrics
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    events = sorted((tmp_path / "tb").rglob("events.out.tfevents.*"))
+    assert events, "no TensorBoard event file in the plan's run directory"
+    tags = {"images": set(), "scalars": set()}
+    for ev in events:
+        acc = EventAccumulator(str(ev), size_guidance={"images": 0, "scalars": 0})
+        acc.Reload()
+        tags["images"] |= set(acc.Tags()["images"])
+        tags["scalars"] |= set(acc.Tags()["scalars"])
+    assert "plan/paper_task1" in tags["images"]
+    assert "plan/score" in tags["scalars"]

@@ -40,8 +40,11 @@ def planner_options(planner_cfg: Mapping) -> tuple[str, dict]:
 def run_plan(*, task: Task, scorer: Scorer, translation: TranslationModel, planner_cfg: Mapping,
              run_dir: str | Path, model_kind: str, config: Mapping | None = None, seed: int = 0,
              representatives: Mapping | None = None, skeletons: Mapping | None = None,
-             x_stretch: float = 3.0) -> dict:
+             x_stretch: float = 3.0, tensorboard: bool = True) -> dict:
     """Plan ``task``; write plan.md/json/png and metrics.json into ``run_dir``; return the metrics.
+
+    With ``tensorboard``, ``run_dir/tb`` gets the plan figure and the plan's score, iterations and
+    distance as hparams, so ``tensorboard --logdir outputs/`` compares plans side by side.
 
     representatives, skeletons: the catalogue's ``representatives_`` (resolve a 'neutral' start or
     end, draw the poses) and ``skeletons_`` (draw full skeletons where the catalogue has them).
@@ -81,4 +84,20 @@ def run_plan(*, task: Task, scorer: Scorer, translation: TranslationModel, plann
     if error is not None:
         metrics["status"], metrics["error"], metrics["no_plan_reason"] = "failed", error, reason
     atomic_write_json(run_dir / "metrics.json", metrics)
+    if tensorboard and result is not None:
+        _log_plan(run_dir, task, strategy, model_kind, extra["plan"])
     return metrics
+
+
+def _log_plan(run_dir: Path, task: Task, strategy: str, model_kind: str, summary: Mapping) -> None:
+    from torch.utils.tensorboard import SummaryWriter
+
+    from motionlm.viz.tensorboard import log_png
+
+    hparams = {"task": str(task.name), "strategy": strategy, "model": model_kind}
+    values = {"plan/score": float(summary["score"]), "plan/distance_m": float(summary["distance_m"]),
+              "plan/n_poses": float(summary["n_poses"]),
+              "plan/iterations": float(summary["stats"].get("iterations", float("nan")))}
+    with SummaryWriter(log_dir=str(run_dir / "tb")) as writer:
+        log_png(writer, f"plan/{task.name or 'task'}", run_dir / "plan.png")
+        writer.add_hparams(hparams, values, run_name=".")

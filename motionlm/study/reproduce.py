@@ -35,6 +35,7 @@ from motionlm.study.data import CorpusSpec, load_corpus, synthetic_corpus
 from motionlm.study.jobs import CVSettings, grid, job_dirname, run_cv_job, run_sweep
 from motionlm.study.learning_curve import curve_table, run_learning_curve, verdict
 from motionlm.study.report import Report, table1_markdown
+from motionlm.viz.tensorboard import log_png
 
 STAGES = ("table1", "table2", "plans", "neural", "learning_curve")
 PAPER_ITERATIONS = {1: 5171, 2: 7046, 3: 14052}
@@ -275,7 +276,7 @@ def _plans_stage(cfg, run, corpus, catalogue, best_cfg, fit, rep, summary, say, 
         for fig_path, caption in _plan_figures(p, task, plans_dir, k, reps, skeletons):
             rep.figure(fig_path, caption)
             if writer is not None:
-                _log_figure(writer, f"plans/task{k}/{fig_path.stem}", fig_path)
+                log_png(writer, f"plans/task{k}/{fig_path.stem}", fig_path)
         say(f"plans: task {k}: {len(p.tokens)} poses, {p.distance_m:.2f} m, {st.iterations} iterations")
     if writer is not None:
         writer.close()
@@ -308,16 +309,6 @@ def _plan_figures(p, task, plans_dir: Path, k, representatives, skeletons=None) 
     path = plan_strip(p, task, plans_dir / f"task{k}_contacts.png")
     out.append((path, f"Fig. 5, task {k}: support contacts along the walk (shaded: allowed hand contacts)"))
     return out
-
-
-def _log_figure(writer, tag: str, path: Path) -> None:
-    import matplotlib.image as mpimg
-    import numpy as np
-
-    img = mpimg.imread(str(path))
-    if img.dtype != np.uint8:
-        img = (np.clip(img, 0, 1) * 255).astype(np.uint8)
-    writer.add_image(tag, img[..., :3], dataformats="HWC")
 
 
 def _learning_curve_stage(cfg, run, corpus, spec, best_cfg, models, neural, fit, rep, summary, say, tb,
