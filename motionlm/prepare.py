@@ -18,6 +18,8 @@ poses from its whole data set; the cross-validation stages refit nothing, they w
 
 from __future__ import annotations
 
+import dataclasses
+import itertools
 import math
 import time
 from dataclasses import dataclass, field
@@ -32,9 +34,10 @@ from motionlm.corpus import PoseCorpus, PoseSentence
 from motionlm.errors import ConfigError
 from motionlm.motion.record import Motion
 from motionlm.motion.synthetic import SyntheticConfig, generate_motions
-from motionlm.segmentation.contacts import ContactConfig, ContactTracks, detect_contacts
+from motionlm.segmentation.contacts import ContactConfig, ContactTracks
 from motionlm.segmentation.shapes import ShapePoseCatalogue, ShapeSample, samples_from_motion
-from motionlm.segmentation.support import SupportInterval, segment_support
+from motionlm.segmentation.support import SupportInterval
+from motionlm.segmentation.support import segment_motion as detect_and_segment
 from motionlm.segmentation.taxonomy import PAPER_TABLE1, PAPER_TOTALS, TABLE1_GROUPS, mirror_support
 
 #: The catalogue is fitted on the samples of at most this many motions (spread evenly over the
@@ -92,26 +95,26 @@ def load_motions(data: Mapping[str, Any], *, seed: int = 0) -> Iterator[Motion]:
     data = dict(data)
     source = data.get("source", "synthetic")
     if source == "synthetic":
-        n_motions = data.pop("n_motions", None)
-        cfg = SyntheticConfig.from_dict(data)
-        if n_motions is not None:
-            if isinstance(n_motions, bool) or not isinstance(n_motions, int) or n_motions < 1:
-                raise ConfigError(f"data.n_motions: expected a positive integer or null, got {n_motions!r}")
-            import dataclasses
-
-            cfg = dataclasses.replace(cfg, trials_per_task=math.ceil(n_motions / len(cfg.tasks)))
-        it = generate_motions(cfg, seed=seed)
-        if n_motions is None:
-            yield from it
-        else:
-            for _, m in zip(range(n_motions), it):
-                yield m
+        cfg, n_motions = _synthetic_config(data)
+        yield from itertools.islice(generate_motions(cfg, seed=seed), n_motions)
         return
     if "motions" not in data:
         raise ConfigError(f"data: source {source!r} needs a 'motions' list of files (see conf/data/kit_mmm.yaml)")
     from motionlm.motion.readers import read_motions
 
     yield from read_motions(data["motions"], data.get("options") or {})
+
+
+def _synthetic_config(data: Mapping[str, Any]) -> tuple[SyntheticConfig, int | None]:
+    """The generator config of a ``source: synthetic`` data mapping, and its ``n_motions`` (None: every trial)."""
+    data = dict(data)
+    n_motions = data.pop("n_motions", None)
+    cfg = SyntheticConfig.from_dict(data)
+    if n_motions is not None:
+        if isinstance(n_motions, bool) or not isinstance(n_motions, int) or n_motions < 1:
+            raise ConfigError(f"data.n_motions: expected a positive integer or null, got {n_motions!r}")
+        cfg = dataclasses.replace(cfg, trials_per_task=math.ceil(n_motions / len(cfg.tasks)))
+    return cfg, n_motions
 
 
 @dataclass(frozen=True, eq=False, kw_only=True)
@@ -126,9 +129,8 @@ class SegmentedMotion:
 
 def segment_motion(motion: Motion, settings: SegmentationSettings) -> tuple[ContactTracks, SegmentedMotion]:
     """Contacts, support intervals and shape samples of one motion."""
-    tracks = detect_contacts(motion, settings.contacts)
-    intervals = segment_support(motion, tracks, min_duration_s=settings.min_duration_s,
-                                unsupported=settings.unsupported)
+    tracks, intervals = detect_and_segment(motion, settings.contacts, min_duration_s=settings.min_duration_s,
+                                           unsupported=settings.unsupported)
     samples = samples_from_motion(motion, intervals)
     mids = np.array([iv.mid_index for iv in intervals], dtype=np.int64)
     seg = SegmentedMotion(meta=dict(motion.meta), intervals=tuple(intervals), samples=tuple(samples),
@@ -201,16 +203,16 @@ def table1(corpus: PoseCorpus) -> pd.DataFrame:
     order (group, support_pose, occurrences, shape_poses, paper_occurrences, paper_shape_poses),
     any other support pose found (hands only, NONE) as group 'other', then 'Total';
     ``attrs`` carries transitions, transitions_ge10 and the paper's totals."""
-    st = corpus.stats()
-    paper_occ = [PAPER_TABLE1.get(s, (np.nan, np.nan))[0] for s in st["support_pose"]]
-    paper_sh = [PAPER_TABLE1.get(s, (np.nan, np.nan))[1] for s in st["support_pose"]]
-    st = st.assign(paper_occurrences=paper_occ, paper_shape_poses=paper_sh)
+    stats = corpus.stats()
+    paper_occ = [PAPER_TABLE1.get(s, (np.nan, np.nan))[0] for s in stats["support_pose"]]
+    paper_sh = [PAPER_TABLE1.get(s, (np.nan, np.nan))[1] for s in stats["support_pose"]]
+    st = stats.assign(paper_occurrences=paper_occ, paper_shape_poses=paper_sh)
     total = st["group"] == "Total"
     st.loc[total, "paper_occurrences"] = PAPER_TOTALS["occurrences"]
     st.loc[total, "paper_shape_poses"] = PAPER_TOTALS["shape_poses"]
     st["paper_occurrences"] = st["paper_occurrences"].astype("Int64")
     st["paper_shape_poses"] = st["paper_shape_poses"].astype("Int64")
-    st.attrs.update(corpus.stats().attrs)
+    st.attrs.update(stats.attrs)
     st.attrs["paper_transitions"] = PAPER_TOTALS["transitions"]
     st.attrs["paper_transitions_ge10"] = PAPER_TOTALS["transitions_ge10"]
     return st
@@ -349,8 +351,8 @@ def run_prepare(cfg: Mapping[str, Any], out_dir: str | Path | None, *, progress:
     motions = load_motions(data, seed=seed)
     total = None
     if data.get("source", "synthetic") == "synthetic":
-        sc = SyntheticConfig.from_dict({k: v for k, v in data.items() if k != "n_motions"})
-        total = data.get("n_motions") or sc.trials_per_task * len(sc.tasks)
+        sc, n_motions = _synthetic_config(data)
+        total = n_motions or sc.trials_per_task * len(sc.tasks)
     bar = None
     if show:
         from tqdm.auto import tqdm
@@ -382,13 +384,14 @@ def run_prepare(cfg: Mapping[str, Any], out_dir: str | Path | None, *, progress:
                                      meta={"source": data.get("source", "synthetic"), "seed": seed,
                                            "n_motions": len(segmented)})
     timings["catalogue_and_tokens_s"] = time.perf_counter() - t0
-    summary = corpus_summary(corpus)
-    if out_dir is not None:
+    if out_dir is None:
+        summary = corpus_summary(corpus)
+    else:
         t0 = time.perf_counter()
         flat = {"data": data, "segmentation": cfg.get("segmentation"), "seed": seed}
         timings["prepare_total_s"] = time.perf_counter() - t_start
-        write_outputs(out_dir, corpus, catalogue, config=flat, seed=seed, timings_s=timings, timeline=keep,
-                      figures=bool(cfg.get("figures", True)))
+        summary = write_outputs(out_dir, corpus, catalogue, config=flat, seed=seed, timings_s=timings, timeline=keep,
+                                figures=bool(cfg.get("figures", True)))
         timings["write_s"] = time.perf_counter() - t0
     timings["total_s"] = time.perf_counter() - t_start
     return PrepareResult(corpus=corpus, catalogue=catalogue, summary=summary, timings_s=timings,

@@ -10,7 +10,7 @@ import pytest
 from conftest import shared_path
 from motionlm.errors import MotionFormatError
 from motionlm.motion import read_motion
-from motionlm.motion.readers import read_body_model, read_grf, read_mmm, read_trc
+from motionlm.motion.readers import read_body_model, read_bvh, read_deepmimic, read_grf, read_mmm, read_trc
 
 from test_readers_bvh import TWO_BONE, full_body_bvh
 
@@ -269,3 +269,27 @@ def test_bvh_missing_motion_section(tmp_path):
     p = tmp_path / "nomotion.bvh"
     p.write_text(full_body_bvh().split("MOTION")[0])
     raises(p, r"file ends inside HIERARCHY; expected 'MOTION'|expected MOTION")
+
+
+# ----------------------------------------------------------------------------- encoding and XML roots
+
+
+@pytest.mark.parametrize("reader, head, expected", [
+    (read_trc, b"PathFileType\t4\t(X/Y/Z)\tx.trc\n", "a TRC marker file"),
+    (read_grf, b"name x\nendheader\n", "a MOT file"),
+    (read_bvh, b"HIERARCHY\nROOT A\n", "a BVH file"),
+    (read_deepmimic, b'{"Frames": []}\n', "a DeepMimic JSON clip"),
+])
+def test_a_text_file_that_is_not_utf8_is_rejected_by_its_reader(tmp_path, reader, head, expected):
+    p = tmp_path / "latin1.txt"
+    p.write_bytes(head + "caf\u00e9 \xff\n".encode("latin-1"))
+    raises(p, rf"not a UTF-8 text file; expected {re.escape(expected)}$", fn=reader)
+
+
+def test_an_xml_file_with_the_wrong_root_is_rejected_by_the_mmm_readers(tmp_path):
+    p = tmp_path / "other.xml"
+    p.write_text("<?xml version='1.0'?>\n<Robot RootNode='a'><RobotNode name='a'/></Robot>\n")
+    raises(p, r"line 2: root element is <Robot>; expected <MMM>$", fn=read_mmm)
+    q = tmp_path / "motion.xml"
+    q.write_text("<MMM>\n</MMM>\n")
+    raises(q, r"line 1: root element is <MMM>; expected <Robot> \(an MMM reference model\)$", fn=read_body_model)

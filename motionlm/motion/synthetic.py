@@ -51,6 +51,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from motionlm.errors import ConfigError
+from motionlm.motion.readers._common import winter_com
 from motionlm.motion.record import Motion, Skeleton, Surface, floor
 
 # --------------------------------------------------------------------------------------------
@@ -209,19 +210,15 @@ class SyntheticConfig:
         d.pop("name", None)
         kw: dict[str, Any] = {}
         top = {f.name: f for f in dataclasses.fields(cls)}
+        named = {"tasks": TaskSpec, "gaits": GaitParams}  # name -> one of these
+        nested = {"geometry": GeometryParams, "hands": HandParams, "body": BodyParams}
         for key, value in d.items():
             if key not in top:
                 raise ConfigError(f"data: unknown synthetic-generator key {key!r}; known keys: {sorted(top)}")
-            if key == "tasks":
-                kw[key] = {str(n): _build(TaskSpec, v, f"data.tasks.{n}") for n, v in _mapping(value, "data.tasks").items()}
-            elif key == "gaits":
-                kw[key] = {str(n): _build(GaitParams, v, f"data.gaits.{n}") for n, v in _mapping(value, "data.gaits").items()}
-            elif key == "geometry":
-                kw[key] = _build(GeometryParams, value, "data.geometry")
-            elif key == "hands":
-                kw[key] = _build(HandParams, value, "data.hands")
-            elif key == "body":
-                kw[key] = _build(BodyParams, value, "data.body")
+            if key in named:
+                kw[key] = {str(n): _build(named[key], v, f"data.{key}.{n}") for n, v in _mapping(value, f"data.{key}").items()}
+            elif key in nested:
+                kw[key] = _build(nested[key], value, f"data.{key}")
             else:
                 kw[key] = _coerce(value, top[key].type, f"data.{key}")
         return cls(**kw)
@@ -511,30 +508,24 @@ SKELETON_NAMES: tuple[str, ...] = (
 )
 SKELETON_PARENTS: tuple[int, ...] = (-1, 0, 1, 2, 3, 0, 5, 6, 7, 0, 9, 9, 11, 12, 13, 9, 15, 16, 17)
 
-#: Winter's segment masses (fraction of body mass) and CoM position from the proximal joint.
-SEGMENT_MASS_MODEL: tuple[tuple[str, str, float, float], ...] = (
-    # (proximal, distal, mass fraction, CoM fraction from proximal)
-    ("hip_L", "knee_L", 0.100, 0.433), ("hip_R", "knee_R", 0.100, 0.433),
-    ("knee_L", "ankle_L", 0.0465, 0.433), ("knee_R", "ankle_R", 0.0465, 0.433),
-    ("ankle_L", "toe_L", 0.0145, 0.5), ("ankle_R", "toe_R", 0.0145, 0.5),
-    ("shoulder_L", "elbow_L", 0.028, 0.436), ("shoulder_R", "elbow_R", 0.028, 0.436),
-    ("elbow_L", "wrist_L", 0.016, 0.430), ("elbow_R", "wrist_R", 0.016, 0.430),
-    ("hand_L", "hand_L", 0.006, 0.0), ("hand_R", "hand_R", 0.006, 0.0),
-    ("head", "head", 0.081, 0.0),
-    ("pelvis", "neck", 0.497, 0.5),
+#: The skeleton's segments as (Winter segment kind, proximal joint, distal joint); masses and CoM
+#: positions are ``motionlm.motion.readers._common.WINTER_SEGMENTS``.
+SEGMENT_MASS_MODEL: tuple[tuple[str, str, str], ...] = (
+    ("thigh", "hip_L", "knee_L"), ("thigh", "hip_R", "knee_R"),
+    ("shank", "knee_L", "ankle_L"), ("shank", "knee_R", "ankle_R"),
+    ("foot", "ankle_L", "toe_L"), ("foot", "ankle_R", "toe_R"),
+    ("upper_arm", "shoulder_L", "elbow_L"), ("upper_arm", "shoulder_R", "elbow_R"),
+    ("forearm", "elbow_L", "wrist_L"), ("forearm", "elbow_R", "wrist_R"),
+    ("hand", "hand_L", "hand_L"), ("hand", "hand_R", "hand_R"),
+    ("head", "head", "head"),
+    ("trunk", "pelvis", "neck"),
 )
 
 
 def com_from_skeleton(p_world_m: NDArray) -> NDArray:
     """Whole-body CoM (T, 3) from skeleton joints (T, J, 3) in SKELETON_NAMES order."""
     idx = {n: i for i, n in enumerate(SKELETON_NAMES)}
-    com = np.zeros(p_world_m.shape[::2])
-    total = 0.0
-    for prox, dist, mass, frac in SEGMENT_MASS_MODEL:
-        a, b = p_world_m[:, idx[prox]], p_world_m[:, idx[dist]]
-        com += mass * (a + frac * (b - a))
-        total += mass
-    return com / total
+    return winter_com([(kind, p_world_m[:, idx[prox]], p_world_m[:, idx[dist]]) for kind, prox, dist in SEGMENT_MASS_MODEL])
 
 
 # --------------------------------------------------------------------------------------------

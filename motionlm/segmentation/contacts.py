@@ -239,18 +239,20 @@ def _runs(x: NDArray) -> list[tuple[int, int, object]]:
     return [(int(s), int(e), x[s].item()) for s, e in zip(starts, ends)]
 
 
+def _forward_fill(values: NDArray, where: NDArray[np.bool_], default) -> NDArray:
+    """(T,): at each frame, ``values`` at the latest frame up to it where ``where`` holds
+    (``default`` before the first such frame)."""
+    last = np.maximum.accumulate(np.where(where, np.arange(where.shape[0]), -1))
+    return np.where(last >= 0, values[np.maximum(last, 0)], default)
+
+
 def hysteresis(enter: NDArray[np.bool_], leave: NDArray[np.bool_], *, initial: bool = False) -> NDArray[np.bool_]:
     """Two-threshold state: True from a frame where ``enter`` holds until a frame where ``leave``
     holds; frames where neither holds keep the previous state. ``enter & leave`` must be empty.
 
     enter, leave: (T,) bool. Returns (T,) bool.
     """
-    T = enter.shape[0]
-    idx = np.arange(T)
-    event = enter | leave
-    last = np.maximum.accumulate(np.where(event, idx, -1))
-    state = np.where(last >= 0, enter[np.maximum(last, 0)], initial)
-    return state.astype(bool)
+    return _forward_fill(enter, enter | leave, initial).astype(bool)
 
 
 def _frame_durations_s(times_s: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -354,10 +356,7 @@ def detect_contacts(motion: Motion, cfg: ContactConfig | None = None) -> Contact
         limb_on = remove_short_runs(limb_on, times, value=True, min_duration_s=cfg.min_contact_duration_s)
         names = np.array([s.name for s in surfaces] + [""], dtype=str)
         # frames added by gap filling carry the surface of the preceding contact frame
-        idx = np.arange(T)
-        has = best_s >= 0
-        last = np.maximum.accumulate(np.where(has, idx, -1))
-        fill = np.where(last >= 0, best_s[np.maximum(last, 0)], -1)
+        fill = _forward_fill(best_s, best_s >= 0, -1)
         surf = np.where(limb_on, names[np.where(fill >= 0, fill, len(surfaces))], "")
         surf = np.where(limb_on & (surf == ""), "?", surf)
         tracks[limb] = limb_on

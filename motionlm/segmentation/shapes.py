@@ -264,16 +264,20 @@ class ShapePoseCatalogue:
                 skeletons[token] = (None if sk.skeleton_body_m is None
                                     else (sk.skeleton_names, sk.skeleton_parents, sk.skeleton_body_m))
             support_tokens[support] = tuple(tokens)
-        self.representatives_ = reps
-        self.codes_ = codes
-        self.skeletons_ = skeletons
-        self.support_tokens_ = support_tokens
-        self.tokens_ = tuple(t for sup in sorted(support_tokens) for t in support_tokens[sup])
+        self._set_learned(reps, codes, skeletons, support_tokens)
         self.n_samples_ = len(samples)
         # counts_: how many training samples classify() assigns to each token
         assigned = Counter(self.classify(s.support, s.vec12) for s in samples)
         self.counts_ = {t: int(assigned.get(t, 0)) for t in self.tokens_}
         return self
+
+    def _set_learned(self, reps: dict, codes: dict, skeletons: dict, support_tokens: Mapping[str, Sequence[str]]) -> None:
+        """Store what fit or from_dict learned; ``support_tokens_`` and ``tokens_`` are sorted by support pose."""
+        self.representatives_ = reps
+        self.codes_ = codes
+        self.skeletons_ = skeletons
+        self.support_tokens_ = {sup: tuple(toks) for sup, toks in sorted(support_tokens.items())}
+        self.tokens_ = tuple(t for toks in self.support_tokens_.values() for t in toks)
 
     def _fit_codes(self, X: NDArray[np.float64]) -> list[tuple[int, int, str | None]]:
         """[(medoid row, count, code)] in token order."""
@@ -379,8 +383,6 @@ class ShapePoseCatalogue:
         path = Path(path)
         try:
             d = json.loads(path.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise
         except (json.JSONDecodeError, UnicodeDecodeError) as exc:
             raise CatalogueFormatError(f"{path}: not a JSON file ({exc}); expected a catalogue written by "
                                        "ShapePoseCatalogue.save") from exc
@@ -434,11 +436,7 @@ class ShapePoseCatalogue:
             support_tokens.setdefault(support, []).append(token)
         for support, toks in support_tokens.items():
             toks.sort(key=lambda t: int(t.rsplit("_", 1)[1]))
-        cat.representatives_ = reps
-        cat.codes_ = codes
-        cat.skeletons_ = skeletons
-        cat.support_tokens_ = {s: tuple(t) for s, t in sorted(support_tokens.items())}
-        cat.tokens_ = tuple(t for s in sorted(cat.support_tokens_) for t in cat.support_tokens_[s])
+        cat._set_learned(reps, codes, skeletons, support_tokens)
         cat.counts_ = {t: counts[t] for t in cat.tokens_}
         cat.n_samples_ = int(d.get("n_samples", sum(counts.values())))
         return cat

@@ -27,7 +27,7 @@ import numpy as np
 
 from motionlm.errors import ConfigError, InvalidRecordError
 from motionlm.motion.record import Motion
-from motionlm.segmentation.contacts import ContactTracks, _runs
+from motionlm.segmentation.contacts import ContactConfig, ContactTracks, _runs, detect_contacts
 from motionlm.segmentation.taxonomy import support_limbs
 
 
@@ -140,10 +140,8 @@ def frame_supports(intervals: list[SupportInterval], n_frames: int) -> np.ndarra
     return out
 
 
-def segment_motion(motion: Motion, contact_cfg=None, *, min_duration_s: float = 0.0,
+def segment_motion(motion: Motion, contact_cfg: ContactConfig | None = None, *, min_duration_s: float = 0.0,
                    unsupported: str = "keep") -> tuple[ContactTracks, list[SupportInterval]]:
     """detect_contacts then segment_support, in one call: returns (tracks, intervals)."""
-    from motionlm.segmentation.contacts import detect_contacts
-
     tracks = detect_contacts(motion, contact_cfg)
     return tracks, segment_support(motion, tracks, min_duration_s=min_duration_s, unsupported=unsupported)

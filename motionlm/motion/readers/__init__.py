@@ -29,7 +29,7 @@ from motionlm.motion.record import Motion
 
 __all__ = [
     "read_motion", "detect_format", "read_mmm", "read_trc", "read_grf", "plate_stance_intervals",
-    "contact_truth_from_grf", "read_bvh", "read_deepmimic", "read_body_model", "BodyModel", "READERS",
+    "contact_truth_from_grf", "read_bvh", "read_deepmimic", "read_body_model", "BodyModel", "READERS", "read_motions",
 ]
 
 #: format name -> (sniffer over the first 4 KiB of text, reader)
@@ -57,7 +57,7 @@ def detect_format(path: str | os.PathLike) -> str:
     snippet = head[:40].replace("\n", "\\n")
     if "<Robot" in head:
         raise MotionFormatError(f"{p}: line 1: this is an MMM/Simox model (<Robot>), not a motion; pass it as model= when reading an MMM motion")
-    if "endheader" in raw.decode("utf-8", errors="replace").lower() and "ground_force" in head:
+    if "endheader" in head.lower() and "ground_force" in head:
         raise MotionFormatError(f"{p}: line 1: this is a MOT force-plate file, not a motion; pass it as grf= when reading its TRC file")
     raise MotionFormatError(
         f"{p}: line 1: not a known motion format (starts with {snippet!r}); expected an MMM XML "
@@ -98,5 +98,3 @@ def read_motions(motions, options=None) -> list[Motion]:
         out.append(read_motion(path, **{**dict(options or {}), **own}))
     return out
 
-
-__all__.append("read_motions")

@@ -171,3 +171,38 @@ def resolve(path: str | os.PathLike) -> Path:
     if not p.exists():
         raise FileNotFoundError(f"{p}: no such motion file")
     return p
+
+
+def is_number(v: str) -> bool:
+    """Whether ``float(v)`` accepts the string (to name the bad field after a failed conversion)."""
+    try:
+        float(v)
+        return True
+    except ValueError:
+        return False
+
+
+def read_text(path: Path, expected: str) -> str:
+    """The UTF-8 text of a file (a leading BOM dropped); a file that is not UTF-8 raises
+    MotionFormatError "not a UTF-8 text file; expected <expected>"."""
+    try:
+        return path.read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise fail(path, None, f"not a UTF-8 text file; expected {expected}", cause=exc) from exc
+
+
+def read_xml(path: Path, root_tag: str, *, malformed_hint: str, root_hint: str = ""):
+    """The root element of an XML file, parsed without entity expansion or network access.
+
+    Malformed XML raises MotionFormatError "malformed XML (<msg>); <malformed_hint>" at its line;
+    a root other than ``<root_tag>`` raises "root element is <x>; expected <root_tag><root_hint>".
+    """
+    from lxml import etree
+
+    try:
+        root = etree.parse(str(path), etree.XMLParser(resolve_entities=False, no_network=True)).getroot()
+    except etree.XMLSyntaxError as exc:
+        raise fail(path, f"line {exc.lineno}", f"malformed XML ({exc.msg}); {malformed_hint}", cause=exc) from exc
+    if root.tag != root_tag:
+        raise fail(path, f"line {root.sourceline}", f"root element is <{root.tag}>; expected <{root_tag}>{root_hint}")
+    return root

@@ -28,7 +28,8 @@ from numpy.typing import NDArray
 
 from motionlm.errors import ConfigError
 from motionlm.motion.readers._common import (
-    ROT_BY_AXIS, fail, frame_from_left, heading_frame, length_scale_m, readonly, resolve, yup_to_world,
+    ROT_BY_AXIS, fail, frame_from_left, heading_frame, is_number, length_scale_m, read_text, readonly, resolve,
+    yup_to_world,
 )
 from motionlm.motion.record import Motion, Skeleton, floor
 
@@ -109,11 +110,7 @@ class _Tokens:
 def read_bvh_data(path: str | os.PathLike) -> BvhData:
     """Parse a BVH file; MotionFormatError names the line and what was expected."""
     path = resolve(path)
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise fail(path, None, "not a UTF-8 text file; expected a BVH file", cause=exc) from exc
-    tk = _Tokens(path, text)
+    tk = _Tokens(path, read_text(path, "a BVH file"))
     motion_line = tk.tokenize_until_motion()
     tk.expect("HIERARCHY")
     joints: list[BvhJoint] = []
@@ -195,7 +192,7 @@ def read_bvh_data(path: str | os.PathLike) -> BvhData:
         try:
             row = [float(v) for v in w]
         except ValueError as exc:
-            bad = next(v for v in w if not _isnum(v))
+            bad = next(v for v in w if not is_number(v))
             raise fail(path, f"line {k + 1}", f"frame {len(rows)}: expected numbers, got {bad!r}", cause=exc) from exc
         if not np.all(np.isfinite(row)):
             raise fail(path, f"line {k + 1}", f"frame {len(rows)}: NaN or inf; expected finite numbers")
@@ -204,14 +201,6 @@ def read_bvh_data(path: str | os.PathLike) -> BvhData:
         raise fail(path, f"line {len(lines)}", f"'Frames: {int(n_frames)}' but the file holds {len(rows)} frame rows; is it truncated?")
     values = readonly(np.asarray(rows, dtype=np.float64).reshape(len(rows), n_ch))
     return BvhData(joints=tuple(joints), frame_time_s=dt, values=values)
-
-
-def _isnum(v: str) -> bool:
-    try:
-        float(v)
-        return True
-    except ValueError:
-        return False
 
 
 def bvh_forward_kinematics(data: BvhData) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -274,7 +263,7 @@ def read_bvh(
     pos = pos * scale
     if up_axis == "y":
         pos = yup_to_world(pos)
-        to_world = lambda v: yup_to_world(v)  # noqa: E731
+        to_world = yup_to_world
     else:
         to_world = lambda v: v  # noqa: E731
     T = pos.shape[0]

@@ -20,7 +20,9 @@ import os
 import numpy as np
 from numpy.typing import NDArray
 
-from motionlm.motion.readers._common import fail, frame_from_left, quat_wxyz_to_matrix, resolve, rot_z, winter_com, yup_to_world
+from motionlm.motion.readers._common import (
+    fail, frame_from_left, quat_wxyz_to_matrix, read_text, resolve, rot_z, winter_com, yup_to_world,
+)
 from motionlm.motion.record import Motion, Skeleton, floor
 
 N_VALUES = 44
@@ -59,12 +61,11 @@ def _apply(R: NDArray, v: NDArray) -> NDArray:
 def read_deepmimic(path: str | os.PathLike, *, knee_contacts: bool = True, floor_height_m: float = 0.0) -> Motion:
     """A DeepMimic clip as a Motion. Raises MotionFormatError naming the frame and what was expected."""
     path = resolve(path)
+    text = read_text(path, "a DeepMimic JSON clip")
     try:
-        doc = json.loads(path.read_text(encoding="utf-8-sig"))
+        doc = json.loads(text)
     except json.JSONDecodeError as exc:
         raise fail(path, f"line {exc.lineno}, column {exc.colno}", f"malformed JSON ({exc.msg}); is the file truncated?", cause=exc) from exc
-    except UnicodeDecodeError as exc:
-        raise fail(path, None, "not a UTF-8 text file; expected a DeepMimic JSON clip", cause=exc) from exc
     if not isinstance(doc, dict) or "Frames" not in doc:
         raise fail(path, "top level", 'expected a JSON object with a "Frames" list (a DeepMimic clip)')
     frames = doc["Frames"]

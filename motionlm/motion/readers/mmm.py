@@ -26,7 +26,7 @@ from typing import Mapping
 import numpy as np
 from numpy.typing import NDArray
 
-from motionlm.motion.readers._common import MM_PER_M, fail, heading_frame, resolve
+from motionlm.motion.readers._common import MM_PER_M, fail, heading_frame, is_number, read_xml, resolve
 from motionlm.motion.readers.mmm_model import BodyModel, read_body_model, rpy_matrix
 from motionlm.motion.record import Motion, Skeleton, Surface, floor
 
@@ -50,21 +50,13 @@ def _text_floats(path, el, n: int | None, context: str) -> NDArray[np.float64]:
     try:
         vals = np.array([float(v) for v in txt], dtype=np.float64)
     except ValueError as exc:
-        bad = next(v for v in txt if not _is_float(v))
+        bad = next(v for v in txt if not is_number(v))
         raise fail(path, where, f"expected numbers, got {bad!r}", cause=exc) from exc
     if n is not None and len(vals) != n:
         raise fail(path, where, f"expected {n} values, got {len(vals)}")
     if not np.all(np.isfinite(vals)):
         raise fail(path, where, "holds NaN or inf; expected finite numbers")
     return vals
-
-
-def _is_float(v: str) -> bool:
-    try:
-        float(v)
-        return True
-    except ValueError:
-        return False
 
 
 def _find_model(path: Path, ref: str | None, model: str | os.PathLike | BodyModel | None) -> BodyModel:
@@ -84,10 +76,7 @@ def _find_model(path: Path, ref: str | None, model: str | os.PathLike | BodyMode
 
 
 def _config(path, motion_el, subject_height_m, subject_mass_kg):
-    cfg = None
-    for el in motion_el.iter("ModelProcessorConfig"):
-        cfg = el
-        break
+    cfg = next(motion_el.iter("ModelProcessorConfig"), None)
     height = mass = None
     if cfg is not None:
         h = _child_text(cfg, "Height")
@@ -247,15 +236,8 @@ def read_mmm(
     ``<Motion>`` (default: the first that is not ``type="object"``).
     Raises MotionFormatError (file, line, element, expectation) for any malformed input.
     """
-    from lxml import etree
-
     path = resolve(path)
-    try:
-        root = etree.parse(str(path), etree.XMLParser(resolve_entities=False, no_network=True)).getroot()
-    except etree.XMLSyntaxError as exc:
-        raise fail(path, f"line {exc.lineno}", f"malformed XML ({exc.msg}); is the file truncated?", cause=exc) from exc
-    if root.tag != "MMM":
-        raise fail(path, f"line {root.sourceline}", f"root element is <{root.tag}>; expected <MMM>")
+    root = read_xml(path, "MMM", malformed_hint="is the file truncated?")
     version = root.get("version", "1.0")
     motions = root.findall("Motion")
     subjects = [m for m in motions if (m.get("type") or "").lower() != "object"]

@@ -22,7 +22,7 @@ from typing import Mapping
 import numpy as np
 from numpy.typing import NDArray
 
-from motionlm.motion.readers._common import fail, readonly, resolve, rot_axis_angle, rot_x, rot_y, rot_z
+from motionlm.motion.readers._common import fail, read_xml, readonly, resolve, rot_axis_angle, rot_x, rot_y, rot_z
 
 MODEL_UNITS_M = {"mm": 1e-3, "m": 1.0, "cm": 1e-2}
 
@@ -161,15 +161,8 @@ def rpy_matrix(roll: NDArray, pitch: NDArray, yaw: NDArray) -> NDArray[np.float6
 def read_body_model(path: str | os.PathLike) -> BodyModel:
     """Parse an MMM/Simox model XML. Raises MotionFormatError for malformed XML, unknown child
     nodes, cycles, or bad numbers, naming the line and element."""
-    from lxml import etree
-
     path = resolve(path)
-    try:
-        root = etree.parse(str(path), etree.XMLParser(resolve_entities=False, no_network=True)).getroot()
-    except etree.XMLSyntaxError as exc:
-        raise fail(path, f"line {exc.lineno}", f"malformed XML ({exc.msg}); expected a Simox <Robot> model file", cause=exc) from exc
-    if root.tag != "Robot":
-        raise fail(path, f"line {root.sourceline}", f"root element is <{root.tag}>; expected <Robot> (an MMM reference model)")
+    root = read_xml(path, "Robot", malformed_hint="expected a Simox <Robot> model file", root_hint=" (an MMM reference model)")
     elements = {}
     for el in root.iter("RobotNode"):
         name = el.get("name")

@@ -25,12 +25,14 @@ from typing import Mapping, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
+from motionlm.errors import ConfigError
 from motionlm.motion.readers._common import (
     fail,
     frame_from_left,
     readonly,
     heading_frame,
     length_scale_m,
+    read_text,
     resolve,
     winter_com,
     yup_to_world,
@@ -81,11 +83,7 @@ def _split(line: str) -> list[str]:
 def read_trc_data(path: str | os.PathLike) -> TrcData:
     """Parse a TRC file. Raises MotionFormatError naming the line and what was expected."""
     path = resolve(path)
-    try:
-        text = path.read_text(encoding="utf-8-sig", errors="strict")
-    except UnicodeDecodeError as exc:
-        raise fail(path, None, "not a UTF-8 text file; expected a TRC marker file", cause=exc) from exc
-    lines = text.splitlines()
+    lines = read_text(path, "a TRC marker file").splitlines()
     if len(lines) < 5 or not lines[0].startswith("PathFileType"):
         raise fail(path, "line 1", "expected a TRC header starting with 'PathFileType' and 5 header lines")
     keys = [k.strip() for k in _split(lines[1])]
@@ -160,8 +158,6 @@ def _roles(path, data: TrcData, markers: Mapping[str, Sequence[str] | str] | Non
     if markers:
         for role, names in markers.items():
             if role not in DEFAULT_MARKERS:
-                from motionlm.errors import ConfigError
-
                 raise ConfigError(f"markers: unknown role {role!r}; roles are {sorted(DEFAULT_MARKERS)}")
             table[role] = (names,) if isinstance(names, str) else tuple(names)
     found: dict[str, str] = {}
@@ -208,8 +204,6 @@ def read_trc(
     """
     path = resolve(path)
     if body_frame not in ("pelvis", "walking"):
-        from motionlm.errors import ConfigError
-
         raise ConfigError(f"body_frame must be 'pelvis' or 'walking', got {body_frame!r}")
     data = read_trc_data(path)
     roles = _roles(path, data, markers)
@@ -340,10 +334,7 @@ def read_grf(path: str | os.PathLike, *, vertical_axis: str = "y", columns: Mapp
     Raises MotionFormatError naming the line and column.
     """
     path = resolve(path)
-    try:
-        lines = path.read_text(encoding="utf-8-sig").splitlines()
-    except UnicodeDecodeError as exc:
-        raise fail(path, None, "not a UTF-8 text file; expected a MOT file", cause=exc) from exc
+    lines = read_text(path, "a MOT file").splitlines()
     end = next((i for i, line in enumerate(lines) if line.strip().lower() == "endheader"), None)
     if end is None:
         raise fail(path, f"line {len(lines)}", "no 'endheader' line; expected a MOT header ending in 'endheader'")
@@ -404,6 +395,12 @@ def _runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:
     return list(zip(np.flatnonzero(d == 1).tolist(), np.flatnonzero(d == -1).tolist()))
 
 
+def _stance_intervals_s(grf: GrfData, threshold_n: float) -> dict[str, list[tuple[float, float]]]:
+    """Per foot, (first, last) sample time of each run of vertical force above the threshold."""
+    return {limb: [(float(grf.times_s[a]), float(grf.times_s[b - 1])) for a, b in _runs(f > threshold_n)]
+            for limb, f in sorted(grf.vertical_force_n.items())}
+
+
 def plate_stance_intervals(
     path: str | os.PathLike, *, threshold_n: float = GRF_THRESHOLD_N, vertical_axis: str = "y"
 ) -> dict[str, list[tuple[float, float]]]:
@@ -412,11 +409,7 @@ def plate_stance_intervals(
     start_s is the first sample above the threshold, end_s the last one.
     Rajagopal walk: RF 0.268-1.024 s and 1.412-2.168 s, LF 0.836-1.590 s.
     """
-    grf = read_grf(path, vertical_axis=vertical_axis)
-    out = {}
-    for limb, f in sorted(grf.vertical_force_n.items()):
-        out[limb] = [(float(grf.times_s[a]), float(grf.times_s[b - 1])) for a, b in _runs(f > threshold_n)]
-    return out
+    return _stance_intervals_s(read_grf(path, vertical_axis=vertical_axis), threshold_n)
 
 
 def contact_truth_from_grf(
@@ -430,10 +423,9 @@ def contact_truth_from_grf(
     outside the plates' time range are never valid.
     """
     grf = read_grf(path)
-    truth, valid, intervals = {}, {}, {}
-    for limb, f in sorted(grf.vertical_force_n.items()):
-        runs = [(float(grf.times_s[a]), float(grf.times_s[b - 1])) for a, b in _runs(f > threshold_n)]
-        intervals[limb] = runs
+    intervals = _stance_intervals_s(grf, threshold_n)
+    truth, valid = {}, {}
+    for limb, runs in intervals.items():
         tr = np.zeros(len(times_s), dtype=bool)
         for a_s, b_s in runs:
             tr |= (times_s >= a_s) & (times_s <= b_s)
