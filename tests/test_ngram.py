@@ -365,6 +365,19 @@ def test_ngram_ppl_debug_levels(tmp_path, tiny_text):
     assert "\tp( <unk> | a ...) \t= [OOV] 0 [ -inf ]" in out
 
 
+def test_ngram_ppl_debug_1_sentence_lines_are_the_perplexity_of_each_sentence_alone(tmp_path, tiny_text):
+    m = tmp_path / "m.arpa"
+    assert run_cli(ngram_count_main, ["-wbdiscount", "-text", str(tiny_text), "-lm", str(m)])[0] == 0
+    test = tmp_path / "test.txt"
+    test.write_text("a b c c\nb a d\nd d\nc a b a b\n")
+    rc, out, _ = run_cli(ngram_main, ["-lm", str(m), "-ppl", str(test), "-debug", "1"])
+    assert rc == 0
+    lm = NgramLM.read_arpa(m, order=3)
+    sents = [ln.split() for ln in test.read_text().splitlines()]
+    per_sentence = "".join(f"{' '.join(s)}\n{perplexity(lm, [s]).srilm_summary('x').split(': ', 1)[1]}\n\n" for s in sents)
+    assert out == per_sentence + perplexity(lm, sents).srilm_summary(str(test)) + "\n"
+
+
 def test_console_scripts_are_installed_and_never_print_a_traceback(tmp_path):
     exe = Path(sys.executable).parent / "motionlm-ngram-count"
     if not exe.exists():

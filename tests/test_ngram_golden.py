@@ -23,6 +23,7 @@ from conftest import SHARED, shared_path
 from motionlm.lm.ngram import NgramLM, estimate
 from motionlm.lm.ngram.cli import ngram_count_main, ngram_main
 from motionlm.lm.ngram.counts import read_text
+from test_ngram import run_cli
 
 REF = SHARED / "reference" / "srilm"
 
@@ -38,13 +39,6 @@ FAST_FULL = re.compile(r"^(tiny\..*|shapepose\.o3\..*|shapepose\.o5\.(kn|wbint|g
 
 def _params(tags, fast_re):
     return [pytest.param(t, id=t, marks=() if fast_re.match(t) else pytest.mark.slow) for t in tags]
-
-
-def run_cli(fn, argv) -> tuple[int, str, str]:
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        rc = fn(list(argv))
-    return rc, out.getvalue(), err.getvalue()
 
 
 def parse_arpa_entries(text: str) -> dict[tuple[str, ...], tuple[float, float | None]]:

@@ -20,8 +20,9 @@ predicts (``<s>`` always; ``<unk>`` under a closed vocabulary), in training and 
 
 from __future__ import annotations
 
+import contextlib
 import math
-from typing import Sequence
+from typing import Iterator, Sequence
 
 import torch
 import torch.nn.functional as F
@@ -194,3 +195,17 @@ def build_model(config: NeuralConfig, vocab_size: int, logit_mask: torch.Tensor)
     """The network ``config.kind`` names. Its initial weights come from torch's global generator:
     seed it (``torch.manual_seed``) or run inside ``torch.random.fork_rng`` first."""
     return _ARCHITECTURES[config.kind](vocab_size, config, logit_mask)
+
+
+@contextlib.contextmanager
+def torch_threads(num_threads: int) -> Iterator[None]:
+    """Run with ``num_threads`` torch threads (0: leave the setting as is), restoring the caller's
+    setting afterwards: tiny networks are fastest on one, and more threads contend on a shared machine."""
+    previous = torch.get_num_threads()
+    if num_threads and previous != num_threads:
+        torch.set_num_threads(num_threads)
+    try:
+        yield
+    finally:
+        if torch.get_num_threads() != previous:
+            torch.set_num_threads(previous)

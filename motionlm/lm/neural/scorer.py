@@ -15,7 +15,6 @@ float64 by default so that step-by-step scores equal one full forward pass to ~1
 
 from __future__ import annotations
 
-import contextlib
 import copy
 from dataclasses import dataclass
 from typing import Any, Hashable, Sequence
@@ -26,6 +25,7 @@ from numpy.typing import NDArray
 
 from motionlm.errors import UnknownTokenError
 from motionlm.lm.neural.config import NeuralConfig
+from motionlm.lm.neural.model import torch_threads
 from motionlm.lm.scoring import LN_10, Vocabulary
 
 
@@ -186,18 +186,9 @@ class NeuralScorer:
         with self._threads():
             self._compute_levels(todo)
 
-    @contextlib.contextmanager
     def _threads(self):
-        """Run with ``config.num_threads`` torch threads (tiny networks are fastest on one; more
-        threads contend on a shared machine), restoring the caller's setting afterwards."""
-        previous = torch.get_num_threads()
-        if self.config.num_threads and previous != self.config.num_threads:
-            torch.set_num_threads(self.config.num_threads)
-        try:
-            yield
-        finally:
-            if torch.get_num_threads() != previous:
-                torch.set_num_threads(previous)
+        """Run with ``config.num_threads`` torch threads (see ``model.torch_threads``)."""
+        return torch_threads(self.config.num_threads)
 
     def _compute_levels(self, todo: set[tuple[int, ...]]) -> None:
         by_length: dict[int, list[tuple[int, ...]]] = {}

@@ -28,6 +28,7 @@ finished epoch and ends with the same weights as an uninterrupted run.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import math
@@ -44,7 +45,7 @@ from tqdm.auto import tqdm
 from motionlm.errors import CheckpointError, InvalidRecordError, MotionLMError
 from motionlm.lm.neural.checkpoint import load_weights, read_checkpoint, save_checkpoint
 from motionlm.lm.neural.config import NeuralConfig
-from motionlm.lm.neural.model import build_model
+from motionlm.lm.neural.model import build_model, torch_threads
 from motionlm.lm.scoring import BOS, EOS, Vocabulary
 
 IGNORE_INDEX = -100
@@ -71,9 +72,7 @@ class EpochStats:
     seconds: float
 
     def to_dict(self) -> dict:
-        return {"epoch": self.epoch, "step": self.step, "lr": self.lr, "train_loss_nats": self.train_loss_nats,
-                "train_ppl": self.train_ppl, "val_loss_nats": self.val_loss_nats, "val_ppl": self.val_ppl,
-                "seconds": self.seconds}
+        return dataclasses.asdict(self)
 
 
 @dataclass(frozen=True, eq=False)
@@ -254,21 +253,15 @@ def train(
     steps_per_epoch = math.ceil(len(fit_ids) / config.batch_size)
     total_steps = steps_per_epoch * config.epochs
 
-    previous_threads = torch.get_num_threads()
-    if config.num_threads:
-        torch.set_num_threads(config.num_threads)
-    try:
-        with torch.random.fork_rng(devices=[]):
-            torch.manual_seed(seed)
-            model = build_model(config, len(vocab), mask)
-            if run_dir is not None and config.resume and (run_dir / FINAL_CHECKPOINT).exists():
-                return _finished_run(run_dir / FINAL_CHECKPOINT, model, vocab, config, fingerprint)
-            return _train_loop(model, vocab, config, seed=seed, fingerprint=fingerprint, run_dir=run_dir,
-                               fit_ids=fit_ids, val_ids=val_ids if use_val else [], ignore_ids=ignore_ids,
-                               steps_per_epoch=steps_per_epoch, total_steps=total_steps,
-                               on_epoch_end=on_epoch_end)
-    finally:
-        torch.set_num_threads(previous_threads)
+    with torch_threads(config.num_threads), torch.random.fork_rng(devices=[]):
+        torch.manual_seed(seed)
+        model = build_model(config, len(vocab), mask)
+        if run_dir is not None and config.resume and (run_dir / FINAL_CHECKPOINT).exists():
+            return _finished_run(run_dir / FINAL_CHECKPOINT, model, vocab, config, fingerprint)
+        return _train_loop(model, vocab, config, seed=seed, fingerprint=fingerprint, run_dir=run_dir,
+                           fit_ids=fit_ids, val_ids=val_ids if use_val else [], ignore_ids=ignore_ids,
+                           steps_per_epoch=steps_per_epoch, total_steps=total_steps,
+                           on_epoch_end=on_epoch_end)
 
 
 def _check_fingerprint(obj: dict, path: Path, fingerprint: str) -> None:
@@ -406,8 +399,7 @@ def _train_loop(model, vocab: Vocabulary, config: NeuralConfig, *, seed: int, fi
                                 "fingerprint": fingerprint, "state_dict": model.state_dict(),
                                 "history": [h.to_dict() for h in history], "metrics": result.metrics(),
                                 "seed": seed})
-        result = TrainResult(**{**{f: getattr(result, f) for f in result.__dataclass_fields__},
-                                "checkpoint_path": final})
+        result = dataclasses.replace(result, checkpoint_path=final)
     if writer is not None:
         _log_final(writer, result, seed)
         writer.close()

@@ -196,17 +196,11 @@ def parse_ppl_args(argv: list[str]) -> dict:
     return o
 
 
-def _g7(x: float) -> str:
-    if math.isinf(x):
-        return "-inf" if x < 0 else "inf"
-    return f"{x:.7g}"
-
-
 def ngram_main(argv: list[str] | None = None) -> int:
     """``motionlm-ngram``: SRILM's ``ngram -ppl`` (summary lines, -debug 1 and 2 output)."""
     from motionlm.lm.ngram.arpa import read_arpa
     from motionlm.lm.ngram.counts import read_text
-    from motionlm.lm.scoring import EOS, perplexity
+    from motionlm.lm.scoring import EOS, PerplexityResult, perplexity
 
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
@@ -230,23 +224,20 @@ def ngram_main(argv: list[str] | None = None) -> int:
         for k, c in lm.file_counts.items():
             print(f"reading {c} {k}-grams", file=err)
     err.flush()
-    res = perplexity(lm, sents, per_token=o["debug"] >= 2)
+    res = perplexity(lm, sents, per_token=o["debug"] >= 1)
     if o["debug"] >= 1:
         vocab = lm.vocab
-        toks = list(res.tokens) if res.tokens is not None else []
         ti = 0
-        for si, s in enumerate(sents):
+        for s in sents:
             print(" ".join(s), file=out)
-            n_oov = n_zero = 0
-            total = 0.0
+            recs = res.tokens[ti:ti + len(s) + 1]  # this sentence's words and </s>
+            ti += len(s) + 1
             hist_txt = ["<s>"]
             ctx_ids = [vocab.bos_id]
-            for w in list(s) + [EOS]:
+            for w, rec in zip(list(s) + [EOS], recs):
                 wid = vocab.get(w, vocab.unk_id)
                 shown = w if w in vocab else "<unk>"
                 if o["debug"] >= 2:
-                    rec = toks[ti]
-                    ti += 1
                     lp = rec.log10_prob
                     ctx = f"{hist_txt[-1]} ...)" if len(hist_txt) > 1 else f"{hist_txt[-1]} )"
                     if rec.kind == "oov":
@@ -254,13 +245,15 @@ def ngram_main(argv: list[str] | None = None) -> int:
                     else:
                         _, n = lm.lookup(ctx_ids, wid)
                         p = 0.0 if not math.isfinite(lp) else math.exp(lp * math.log(10.0))
-                        print(f"\tp( {shown} | {ctx} \t= [{n}gram] {_g7(p)} [ {_g7(lp)} ]", file=out)
+                        print(f"\tp( {shown} | {ctx} \t= [{n}gram] {p:.7g} [ {lp:.7g} ]", file=out)
                 hist_txt.append(shown)
                 if wid == vocab.unk_id and not lm.open_vocabulary:
                     ctx_ids = [wid]
                 else:
                     ctx_ids.append(wid)
-            one = perplexity(lm, [s])
+            # the sentence's own summary, from its scores (fsum: the exact sum perplexity() takes)
+            one = PerplexityResult(1, len(s), sum(r.kind == "oov" for r in recs), sum(r.kind == "zeroprob" for r in recs),
+                                   math.fsum(r.log10_prob for r in recs if r.kind == "ok"))
             line = one.srilm_summary("x").split(": ", 1)[1]
             print(line, file=out)
             print("", file=out)

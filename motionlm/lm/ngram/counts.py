@@ -123,6 +123,20 @@ def first_words(tables: list[CountTable], k: int, base: int) -> np.ndarray:
     return rows  # order-1 rows are word ids
 
 
+def ngram_ids(keys, k: int, rows, base: int) -> np.ndarray:
+    """(len(rows), k) int64 word ids, oldest first, of the order-k ``rows``; ``keys[j]`` is the sorted
+    key array of order j (a CountTable's or a model's: order-1 rows are word ids)."""
+    r = np.asarray(rows, dtype=np.int64)
+    out = np.empty((len(r), k), dtype=np.int64)
+    for j in range(k, 1, -1):
+        key = keys[j][r]
+        out[:, j - 1] = key % base
+        r = key // base
+    if k:
+        out[:, 0] = r
+    return out
+
+
 def read_text(path: str | os.PathLike) -> tuple[list[list[str]], int]:
     """SRILM ``-text``: one sentence per line, whitespace-separated tokens, empty lines ignored.
 
@@ -162,18 +176,12 @@ def write_counts(sentences: list[list[str]], order: int, path: str | os.PathLike
     seq, sent_end, _ = encode(sentences, voc)
     tables = count_ngrams(seq, sent_end, order, B)
     toks = voc.tokens
+    keys = [t.keys for t in tables]
     rows: list[tuple[tuple[bytes, ...], str]] = []
     for k in range(1, order + 1):
         t = tables[k]
         nz = np.flatnonzero(t.counts > 0)
-        ids = np.empty((len(nz), k), dtype=np.int64)
-        r = nz
-        for j in range(k, 0, -1):
-            if j == 1:
-                ids[:, 0] = r
-            else:
-                ids[:, j - 1] = tables[j].keys[r] % B
-                r = tables[j].keys[r] // B
+        ids = ngram_ids(keys, k, nz, B)
         for row, c in zip(ids.tolist(), t.counts[nz].tolist()):
             words = tuple(toks[x] for x in row)
             rows.append((tuple(w.encode("utf-8") for w in words), f"{' '.join(words)}\t{c}"))
@@ -182,4 +190,4 @@ def write_counts(sentences: list[list[str]], order: int, path: str | os.PathLike
 
 
 __all__ = ["write_counts", "BOS", "EOS", "UNK", "MAX_ORDER", "CountTable", "build_vocabulary", "encode", "count_ngrams",
-           "kn_modified_counts", "first_words", "read_text"]
+           "kn_modified_counts", "first_words", "ngram_ids", "read_text"]

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from motionlm.errors import ConfigError, EstimationError
-from motionlm.lm.ngram.counts import MAX_ORDER, build_vocabulary, count_ngrams, encode, kn_modified_counts
+from motionlm.lm.ngram.counts import MAX_ORDER, build_vocabulary, count_ngrams, encode, kn_modified_counts, ngram_ids
 from motionlm.lm.ngram.discount import (
     DEFAULT_GTMAX, DEFAULT_GTMIN, METHODS, PROB_EPSILON, Discount, estimate_discount,
 )
@@ -87,8 +87,7 @@ def resolve_specs(order: int, smoothing, interpolate, cutoffs, gtmax) -> list[Or
         mins = per_order(cutoffs, "cutoffs", lambda k: DEFAULT_GTMIN[k], int)
     else:
         raise ConfigError(f"cutoffs={cutoffs!r}: expected 'default', 'none' or a mapping {{order: min count}}")
-    maxs = per_order(gtmax if isinstance(gtmax, Mapping) else (gtmax if gtmax is not None else None),
-                     "gtmax", lambda k: DEFAULT_GTMAX[k], int)
+    maxs = per_order(gtmax, "gtmax", lambda k: DEFAULT_GTMAX[k], int)
     for k in range(1, order + 1):
         if mins[k] < 0 or maxs[k] < 0:
             raise ConfigError(f"gt{k}min={mins[k]}, gt{k}max={maxs[k]}: counts must be >= 0")
@@ -381,16 +380,13 @@ class NgramLM:
         else:
             logp, found = NEG_INF32, 0
         bow = F32(0)
-        B = self.base
         for j in range(1, len(ctx) + 1):
             r = self._row(ctx[-j:])
             if r < 0:
                 break
             bow = F32(bow + self._bow[j][r])
-            key = r * B + word
-            keys = self._keys[j + 1]
-            i = int(np.searchsorted(keys, key))
-            if i < len(keys) and keys[i] == key and self._has[j + 1][i]:
+            i = self._row(ctx[-j:] + (word,))
+            if i >= 0 and self._has[j + 1][i]:
                 logp, bow, found = self._logp[j + 1][i], F32(0), j + 1
         return float(F32(logp + bow)), found
 
@@ -405,25 +401,13 @@ class NgramLM:
     def ngrams(self, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(ids (n, k), log10 p float32, bow float32 with NaN where the n-gram carries none) of order k."""
         rows = np.flatnonzero(self._has[k])
-        ids = self._ids(k, rows)
+        ids = ngram_ids(self._keys, k, rows, self.base)
         bow = self._bow[k][rows].astype(F32)
         if k < self.order:
             bow = np.where(self._node[k][rows], bow, F32(np.nan))
         else:
             bow = np.full(len(rows), np.nan, dtype=F32)
         return ids, self._logp[k][rows], bow
-
-    def _ids(self, k: int, rows: np.ndarray) -> np.ndarray:
-        out = np.empty((len(rows), k), dtype=np.int64)
-        r = rows.astype(np.int64)
-        for j in range(k, 0, -1):
-            if j == 1:
-                out[:, 0] = r
-            else:
-                key = self._keys[j][r]
-                out[:, j - 1] = key % self.base
-                r = key // self.base
-        return out
 
     # ---------------------------------------------------------------- I/O
     @classmethod
@@ -518,8 +502,7 @@ def estimate(
             raise ConfigError(f"estimate: sentence {i} is a string ({s[:30]!r}); give each sentence as a list of tokens")
         if s:
             sents.append(s if isinstance(s, list) else list(s))
-    bad = {type(w).__name__ for s in sents[:1000] for w in s if not isinstance(w, str) or not w}
-    if bad:
+    if any(not isinstance(w, str) or not w for s in sents[:1000] for w in s):
         sents = [[str(w) for w in s if str(w)] for s in sents]
         sents = [s for s in sents if s]
     specs = resolve_specs(order, smoothing, interpolate, cutoffs, gtmax)
@@ -546,8 +529,7 @@ def estimate(
         modified = sp.method in ("kn", "ukn") and k < N
         c = kn_modified_counts(tables, k, bos, B) if modified else tables[k].counts
         used[k] = c
-        words_k = tables[k].keys % B
-        ev = ~nonevent[words_k] & (c > 0)
+        ev = ~nonevent[tables[k].words] & (c > 0)
         try:
             d = estimate_discount(sp.method, k, c[ev], gtmin=sp.gtmin, gtmax=sp.gtmax,
                                   interpolate=sp.interpolate, modified=modified)
@@ -565,16 +547,13 @@ def estimate(
     bow = [np.zeros(1, F32)] + [np.zeros(len(t), dtype=F32) for t in tables[1:]]
     cu = [np.zeros(1, bool)]
     for k in range(1, N + 1):
-        w = tables[k].keys % B
-        par = tables[k].keys // B if k > 1 else np.zeros(len(w), np.int64)
-        cu.append(cu[k - 1][par] | (w == unk_id))
+        cu.append(cu[k - 1][tables[k].parent] | (tables[k].words == unk_id))
     uniform_lp = F32(-math.log10(V))
 
     for k in range(1, N + 1):
         t = tables[k]
         disc = discounts[k - 1]
-        w = t.keys % B
-        par = t.keys // B if k > 1 else np.zeros(len(w), np.int64)
+        w, par = t.words, t.parent
         n_ctx = len(tables[k - 1])
         c = used[k].astype(np.float64)
         ev = ~nonevent[w] & (used[k] > 0)
@@ -652,8 +631,7 @@ def estimate(
         node[k] = nd
         missing = np.flatnonzero(nd & ~has[k])
         if len(missing):
-            par = tables[k].keys[missing] // B if k > 1 else np.zeros(len(missing), np.int64)
-            vals = _bo_lookup(keys, suffix, logp, has, bow, B, par, k - 1, tables[k].keys[missing] % B)
+            vals = _bo_lookup(keys, suffix, logp, has, bow, B, tables[k].parent[missing], k - 1, tables[k].words[missing])
             logp[k][missing] = vals
             has[k][missing] = True
             inserted[k] = len(missing)
@@ -665,13 +643,8 @@ def estimate(
 
 
 def _ctx_ids(tables, k: int, row: int, B: int) -> np.ndarray:
-    ids = []
-    r = row
-    for j in range(k, 0, -1):
-        key = int(tables[j].keys[r])
-        ids.append(key % B)
-        r = key // B
-    return np.asarray(ids[::-1], dtype=np.int64)
+    """The word ids (oldest first) of row ``row`` of the order-k count table."""
+    return ngram_ids([t.keys for t in tables], k, [row], B)[0]
 
 
 def _compute_bows(k: int, tables, keys, suffix, logp, has, bow, B, voc, nonevent, V, logbuf) -> None:
