@@ -6,6 +6,8 @@ Writes ``plan.md`` (Table III), ``plan.json``, ``plan.png`` (Fig. 5 style) and `
 
 from __future__ import annotations
 
+import inspect
+from dataclasses import asdict
 from pathlib import Path
 from typing import Mapping
 
@@ -18,11 +20,9 @@ from motionlm.planning.task import Task
 from motionlm.planning.translation import TranslationModel
 from motionlm.planning.validate import validate
 
-_OPTIONS = {
-    "best_first": {"prune_period", "prune_thresh_m", "max_iterations", "time_limit_s", "merge_states"},
-    "astar": {"heuristic", "max_iterations", "time_limit_s", "max_heuristic_states", "cell_m", "context"},
-    "beam": {"width", "heuristic", "max_iterations", "time_limit_s", "max_heuristic_states", "cell_m", "context"},
-}
+#: strategy -> the keyword options its search function takes (read from its signature)
+_OPTIONS = {name: {p.name for p in inspect.signature(fn).parameters.values() if p.kind is p.KEYWORD_ONLY}
+            for name, fn in STRATEGIES.items()}
 
 
 def planner_options(planner_cfg: Mapping) -> tuple[str, dict]:
@@ -75,7 +75,7 @@ def run_plan(*, task: Task, scorer: Scorer, translation: TranslationModel, plann
             "complete": result.complete, "tokens": list(result.tokens), "n_poses": len(result.tokens),
             "score": result.score, "log10_prob": result.log10_prob, "penalty": result.penalty,
             "distance_m": result.distance_m, "valid": not violations, "violations": violations,
-            "stats": result.to_dict()["stats"],
+            "stats": asdict(result.stats),
         }
     else:
         extra["plan"] = None

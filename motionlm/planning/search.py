@@ -27,17 +27,15 @@ import bisect
 import heapq
 import math
 import time
-from dataclasses import dataclass
-from typing import Hashable, Sequence
+from typing import Callable, Hashable, Sequence
 
 import numpy as np
 
-from motionlm.errors import ConfigError, NoPlanFound, TaskError
+from motionlm.errors import ConfigError, NoPlanFound, TaskError, UnknownTokenError
 from motionlm.lm.scoring import BOS, EOS, UNK, Scorer
 from motionlm.planning.plan import Plan, PlanStep, SearchStats
 from motionlm.planning.task import LIMB_ORDER, NEUTRAL, POSITION_TOL_M, Task, token_mask
 from motionlm.planning.translation import TranslationModel
-from motionlm.errors import UnknownTokenError
 
 INF = math.inf
 #: the longest pose context the heuristic may condition on
@@ -331,11 +329,11 @@ def _start_last(problem: Problem) -> tuple[int, ...]:
 
 
 class _Node:
-    __slots__ = ("cost", "pos", "tok", "state", "holds", "parent", "lp", "pen", "t", "est", "depth", "last")
+    __slots__ = ("cost", "pos", "tok", "state", "holds", "parent", "lp", "pen", "t", "est", "last")
 
-    def __init__(self, cost, pos, tok, state, holds, parent, lp, pen, t, est, depth):
+    def __init__(self, cost, pos, tok, state, holds, parent, lp, pen, t, est):
         self.cost, self.pos, self.tok, self.state, self.holds = cost, pos, tok, state, holds
-        self.parent, self.lp, self.pen, self.t, self.est, self.depth = parent, lp, pen, t, est, depth
+        self.parent, self.lp, self.pen, self.t, self.est = parent, lp, pen, t, est
         self.last = (parent.last[1:] + (tok,)) if parent is not None else None
 
     def key(self) -> tuple:
@@ -381,7 +379,7 @@ class _Search:
         pen = p.weight * _POPCOUNT[allowed & ~m & 15]
         holds = tuple(0.0 if m & (1 << i) else _NO_HOLD for i in range(4))
         node = _Node(-lp + pen, 0.0, p.start_id, p.scorer.advance(s_init, p.start_id), holds, None, lp, pen, 0.0,
-                     False, 0)
+                     False)
         node.last = _start_last(p)
         return node
 
@@ -417,8 +415,7 @@ class _Search:
                 continue
             pen = p.weight * _POPCOUNT[allowed & ~m_b & 15]
             lp = float(lp)
-            out.append(_Node(node.cost - lp + pen, pos, b, None, tuple(holds), node, lp, pen, t, est,
-                             node.depth + 1))
+            out.append(_Node(node.cost - lp + pen, pos, b, None, tuple(holds), node, lp, pen, t, est))
         # advance the model state only for the children kept
         for ch in out:
             ch.state = p.scorer.advance(node.state, ch.tok)
@@ -542,16 +539,25 @@ def best_first(problem: Problem, *, prune_period: int = 10, prune_thresh_m: floa
         i += 1
 
 
+def _informed_search(problem: Problem, strategy: str, *, heuristic: str, max_iterations: int, time_limit_s: float,
+                     max_heuristic_states: int, cell_m: float, context: int) -> tuple[_Search, Callable]:
+    """The heuristic built (its time recorded), the task diagnosed, the search set up: what A* and the
+    beam share. Returns the search and h (0 everywhere with heuristic='none')."""
+    t0 = time.perf_counter()
+    h = build_heuristic(problem, heuristic, max_states=max_heuristic_states, cell_m=cell_m, context=context)
+    diagnose(problem, h)
+    s = _Search(problem, strategy, max_iterations=max_iterations, time_limit_s=time_limit_s, heuristic=h)
+    s.heuristic_time_s = s.t0 - t0
+    return s, (h if h is not None else (lambda last, pos: 0.0))
+
+
 def astar(problem: Problem, *, heuristic: str = "auto", max_iterations: int = 200_000,
           time_limit_s: float = 60.0, max_heuristic_states: int = 50_000, cell_m: float = 0.01,
           context: int = 3) -> Plan:
     """Exact A*: f = cost + h with an admissible h, duplicate states merged, no pruning."""
-    t0 = time.perf_counter()
-    h = build_heuristic(problem, heuristic, max_states=max_heuristic_states, cell_m=cell_m, context=context)
-    diagnose(problem, h)
-    s = _Search(problem, "astar", max_iterations=max_iterations, time_limit_s=time_limit_s, heuristic=h)
-    s.heuristic_time_s = s.t0 - t0
-    hf = h if h is not None else (lambda last, pos: 0.0)
+    s, hf = _informed_search(problem, "astar", heuristic=heuristic, max_iterations=max_iterations,
+                             time_limit_s=time_limit_s, max_heuristic_states=max_heuristic_states, cell_m=cell_m,
+                             context=context)
     start = s.start()
     counter = 0
     # ties in f go to the path further along (then insertion order): fewer iterations, same optimum
@@ -594,12 +600,9 @@ def beam(problem: Problem, *, width: int = 16, heuristic: str = "auto", max_iter
     """
     if not isinstance(width, int) or width < 1:
         raise ConfigError(f"planner.width must be an int >= 1, got {width!r}")
-    t0 = time.perf_counter()
-    h = build_heuristic(problem, heuristic, max_states=max_heuristic_states, cell_m=cell_m, context=context)
-    diagnose(problem, h)
-    s = _Search(problem, "beam", max_iterations=max_iterations, time_limit_s=time_limit_s, heuristic=h)
-    s.heuristic_time_s = s.t0 - t0
-    hf = h if h is not None else (lambda last, pos: 0.0)
+    s, hf = _informed_search(problem, "beam", heuristic=heuristic, max_iterations=max_iterations,
+                             time_limit_s=time_limit_s, max_heuristic_states=max_heuristic_states, cell_m=cell_m,
+                             context=context)
     frontier = [s.start()]
     done: _Node | None = None
     best = frontier[0]

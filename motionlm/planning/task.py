@@ -28,9 +28,11 @@ from dataclasses import dataclass, field
 from typing import Iterable, Mapping
 
 from motionlm.errors import TaskError, UnknownTokenError
+from motionlm.motion.record import LIMBS
 from motionlm.segmentation.taxonomy import support_limbs, token_support
 
-LIMB_ORDER: tuple[str, ...] = ("LF", "RF", "LH", "RH")
+#: the limbs in the project's order (LF, RF, LH, RH: the 12-D pose vector's); bit i of a mask is LIMB_ORDER[i]
+LIMB_ORDER: tuple[str, ...] = LIMBS
 LIMB_BIT: dict[str, int] = {limb: 1 << i for i, limb in enumerate(LIMB_ORDER)}
 FEET: tuple[str, ...] = ("LF", "RF")
 HANDS: tuple[str, ...] = ("LH", "RH")

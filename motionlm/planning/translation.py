@@ -24,9 +24,8 @@ import numpy as np
 
 from motionlm.corpus import PoseCorpus
 from motionlm.errors import ConfigError, NotFittedError
+from motionlm.motion.record import LIMBS
 from motionlm.segmentation.taxonomy import support_limbs, token_support
-
-_LIMB_SLOT = {"LF": 0, "RF": 1, "LH": 2, "RH": 3}
 
 
 class TranslationModel:
@@ -118,7 +117,7 @@ def geometric_translation_m(origin: str, rep_origin: np.ndarray, destination: st
         return None
     moves = []
     for limb in sorted(shared):
-        k = 3 * _LIMB_SLOT[limb]
+        k = 3 * LIMBS.index(limb)
         moves.append(float(rep_origin[k] - rep_destination[k]))
     est = float(np.mean(moves))
     return est if est > 0 else None

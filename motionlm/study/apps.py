@@ -1,6 +1,6 @@
-"""The logic of the Hydra apps ``experiments/sweep.py``, ``experiments/train.py`` and
-``experiments/compare.py``, as plain functions of the resolved configuration (a dict), so tests
-call them without Hydra."""
+"""The logic of the Hydra apps ``experiments/sweep.py``, ``experiments/train.py``,
+``experiments/compare.py`` (and the inputs of ``experiments/plan.py``), as plain functions of the
+resolved configuration (a dict), so tests call them without Hydra."""
 
 from __future__ import annotations
 
@@ -10,9 +10,11 @@ from typing import Callable, Mapping
 
 from motionlm._io import atomic_write_json, provenance
 from motionlm.errors import ConfigError
+from motionlm.lm.factory import check_model_config, fit_scorer, load_scorer
+from motionlm.lm.scoring import Scorer
+from motionlm.planning.translation import TranslationModel
 from motionlm.study.compare import CompareOutputs, scan_runs, write_comparison
 from motionlm.study.data import CorpusSpec, load_corpus
-from motionlm.lm.factory import check_model_config
 from motionlm.study.jobs import CVSettings, JobOutcome, run_cv_job
 
 log = logging.getLogger(__name__)
@@ -99,4 +101,40 @@ def compare_runs(cfg: Mapping, out_dir: str | Path, *, root_dir: str | Path = ".
     return outputs
 
 
-__all__ = ["sweep_job", "train_job", "train_corpus_spec", "compare_runs"]
+def plan_inputs(cfg: Mapping) -> tuple[Scorer, TranslationModel, object | None, str]:
+    """experiments/plan.py's inputs: (scorer, translation model, catalogue or None, model kind) for a
+    resolved conf/plan.yaml (``run_plan`` of motionlm.planning.run does the rest).
+
+    The corpus is ``corpus.prepare_dir``'s corpus.json (its catalogue.json when present) or the
+    default synthetic corpus of ``corpus.seed``; the model is loaded (``model.arpa`` or
+    ``model.checkpoint``) or fitted on that corpus with ``seed``; the translation model is fitted
+    on it as ``translation`` says.
+    """
+    from motionlm.corpus import PoseCorpus
+
+    if cfg["corpus"]["prepare_dir"]:
+        d = Path(str(cfg["corpus"]["prepare_dir"]))
+        corpus = PoseCorpus.from_json(d / "corpus.json")
+        catalogue = None
+        if (d / "catalogue.json").exists():
+            from motionlm.segmentation.shapes import ShapePoseCatalogue
+
+            catalogue = ShapePoseCatalogue.load(d / "catalogue.json")
+    else:
+        from motionlm.prepare import default_corpus
+
+        corpus, catalogue = default_corpus(int(cfg["corpus"]["seed"]))
+    model_cfg = dict(cfg["model"])
+    if model_cfg.get("arpa") or model_cfg.get("checkpoint"):
+        scorer = load_scorer(model_cfg)
+    else:
+        scorer = fit_scorer(model_cfg, corpus.token_lists(), seed=int(cfg["seed"]))
+    tcfg = cfg["translation"]
+    reps = catalogue.representatives_ if catalogue is not None else None
+    translation = TranslationModel(min_count=int(tcfg["min_count"]),
+                                   geometric_estimate=bool(tcfg["geometric_estimate"])).fit(
+        corpus, representatives=reps if tcfg["geometric_estimate"] else None)
+    return scorer, translation, catalogue, str(model_cfg["kind"])
+
+
+__all__ = ["sweep_job", "train_job", "train_corpus_spec", "compare_runs", "plan_inputs"]

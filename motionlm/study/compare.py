@@ -78,6 +78,7 @@ def read_metrics_row(path: Path) -> dict | None:
         return None
     cfg = flatten(m.get("config") or {})
     pooled = m.get("pooled") or {}
+    ok = m.get("status") == "ok"
     row = {
         "run_dir": str(path.parent),
         "kind": m["kind"],
@@ -87,11 +88,11 @@ def read_metrics_row(path: Path) -> dict | None:
         "smoothing": _get(cfg, "model.smoothing", "smoothing"),
         "interpolate": bool(_get(cfg, "model.interpolate", "interpolate", default=False)),
         "cutoffs": str(_get(cfg, "model.cutoffs", "cutoffs", default="default")),
-        "pooled_ppl": float(pooled.get("ppl", math.nan)) if m.get("status") == "ok" else math.nan,
-        "pooled_ppl1": float(pooled.get("ppl1", math.nan)) if m.get("status") == "ok" else math.nan,
-        "mean_ppl": float(m.get("mean_ppl", math.nan)) if m.get("status") == "ok" else math.nan,
-        "std_ppl": float(m.get("std_ppl", math.nan)) if m.get("status") == "ok" else math.nan,
-        "mean_ppl1": float(m.get("mean_ppl1", math.nan)) if m.get("status") == "ok" else math.nan,
+        "pooled_ppl": float(pooled.get("ppl", math.nan)) if ok else math.nan,
+        "pooled_ppl1": float(pooled.get("ppl1", math.nan)) if ok else math.nan,
+        "mean_ppl": float(m.get("mean_ppl", math.nan)) if ok else math.nan,
+        "std_ppl": float(m.get("std_ppl", math.nan)) if ok else math.nan,
+        "mean_ppl1": float(m.get("mean_ppl1", math.nan)) if ok else math.nan,
         "folds_ok": int(m.get("folds_ok", 0)),
         "n_folds": int(m.get("n_folds", 0)),
         "oovs": int(pooled.get("oovs", 0)) if pooled else 0,

@@ -9,7 +9,6 @@ source:
 
 from __future__ import annotations
 
-import inspect
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping
@@ -61,37 +60,18 @@ def load_corpus(spec: CorpusSpec | Mapping) -> PoseCorpus:
 
 
 def _default_corpus(seed: int) -> PoseCorpus:
-    try:
-        from motionlm.prepare import default_corpus
-    except ImportError as exc:
-        raise ConfigError("corpus.source=default needs motionlm.prepare.default_corpus, which is not installed "
-                          f"({exc}); use corpus.source=srilm_text corpus.path=FILE instead") from exc
+    from motionlm.prepare import default_corpus
+
     corpus, _catalogue = default_corpus(seed=seed)
     return corpus
 
 
 def synthetic_corpus(n_motions: int, *, seed: int = 0) -> PoseCorpus:
-    """A generated corpus of ``n_motions`` motions.
+    """A generated corpus of ``n_motions`` motions: ``motionlm.prepare.default_corpus(seed, n_motions=...)``."""
+    from motionlm.prepare import default_corpus
 
-    Uses ``motionlm.prepare.default_corpus(seed, n_motions=...)`` when the prepare stage offers
-    the size; otherwise concatenates default corpora of seeds ``seed, seed+1, ...`` (140
-    motions each) and keeps the first ``n_motions`` sentences.
-    """
-    try:
-        from motionlm.prepare import default_corpus
-    except ImportError as exc:
-        raise ConfigError(f"a synthetic corpus needs motionlm.prepare.default_corpus ({exc})") from exc
-    params = inspect.signature(default_corpus).parameters
-    if "n_motions" in params:
-        corpus, _ = default_corpus(seed=seed, n_motions=n_motions)
-        return corpus
-    sentences = []
-    k = 0
-    while len(sentences) < n_motions:
-        part, _ = default_corpus(seed=seed + k)
-        sentences.extend(part.sentences)
-        k += 1
-    return PoseCorpus(sentences[:n_motions], meta={"source": "synthetic", "seed": seed, "n_motions": n_motions})
+    corpus, _catalogue = default_corpus(seed=seed, n_motions=n_motions)
+    return corpus
 
 
 __all__ = ["CorpusSpec", "load_corpus", "synthetic_corpus", "SOURCES"]

@@ -222,15 +222,12 @@ def _brief(cfg: Mapping) -> str:
 
 
 def _plans_stage(cfg, run, corpus, catalogue, best_cfg, fit, rep, summary, say, tb) -> None:
-    rep.heading("Plans for the paper's three tasks (Table III, Fig. 5)")
-    try:
-        from motionlm.planning.search import plan as plan_task
-        from motionlm.planning.task import paper_task
-        from motionlm.planning.translation import TranslationModel
-    except ImportError as exc:
-        rep.missing("Table III and Fig. 5", f"the planner is not installed ({exc})")
-        return
     from motionlm.lm.factory import fit_scorer
+    from motionlm.planning.search import plan as plan_task
+    from motionlm.planning.task import paper_task
+    from motionlm.planning.translation import TranslationModel
+
+    rep.heading("Plans for the paper's three tasks (Table III, Fig. 5)")
 
     if best_cfg is None:
         raise ConfigError("reproduce: the plans stage needs the table2 stage (the best model)")
@@ -293,22 +290,16 @@ def _tb_writer(log_dir: Path):
 
 
 def _plan_figures(p, task, plans_dir: Path, k, representatives, skeletons=None) -> list[tuple[Path, str]]:
-    """Fig. 5 for one task: the planner's skeleton figure (motionlm.viz.plan, when installed) and
-    the contact chart of this module's viz (which limb supports where)."""
+    """Fig. 5 for one task: the planner's skeleton figure (motionlm.viz.plan) and the contact chart
+    (motionlm.viz.tables: which limb supports where)."""
+    from motionlm.viz.plan import plan_figure
     from motionlm.viz.tables import plan_strip
 
-    out = []
-    try:
-        from motionlm.viz.plan import plan_figure
-    except ImportError:
-        plan_figure = None
-    if plan_figure is not None:
-        path = plans_dir / f"task{k}_poses.png"
-        plan_figure(p, task, representatives=representatives, skeletons=skeletons, path=path)
-        out.append((path, f"Fig. 5, task {k}: the planned shape poses at their CoM distance (support limbs red)"))
-    path = plan_strip(p, task, plans_dir / f"task{k}_contacts.png")
-    out.append((path, f"Fig. 5, task {k}: support contacts along the walk (shaded: allowed hand contacts)"))
-    return out
+    poses = plans_dir / f"task{k}_poses.png"
+    plan_figure(p, task, representatives=representatives, skeletons=skeletons, path=poses)
+    contacts = plan_strip(p, task, plans_dir / f"task{k}_contacts.png")
+    return [(poses, f"Fig. 5, task {k}: the planned shape poses at their CoM distance (support limbs red)"),
+            (contacts, f"Fig. 5, task {k}: support contacts along the walk (shaded: allowed hand contacts)")]
 
 
 def _learning_curve_stage(cfg, run, corpus, spec, best_cfg, models, neural, fit, rep, summary, say, tb,

@@ -97,11 +97,11 @@ def plan_strip(plan, task, path: str | Path, *, title: str | None = None) -> Pat
     plan: a ``motionlm.planning.plan.Plan`` (``tokens``, ``positions_m()``); task: its Task
     (``windows`` with ``limb``, ``start_m``, ``end_m``; ``distance_m``).
     """
+    from motionlm.motion.record import LIMBS as limbs
     from motionlm.segmentation.taxonomy import support_limbs, token_support
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    limbs = ("LF", "RF", "LH", "RH")
     xs = list(plan.positions_m())
     distance = max(float(task.distance_m), xs[-1] if xs else 0.0)
     fig, (ax, ax_names) = plt.subplots(2, 1, figsize=(10, 3.4), dpi=110, sharex=True,
