@@ -21,7 +21,8 @@ from motionlm.study.compare import (PAPER_TABLE2, best_ngram, model_table, scan_
 from motionlm.study.data import CorpusSpec, load_corpus
 from motionlm.study.jobs import CVSettings, grid, job_dirname, read_finished, run_cv_job, run_sweep
 from motionlm.study.learning_curve import curve_table, run_learning_curve, verdict
-from motionlm.study.report import Report, table1_markdown
+from motionlm.prepare import table1, table1_markdown
+from motionlm.study.report import Report
 
 from test_experiments_fakes import KN_FAILURE, fake_fit
 from test_planning_fixtures import BigramScorer
@@ -272,8 +273,8 @@ def test_report_puts_paper_table1_beside_ours(tmp_path):
     from motionlm.corpus import PoseSentence
 
     named = PoseCorpus([PoseSentence.from_tokens(["LFRF_1", "LF_1", "LFRF_2", "RFRH_1", "LFRF_1"])] * 3)
-    md = table1_markdown(named.stats())
-    assert "| 2Feet | LFRF | 9 | 662 | 2 | 14 |" in md
+    md = table1_markdown(table1(named))
+    assert "| 2Feet | LF-RF | 9 | 2 | 662 | 14 |" in md
     assert "(paper 442)" in md
     rep = Report(tmp_path / "report.md", "Title").heading("Table I").text(md)
     (tmp_path / "fig").mkdir()

@@ -121,7 +121,7 @@ def test_reproduce_app_miniature_writes_report_with_every_section(tmp_path):
     for section in ("## Table I", "## Table II", "### Table III: plan of task 1", "## Neural vs n-gram",
                     "## Learning curve"):
         assert section in text, section
-    assert "| 2Feet | LFRF |" in text and "(paper 662)" not in text  # paper values sit in their own column
+    assert "| 2Feet | LF-RF |" in text and "(paper 662)" not in text  # paper values sit in their own column
     for fig in ("compare/table2_heatmap.png", "plans/task1_contacts.png", "learning_curve/learning_curve.png"):
         assert f"]({fig})" in text and (tmp_path / fig).exists()
     m = json.loads((tmp_path / "metrics.json").read_text())

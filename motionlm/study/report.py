@@ -10,10 +10,7 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import pandas as pd
-
 from motionlm._io import atomic_write_text
-from motionlm.segmentation.taxonomy import PAPER_TABLE1, PAPER_TOTALS
 
 
 @dataclass
@@ -48,26 +45,4 @@ class Report:
         return atomic_write_text(self.path, self.render())
 
 
-def table1_markdown(stats: pd.DataFrame) -> str:
-    """Table I (``PoseCorpus.stats()``) with the paper's occurrences and shape-pose counts beside ours."""
-    lines = ["| Group | Support pose | Occurrences | (paper) | Shape poses | (paper) |",
-             "|---|---|---:|---:|---:|---:|"]
-    for _, r in stats.iterrows():
-        if r["group"] == "Total":
-            continue
-        paper = PAPER_TABLE1.get(r["support_pose"])
-        p_occ, p_sh = (str(paper[0]), str(paper[1])) if paper else ("–", "–")
-        lines.append(f"| {r['group']} | {r['support_pose']} | {int(r['occurrences'])} | {p_occ} | "
-                     f"{int(r['shape_poses'])} | {p_sh} |")
-    total = stats[stats["group"] == "Total"].iloc[0]
-    lines.append(f"| **Total** | | **{int(total['occurrences'])}** | {PAPER_TOTALS['occurrences']} | "
-                 f"**{int(total['shape_poses'])}** | {PAPER_TOTALS['shape_poses']} |")
-    attrs = stats.attrs
-    lines.append("")
-    lines.append(f"Motions: {attrs.get('motions', '?')}. Distinct transitions: {attrs.get('transitions', '?')} "
-                 f"(paper {PAPER_TOTALS['transitions']}); used at least 10 times: "
-                 f"{attrs.get('transitions_ge10', '?')} (paper {PAPER_TOTALS['transitions_ge10']}).")
-    return "\n".join(lines) + "\n"
-
-
-__all__ = ["Report", "table1_markdown"]
+__all__ = ["Report"]

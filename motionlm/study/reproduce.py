@@ -28,13 +28,14 @@ from typing import Callable, Mapping
 import pandas as pd
 
 from motionlm._io import atomic_write_json, atomic_write_text, provenance
+from motionlm.prepare import table1, table1_markdown
 from motionlm.corpus import PoseCorpus
 from motionlm.errors import ConfigError, MotionLMError
 from motionlm.study.compare import PAPER_TABLE2, best_ngram, frame_to_markdown, model_table, scan_runs, write_comparison
 from motionlm.study.data import CorpusSpec, load_corpus, synthetic_corpus
 from motionlm.study.jobs import CVSettings, grid, job_dirname, run_cv_job, run_sweep
 from motionlm.study.learning_curve import curve_table, run_learning_curve, verdict
-from motionlm.study.report import Report, table1_markdown
+from motionlm.study.report import Report
 from motionlm.viz.tensorboard import log_png
 
 STAGES = ("table1", "table2", "plans", "neural", "learning_curve")
@@ -123,7 +124,7 @@ def run_reproduce(cfg: Mapping, run_dir: str | Path, *, fit: Callable | None = N
 
     # ---- Table I -----------------------------------------------------------------------------
     if "table1" in stages:
-        stats = corpus.stats()
+        stats = table1(corpus)
         stats.to_csv(run / "table1.csv", index=False)
         rep.heading("Table I: support poses and shape poses").text(
             "Occurrences of each support pose and number of distinct shape poses in our corpus, with the "
