@@ -117,19 +117,26 @@ def _read_vocab(path: str) -> list[str]:
     return [w for s in sents for w in s]
 
 
+def _parse_or_usage(parse, argv, prog: str, usage: str):
+    """(options, None), or (None, exit status) after printing the usage text: 0 for -help, 2 for a
+    usage error (its message first)."""
+    try:
+        return parse(list(argv)), None
+    except _Usage as e:
+        if str(e):
+            print(f"{prog}: {e}", file=sys.stderr)
+        print(usage, file=sys.stderr, end="")
+        return None, (0 if not str(e) else 2)
+
+
 def ngram_count_main(argv: list[str] | None = None) -> int:
     """``motionlm-ngram-count``: estimate an ARPA model with ngram-count's flags and semantics."""
     from motionlm.lm.ngram.counts import read_text
     from motionlm.lm.ngram.model import estimate
 
-    argv = list(sys.argv[1:] if argv is None else argv)
-    try:
-        o = parse_count_args(argv)
-    except _Usage as e:
-        if str(e):
-            print(f"motionlm-ngram-count: {e}", file=sys.stderr)
-        print(COUNT_USAGE, file=sys.stderr, end="")
-        return 0 if not str(e) else 2
+    o, rc = _parse_or_usage(parse_count_args, sys.argv[1:] if argv is None else argv, "motionlm-ngram-count", COUNT_USAGE)
+    if o is None:
+        return rc
     err = sys.stderr
     try:
         sents, nlines = read_text(o["text"])
@@ -202,14 +209,9 @@ def ngram_main(argv: list[str] | None = None) -> int:
     from motionlm.lm.ngram.counts import read_text
     from motionlm.lm.scoring import EOS, PerplexityResult, perplexity
 
-    argv = list(sys.argv[1:] if argv is None else argv)
-    try:
-        o = parse_ppl_args(argv)
-    except _Usage as e:
-        if str(e):
-            print(f"motionlm-ngram: {e}", file=sys.stderr)
-        print(PPL_USAGE, file=sys.stderr, end="")
-        return 0 if not str(e) else 2
+    o, rc = _parse_or_usage(parse_ppl_args, sys.argv[1:] if argv is None else argv, "motionlm-ngram", PPL_USAGE)
+    if o is None:
+        return rc
     out, err = sys.stdout, sys.stderr
     try:
         if not 1 <= o["order"] <= 9:
