@@ -153,22 +153,30 @@ class PoseCorpus:
 
     # ---- folds ----------------------------------------------------------------------------
     def folds(self, n_folds: int = 5, *, seed: int | None = None) -> list[Fold]:
-        """Deterministic k-fold splits by motion.
+        """Deterministic k-fold splits by motion, keeping each ``meta["group"]`` in one fold.
 
-        Without a seed, fold j holds the motions whose index i has i % n_folds == j (the rule of
-        shared/reference/srilm/cv). With a seed, the motions are first permuted by
+        Motions that share a ``group`` (the synthetic generator's opt-in mirrored pairs, which
+        replay one set of draws) always land in the same fold, so a fold's test motions never
+        have a twin in its training motions. Groups are ranked by first appearance; without a
+        seed, fold j holds the groups whose rank r has r % n_folds == j (with every motion its own
+        group, as in a corpus without groups, this is the rule of shared/reference/srilm/cv:
+        motion i in fold i % n_folds). With a seed, the groups are first permuted by
         ``np.random.default_rng(seed)``.
         """
         n = len(self.sentences)
-        if not 2 <= n_folds <= max(n, 2):
-            raise InvalidRecordError(f"folds: need 2 <= n_folds <= {n} motions, got {n_folds}")
-        order = np.arange(n) if seed is None else np.random.default_rng(seed).permutation(n)
+        keys = [s.meta.get("group", f"#motion{i}") for i, s in enumerate(self.sentences)]
+        groups = list(dict.fromkeys(str(k) for k in keys))
+        if not 2 <= n_folds <= max(len(groups), 2):
+            raise InvalidRecordError(f"folds: need 2 <= n_folds <= {len(groups)} (motions, or groups of motions that "
+                                     f"must share a fold), got {n_folds}")
+        order = np.arange(len(groups)) if seed is None else np.random.default_rng(seed).permutation(len(groups))
+        fold_of_group = {groups[int(g)]: k % n_folds for k, g in enumerate(order)}
+        fold_of = [fold_of_group[str(k)] for k in keys]
         out = []
         for j in range(n_folds):
-            test = tuple(int(i) for k, i in enumerate(order) if k % n_folds == j)
-            test_set = set(test)
-            train = tuple(int(i) for i in range(n) if i not in test_set)
-            out.append(Fold(j, train, tuple(sorted(test))))
+            test = tuple(i for i in range(n) if fold_of[i] == j)
+            train = tuple(i for i in range(n) if fold_of[i] != j)
+            out.append(Fold(j, train, test))
         return out
 
     # ---- transitions and translations -----------------------------------------------------

@@ -3,7 +3,7 @@
 | content starts with                         | reader            | options                                   |
 |---------------------------------------------|-------------------|-------------------------------------------|
 | ``<MMM`` (XML; ``version="2.0"`` or legacy)  | ``mmm.read_mmm``   | model, motion_name, subject_height_m, ... |
-| ``PathFileType`` (TRC markers)               | ``trc.read_trc``   | grf (a MOT file), markers, body_frame, ...|
+| ``PathFileType`` (TRC markers)               | ``trc.read_trc``   | grf (a MOT file), markers, up_axis, ...   |
 | ``HIERARCHY`` (BVH)                          | ``bvh.read_bvh``   | mapping, units, up_axis, facing_axis      |
 | ``{`` ... ``"Frames"`` (DeepMimic JSON)      | ``deepmimic.read_deepmimic`` | knee_contacts                  |
 

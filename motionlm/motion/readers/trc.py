@@ -5,6 +5,23 @@ their values; ``Frame# Time`` and the marker names, one per X/Y/Z triple; the ``
 labels), then one row per frame. Lengths are in the header's ``Units`` (mm here) and y is up;
 the reader converts to metres, z up (x_w = x, y_w = -z, z_w = y).
 
+Up axis: ``read_trc_data(path, up_axis=...)`` takes ``"y"`` (the default: OpenSim files, converted
+as above), ``"z"`` (the file is already z up: kept as it is) or ``"auto"``; ``read_trc`` defaults
+to ``"auto"``: a file that carries the motionlm export's marker set (all of ``EXPORT_MARKERS``:
+``pelvis, LF, RF, LH, RH, com``; see ``motionlm.motion.export``) is read z up, any other file
+y up. The marker names decide, not a header comment (the export keeps OpenSim's exact header,
+so other TRC tools read it): no OpenSim or Vicon marker set uses those six names together.
+Pass ``up_axis="y"`` or ``"z"`` to override.
+
+motionlm exports: when the file has the export's marker set (and no ``markers=`` role mapping
+is given), ``read_trc`` takes the markers as the Motion directly: ``LF, RF, LH, RH, pelvis`` as
+its points, ``com`` as its CoM, and every other marker (``pelvis`` included, as the root) as a
+skeleton joint. Parents are rebuilt from the synthetic generator's ``SKELETON_NAMES`` /
+``SKELETON_PARENTS`` for joints of that skeleton (a joint whose parent is absent hangs from its
+nearest present ancestor); any other joint hangs from ``pelvis`` (a star: the TRC file carries
+no hierarchy). The body frame is the heading of ``hip_L - hip_R`` where both joints exist,
+else the mean walking direction; surfaces: the floor only (the sidecar JSON has the rest).
+
 MOT layout: header lines up to ``endheader``, then a line of column names and rows of numbers.
 ``read_grf`` reads the plates' vertical forces; ``plate_stance_intervals`` gives the stance
 intervals at the plates' own rate; ``read_trc(..., grf=mot)`` fills ``Motion.contacts_truth``.
@@ -60,6 +77,19 @@ REQUIRED_ROLES = ("L.Heel", "R.Heel", "L.Toe", "R.Toe", "L.Wrist", "R.Wrist", "L
 HAND_OFFSET_M = 0.08
 GRF_THRESHOLD_N = 20.0
 
+#: The markers a motionlm export carries besides its joints (``motionlm.motion.export``); a file
+#: with all of them is read as an export (z up, markers used directly).
+EXPORT_MARKERS: tuple[str, ...] = ("pelvis", "LF", "RF", "LH", "RH", "com")
+#: Export markers that are not skeleton joints.
+EXPORT_POINT_MARKERS: tuple[str, ...] = ("LF", "RF", "LH", "RH", "com")
+UP_AXES: tuple[str, ...] = ("y", "z", "auto")
+
+
+def is_motionlm_export(marker_names) -> bool:
+    """Whether a TRC file's marker names are a motionlm export's (all of EXPORT_MARKERS)."""
+    names = set(marker_names)
+    return all(n in names for n in EXPORT_MARKERS)
+
 
 @dataclass(frozen=True, eq=False, kw_only=True)
 class TrcData:
@@ -74,14 +104,21 @@ class TrcData:
     frame_rate_hz: float
     units: str
     data_start_line: int  # 1-based line of the first frame row
+    up_axis: str = "y"  # the file's up axis as applied ("y": converted, "z": kept)
 
 
 def _split(line: str) -> list[str]:
     return line.rstrip("\r\n").split("\t")
 
 
-def read_trc_data(path: str | os.PathLike) -> TrcData:
-    """Parse a TRC file. Raises MotionFormatError naming the line and what was expected."""
+def read_trc_data(path: str | os.PathLike, *, up_axis: str = "y") -> TrcData:
+    """Parse a TRC file into metres, z up. Raises MotionFormatError naming the line and what was expected.
+
+    up_axis: the file's up axis: "y" (OpenSim; x_w = x, y_w = -z, z_w = y), "z" (kept as it is),
+    or "auto" ("z" for a motionlm export, see ``is_motionlm_export``, else "y").
+    """
+    if up_axis not in UP_AXES:
+        raise ConfigError(f"up_axis must be one of {UP_AXES}, got {up_axis!r}")
     path = resolve(path)
     lines = read_text(path, "a TRC marker file").splitlines()
     if len(lines) < 5 or not lines[0].startswith("PathFileType"):
@@ -148,9 +185,12 @@ def read_trc_data(path: str | os.PathLike) -> TrcData:
         k = int(np.flatnonzero(~np.isfinite(times[1:]) | (np.diff(times) <= 0))[0]) + 1 if len(times) > 1 else 0
         raise fail(path, f"line {first_line + k}", "Time must be finite and strictly increasing")
     xyz = data[:, 2:].reshape(len(rows), n_markers, 3) * scale
-    world = yup_to_world(xyz)
+    if up_axis == "auto":
+        up_axis = "z" if is_motionlm_export(names) else "y"
+    world = yup_to_world(xyz) if up_axis == "y" else xyz
     markers = {name: readonly(world[:, k, :]) for k, name in enumerate(names)}
-    return TrcData(times_s=readonly(times), markers_world_m=markers, frame_rate_hz=rate_hz, units=header["Units"], data_start_line=first_line)
+    return TrcData(times_s=readonly(times), markers_world_m=markers, frame_rate_hz=rate_hz, units=header["Units"],
+                   data_start_line=first_line, up_axis=up_axis)
 
 
 def _roles(path, data: TrcData, markers: Mapping[str, Sequence[str] | str] | None) -> dict[str, str]:
@@ -190,8 +230,13 @@ def read_trc(
     hand_offset_m: float = HAND_OFFSET_M,
     floor_height_m: float = 0.0,
     subject_height_m: float | None = None,
+    up_axis: str = "auto",
 ) -> Motion:
     """A TRC marker file as a Motion (metres, z up), optionally with force-plate contact truth.
+
+    up_axis: "auto" (z for a motionlm export, y otherwise), "y" or "z"; see the module docstring.
+    A motionlm export (its marker set, no ``markers=`` mapping) is read by its markers directly
+    (module docstring); ``hand_offset_m`` does not apply to it. Otherwise:
 
     Points: ``LF``/``RF`` the sole centre (mean of heel, toe and, where present, MT5 markers),
     with contact points ``LF/heel``, ``LF/toe``, ``LF/mt5``; ``LH``/``RH`` the hand centre,
@@ -205,7 +250,10 @@ def read_trc(
     path = resolve(path)
     if body_frame not in ("pelvis", "walking"):
         raise ConfigError(f"body_frame must be 'pelvis' or 'walking', got {body_frame!r}")
-    data = read_trc_data(path)
+    data = read_trc_data(path, up_axis=up_axis)
+    if markers is None and is_motionlm_export(data.markers_world_m):
+        return _read_export(path, data, grf=grf, grf_threshold_n=grf_threshold_n, body_frame=body_frame,
+                            floor_height_m=floor_height_m, subject_height_m=subject_height_m)
     roles = _roles(path, data, markers)
     m = {role: data.markers_world_m[name] for role, name in roles.items()}
     T = len(data.times_s)
@@ -242,19 +290,109 @@ def read_trc(
         "markers": sorted(data.markers_world_m), "marker_roles": roles, "body_frame": body_frame,
         "com_method": "winter segments over markers (estimate)", "subject_height_m": subject_height_m,
     }
-    truth = None
-    if grf is not None:
-        truth, valid, intervals = contact_truth_from_grf(grf, data.times_s, threshold_n=grf_threshold_n)
-        meta["grf_source"] = str(grf)
-        meta["contacts_truth_valid"] = valid
-        meta["contacts_truth_intervals_s"] = intervals
-        meta["grf_threshold_n"] = grf_threshold_n
+    truth = _grf_truth(grf, data.times_s, grf_threshold_n, meta)
     return Motion(
         times_s=data.times_s, points_world_m=pts, com_world_m=com, R_world_body=R,
         surfaces=(floor(floor_height_m),),
         skeleton=Skeleton(names=skel_names, parents=skel_parents, p_world_m=skel_pts),
         contacts_truth=truth, meta=meta,
     )
+
+
+def _grf_truth(grf, times_s, threshold_n: float, meta: dict) -> dict[str, NDArray[np.bool_]] | None:
+    """Force-plate truth at ``times_s`` (None without a MOT file); records its provenance in meta."""
+    if grf is None:
+        return None
+    truth, valid, intervals = contact_truth_from_grf(grf, times_s, threshold_n=threshold_n)
+    meta["grf_source"] = str(grf)
+    meta["contacts_truth_valid"] = valid
+    meta["contacts_truth_intervals_s"] = intervals
+    meta["grf_threshold_n"] = threshold_n
+    return truth
+
+
+def _synthetic_parent_names() -> dict[str, str | None]:
+    """joint -> parent joint (None for the root) of the synthetic generator's skeleton; {} where
+    the generator does not publish SKELETON_NAMES / SKELETON_PARENTS (then exports get a star)."""
+    try:
+        from motionlm.motion import synthetic  # imported here: synthetic itself imports the readers' helpers
+    except ImportError:
+        return {}
+    names = getattr(synthetic, "SKELETON_NAMES", None)
+    parents = getattr(synthetic, "SKELETON_PARENTS", None)
+    if names is None or parents is None or len(names) != len(parents):
+        return {}
+    return {n: (names[p] if p >= 0 else None) for n, p in zip(names, parents)}
+
+
+def export_skeleton_parents(names: Sequence[str]) -> tuple[int, ...]:
+    """Parents (-1 for ``pelvis``) of an export's joints: the synthetic hierarchy where it knows a
+    joint (its nearest present ancestor), else ``pelvis`` (a star). ``names`` must hold ``pelvis``."""
+    table = _synthetic_parent_names()
+    index = {n: i for i, n in enumerate(names)}
+    root = index["pelvis"]
+    parents = []
+    for n in names:
+        if n == "pelvis":
+            parents.append(-1)
+            continue
+        p = table.get(n)
+        while p is not None and p not in index:
+            p = table.get(p)
+        parents.append(index[p] if p is not None else root)
+    return tuple(parents)
+
+
+def _read_export(path, data: TrcData, *, grf, grf_threshold_n: float, body_frame: str,
+                 floor_height_m: float, subject_height_m: float | None) -> Motion:
+    """A motionlm export (module docstring): its markers are the Motion's points, CoM and joints."""
+    mk = data.markers_world_m
+    for name in EXPORT_MARKERS:
+        bad = ~np.isfinite(mk[name]).all(axis=1)
+        if np.any(bad):
+            k = int(np.flatnonzero(bad)[0])
+            raise fail(path, f"line {data.data_start_line + k} (marker {name})",
+                       f"marker {name!r} of a motionlm export has a gap or NaN at frame {k}; expected a complete trajectory")
+    pts = {n: mk[n] for n in EXPORT_MARKERS if n != "com"}
+    joints = [n for n in mk if n not in EXPORT_POINT_MARKERS]
+    with_gaps = [n for n in joints if not np.all(np.isfinite(mk[n]))]
+    joints = [n for n in joints if n not in with_gaps]
+    T = len(data.times_s)
+    used_frame = body_frame
+    if body_frame == "pelvis" and "hip_L" in mk and "hip_R" in mk and _all_finite(mk["hip_L"], mk["hip_R"]):
+        R = frame_from_left(mk["hip_L"] - mk["hip_R"])
+    else:
+        used_frame = "walking"
+        v = pts["pelvis"][-1] - pts["pelvis"][0]
+        R = heading_frame(np.broadcast_to(v, (T, 3)))
+    parents = export_skeleton_parents(joints)
+    meta: dict[str, object] = {
+        "source": str(path), "format": "trc", "layout": "motionlm-export", "frame_rate_hz": data.frame_rate_hz,
+        "units_in_file": data.units, "up_axis_in_file": data.up_axis, "markers": list(mk), "body_frame": used_frame,
+        "com_method": "the file's com marker", "subject_height_m": subject_height_m,
+        "skeleton_parents": _parents_method(joints),
+        "joints_with_gaps": with_gaps,
+    }
+    truth = _grf_truth(grf, data.times_s, grf_threshold_n, meta)
+    return Motion(
+        times_s=data.times_s, points_world_m=pts, com_world_m=mk["com"], R_world_body=R,
+        surfaces=(floor(floor_height_m),),
+        skeleton=Skeleton(names=tuple(joints), parents=parents, p_world_m=np.stack([mk[n] for n in joints], axis=1)),
+        contacts_truth=truth, meta=meta,
+    )
+
+
+def _all_finite(*arrs: NDArray) -> bool:
+    return all(bool(np.all(np.isfinite(a))) for a in arrs)
+
+
+def _parents_method(joints: Sequence[str]) -> str:
+    """How ``export_skeleton_parents`` rebuilt the hierarchy (recorded in meta)."""
+    known = set(_synthetic_parent_names())
+    others = set(joints) - {"pelvis"}
+    if others and others <= known:
+        return "synthetic SKELETON_PARENTS"
+    return "star on pelvis" if not others & known else "synthetic SKELETON_PARENTS where known, else star on pelvis"
 
 
 def _marker_com(m: Mapping[str, NDArray], pts: Mapping[str, NDArray]) -> NDArray:

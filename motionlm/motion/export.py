@@ -1,0 +1,338 @@
+"""Export Motion records as OpenSim TRC marker files, a JSON sidecar each, and an index.
+
+Layout of the ``motions/`` folder written by :func:`export_motions` (other tools read it):
+
+- ``index.csv``: one row per motion, columns ``motion_id,task,direction,trc,frame_rate_hz,subject_height_m``
+  (``trc`` relative to ``motions/``; an empty field where the value is unknown, e.g. a real
+  recording without task, direction or subject height).
+- ``<motion_id>.trc``: OpenSim TRC text (``PathFileType 4``, tab-separated). The markers are,
+  in this order: ``pelvis`` (the Motion's root point ``points_world_m["pelvis"]``) and every
+  other skeleton joint by name (in the skeleton's order; a skeleton joint called ``pelvis`` is
+  written as the root point, which the readers make equal to it), then the contact points
+  ``LF, RF, LH, RH``, then ``com`` (``Motion.com_world_m``). A joint named like one of the fixed
+  markers (``LF, RF, LH, RH, com``) is left out: the fixed one wins. Whitespace in joint names
+  becomes ``_`` (many TRC parsers split on any whitespace).
+- ``<motion_id>.json``: ``motion_id``, ``task``, ``direction``, ``surfaces`` (``Surface.to_dict``
+  each, read back with ``Surface.from_dict``), ``contacts`` (limb -> ``[[t0_s, t1_s], ...]``,
+  as given by the caller: the contact detector's intervals), plus ``source``, ``trc``,
+  ``frame_rate_hz``, ``subject_height_m``, ``markers``, ``units`` and ``up_axis``.
+
+Coordinates: the Motion record's world frame, **metres, z up** (``Units m``); the file is *not*
+converted to OpenSim's y-up convention. To use it with an OpenSim model (y up), rotate the
+markers -90 deg about x when loading (x_osim = x, y_osim = z, z_osim = -y), e.g. row by row with
+``opensim.Rotation`` over the ``TimeSeriesTableVec3`` that ``opensim.TRCFileAdapter`` reads;
+viewers that take an up axis should be told "Z up".
+``motionlm.motion.read_motion(path)`` reads an exported file back with no options: the TRC
+reader recognises the export's marker set and reads it z up (see
+``motionlm.motion.readers.trc``). Precision: ``%.7f`` m (read-back within 1e-6 m) and
+``%.6f`` s.
+
+This module sits in the ``motionlm.motion`` layer: contacts come in as plain data
+(limb -> intervals), never as segmentation objects.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import os
+import re
+from pathlib import Path
+from typing import Any, Iterable, Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+from numpy.typing import NDArray
+
+from motionlm._io import atomic_write_json, atomic_write_text
+from motionlm.errors import ConfigError, InvalidRecordError, ShapeError
+from motionlm.motion.record import LIMBS, Motion
+
+#: The columns of ``motions/index.csv``, in this order.
+INDEX_COLUMNS: tuple[str, ...] = ("motion_id", "task", "direction", "trc", "frame_rate_hz", "subject_height_m")
+#: Markers every export carries after the joints, in this order.
+FIXED_MARKERS: tuple[str, ...] = LIMBS + ("com",)
+#: The marker that carries the Motion's root point (first marker of every export).
+ROOT_MARKER = "pelvis"
+#: Metres are written with this format (read-back within 1e-6 m); times with TIME_FORMAT.
+LENGTH_FORMAT = "%.7f"
+TIME_FORMAT = "%.6f"
+TIME_DECIMALS = 6
+INDEX_FILE = "index.csv"
+
+_ID_BAD_CHARS = re.compile(r"[^A-Za-z0-9_.-]+")
+
+
+class ExportError(InvalidRecordError):
+    """A motion cannot be exported as it stands (non-finite coordinate, ambiguous marker names)."""
+
+
+# --------------------------------------------------------------------------------------------
+# names and intervals
+# --------------------------------------------------------------------------------------------
+
+
+def _safe_id(text: str) -> str:
+    """``text`` with runs of characters outside ``[A-Za-z0-9_.-]`` replaced by ``_``; no leading dots."""
+    return _ID_BAD_CHARS.sub("_", text).strip("_").lstrip(".")
+
+
+def motion_id_for(motion: Motion, index: int) -> str:
+    """A file-name-safe id for a motion (characters ``[A-Za-z0-9_.-]`` only).
+
+    In order of preference: ``meta["motion_id"]``; ``<task>_<trial:02d>`` for synthetic motions
+    (meta ``task`` and ``trial``, e.g. ``walk_00``); the stem of ``meta["source"]`` for real
+    files (``walking_medium01_motion395``); else ``motion_<index:03d>``. Not unique by itself:
+    :func:`export_motions` de-duplicates ids within one export with a ``_2``, ``_3`` ... suffix.
+    """
+    meta = motion.meta
+    candidates: list[str] = []
+    if meta.get("motion_id"):
+        candidates.append(str(meta["motion_id"]))
+    task, trial = meta.get("task"), meta.get("trial")
+    if task and trial is not None:
+        try:
+            candidates.append(f"{task}_{int(trial):02d}")
+        except (TypeError, ValueError):
+            candidates.append(f"{task}_{trial}")
+    if meta.get("source"):
+        candidates.append(Path(str(meta["source"])).stem)
+    for c in candidates:
+        safe = _safe_id(c)
+        if safe:
+            return safe
+    return f"motion_{int(index):03d}"
+
+
+def _unique_id(base: str, taken: set[str]) -> str:
+    """``base`` or ``base_2``, ``base_3`` ... whichever is free; compared case-insensitively
+    (``Walk_00.trc`` and ``walk_00.trc`` are one file on some file systems)."""
+    cand, k = base, 2
+    while cand.casefold() in taken:
+        cand, k = f"{base}_{k}", k + 1
+    taken.add(cand.casefold())
+    return cand
+
+
+def contact_intervals_s(times_s: NDArray[np.float64], tracks: Mapping[str, NDArray[np.bool_]]) -> dict[str, list[list[float]]]:
+    """Per limb, each run of True frames as ``[time of its first frame, time of its last frame]`` (s).
+
+    times_s: (T,); tracks: limb -> (T,) bool (e.g. ``ContactTracks.tracks`` or
+    ``Motion.contacts_truth``). A single True frame gives ``[t, t]``. Lists, ready for JSON.
+    """
+    t = np.asarray(times_s, dtype=np.float64)
+    if t.ndim != 1:
+        raise ShapeError(f"contact_intervals_s: times_s must have shape (T,), got {t.shape}")
+    out: dict[str, list[list[float]]] = {}
+    for limb, track in tracks.items():
+        tr = np.asarray(track, dtype=bool)
+        if tr.shape != t.shape:
+            raise ShapeError(f"contact_intervals_s: track {limb!r} has shape {tr.shape}; expected {t.shape} like times_s")
+        d = np.diff(np.concatenate([[0], tr.astype(np.int8), [0]]))
+        starts, ends = np.flatnonzero(d == 1), np.flatnonzero(d == -1) - 1
+        out[str(limb)] = np.stack([t[starts], t[ends]], axis=1).tolist()
+    return out
+
+
+def _check_contacts(contacts_s: Mapping[str, Sequence[Sequence[float]]], motion_id: str) -> dict[str, list[list[float]]]:
+    if not isinstance(contacts_s, Mapping):
+        raise ConfigError(f"motion {motion_id!r}: contacts_s must be a mapping limb -> [[t0_s, t1_s], ...], "
+                          f"got {type(contacts_s).__name__}; build it with contact_intervals_s(times_s, tracks)")
+    unknown = sorted(set(contacts_s) - set(LIMBS))
+    missing = [limb for limb in LIMBS if limb not in contacts_s]
+    if unknown or missing:
+        raise ConfigError(f"motion {motion_id!r}: contacts_s must have exactly the limbs {list(LIMBS)} "
+                          f"(pass [] for a limb never in contact); unknown {unknown}, missing {missing}")
+    out: dict[str, list[list[float]]] = {}
+    for limb in LIMBS:
+        arr = np.asarray(contacts_s[limb], dtype=np.float64).reshape(-1, 2) if len(contacts_s[limb]) else np.zeros((0, 2))
+        if arr.size and (not np.all(np.isfinite(arr)) or np.any(arr[:, 1] < arr[:, 0])):
+            k = int(np.flatnonzero(~np.isfinite(arr).all(axis=1) | (arr[:, 1] < arr[:, 0]))[0])
+            raise ConfigError(f"motion {motion_id!r}: contacts_s[{limb!r}][{k}] = {arr[k].tolist()}; "
+                              "expected finite [t0_s, t1_s] with t0_s <= t1_s")
+        out[limb] = arr.tolist()
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# TRC
+# --------------------------------------------------------------------------------------------
+
+
+def _marker_name(joint: str) -> str:
+    return re.sub(r"\s+", "_", joint.strip())
+
+
+def trc_markers(motion: Motion, *, motion_id: str | None = None) -> dict[str, NDArray[np.float64]]:
+    """The markers an export writes for ``motion``, in file order: name -> (T, 3) world metres.
+
+    ``pelvis`` (the root point) and the skeleton's joints, then LF, RF, LH, RH, then com; see the
+    module docstring. Raises ExportError where two joints map to one marker name.
+    """
+    who = motion_id or str(motion.meta.get("source", "<motion>"))
+    markers: dict[str, NDArray[np.float64]] = {}
+    skel = motion.skeleton
+    names = [] if skel is None else [_marker_name(n) for n in skel.names]
+    if ROOT_MARKER not in names:
+        markers[ROOT_MARKER] = motion.points_world_m[ROOT_MARKER]
+    for j, name in enumerate(names):
+        if name in FIXED_MARKERS:
+            continue  # the fixed marker of the same name wins
+        if name == ROOT_MARKER:
+            markers[name] = motion.points_world_m[ROOT_MARKER]
+            continue
+        if not name:
+            raise ExportError(f"motion {who!r}: skeleton joint {j} has an empty name; expected a marker name")
+        if name in markers:
+            raise ExportError(f"motion {who!r}: skeleton joints {skel.names[j]!r} and another one both become marker "
+                              f"{name!r}; expected unique joint names (whitespace is written as '_')")
+        markers[name] = skel.p_world_m[:, j, :]
+    for limb in LIMBS:
+        markers[limb] = motion.points_world_m[limb]
+    markers["com"] = motion.com_world_m
+    return markers
+
+
+def frame_rate_for(motion: Motion) -> float:
+    """The frame rate written to the TRC header and the index: ``meta["frame_rate_hz"]`` where the
+    reader recorded one, else from the times; rounded to 6 decimals (100.0, 59.94)."""
+    rate = motion.meta.get("frame_rate_hz")
+    try:
+        rate = float(rate) if rate is not None else motion.frame_rate_hz
+    except (TypeError, ValueError):
+        rate = motion.frame_rate_hz
+    if not math.isfinite(rate) or rate <= 0:
+        rate = motion.frame_rate_hz
+    return round(rate, 6)
+
+
+def write_trc(motion: Motion, path: str | os.PathLike, *, motion_id: str | None = None) -> Path:
+    """Write ``motion`` as an OpenSim TRC file (metres, **z up**, see the module docstring); atomic.
+
+    motion_id: names the motion in error messages (default: the file's stem).
+    Raises ExportError naming the motion, the marker and the frame for a NaN or inf coordinate
+    (Motion rejects non-finite ``points_world_m``, but ``com_world_m`` and the skeleton's joints
+    are not checked there), and for times that are not strictly increasing at 1e-6 s.
+    """
+    path = Path(path)
+    who = motion_id or path.stem
+    markers = trc_markers(motion, motion_id=who)
+    names = list(markers)
+    T = motion.n_frames
+    xyz = np.stack([markers[n] for n in names], axis=1)  # (T, M, 3)
+    bad = ~np.isfinite(xyz)
+    if np.any(bad):
+        t, k, c = (int(v[0]) for v in np.nonzero(bad))
+        raise ExportError(f"motion {who!r}: marker {names[k]!r} has a non-finite {'xyz'[c]} ({xyz[t, k, c]}) at frame {t} "
+                          f"(t = {motion.times_s[t]:.6f} s); expected finite coordinates (fill or drop that joint before exporting)")
+    times = np.round(motion.times_s, TIME_DECIMALS)
+    if np.any(np.diff(times) <= 0):
+        k = int(np.flatnonzero(np.diff(times) <= 0)[0])
+        raise ExportError(f"motion {who!r}: frames {k} and {k + 1} are less than 1e-6 s apart; "
+                          "a TRC file needs strictly increasing times at 6 decimals")
+    rate = frame_rate_for(motion)
+    M = len(names)
+    header = [
+        f"PathFileType\t4\t(X/Y/Z)\t{path.name}",
+        "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits\tOrigDataRate\tOrigDataStartFrame\tOrigNumFrames",
+        f"{rate!r}\t{rate!r}\t{T}\t{M}\tm\t{rate!r}\t1\t{T}",
+        "Frame#\tTime\t" + "".join(f"{n}\t\t\t" for n in names),
+        "\t\t" + "".join(f"X{i}\tY{i}\tZ{i}\t" for i in range(1, M + 1)),
+        "",
+    ]
+    table = np.concatenate([np.arange(1, T + 1, dtype=np.float64)[:, None], motion.times_s[:, None], xyz.reshape(T, 3 * M)], axis=1)
+    buf = io.StringIO()
+    np.savetxt(buf, table, fmt=["%d", TIME_FORMAT] + [LENGTH_FORMAT] * (3 * M), delimiter="\t", newline="\n")
+    return atomic_write_text(path, "\n".join(header) + "\n" + buf.getvalue())
+
+
+# --------------------------------------------------------------------------------------------
+# JSON sidecar and index
+# --------------------------------------------------------------------------------------------
+
+
+def _plain(value: Any) -> Any:
+    """A meta value as plain JSON (None for what is unknown or not a scalar)."""
+    if value is None:
+        return None
+    if isinstance(value, (np.floating, float)):
+        return float(value) if math.isfinite(float(value)) else None
+    if isinstance(value, (np.integer, int, str, bool)):
+        return value.item() if isinstance(value, np.generic) else value
+    return str(value)
+
+
+def motion_record(motion: Motion, *, motion_id: str, contacts_s: Mapping[str, Sequence[Sequence[float]]]) -> dict[str, Any]:
+    """The JSON sidecar's content (see the module docstring); contacts_s: limb -> [[t0_s, t1_s], ...]."""
+    meta = motion.meta
+    return {
+        "motion_id": motion_id,
+        "task": _plain(meta.get("task")),
+        "direction": _plain(meta.get("direction")),
+        "surfaces": [s.to_dict() for s in motion.surfaces],
+        "contacts": _check_contacts(contacts_s, motion_id),
+        "source": _plain(meta.get("source")),
+        "trc": f"{motion_id}.trc",
+        "frame_rate_hz": frame_rate_for(motion),
+        "subject_height_m": _plain(meta.get("subject_height_m")),
+        "markers": list(trc_markers(motion, motion_id=motion_id)),
+        "units": "m",
+        "up_axis": "z",
+    }
+
+
+def write_motion_json(motion: Motion, path: str | os.PathLike, *, motion_id: str,
+                      contacts_s: Mapping[str, Sequence[Sequence[float]]]) -> Path:
+    """Write the JSON sidecar of ``motion`` (atomic, sorted keys). contacts_s: limb -> [[t0_s, t1_s], ...]
+    for every limb of LIMBS (``contact_intervals_s(tracks.times_s, tracks.tracks)``); raises
+    ConfigError for a missing or unknown limb or a malformed interval."""
+    return atomic_write_json(path, motion_record(motion, motion_id=motion_id, contacts_s=contacts_s))
+
+
+def export_motions(items: Iterable[tuple[Motion, Mapping[str, Sequence[Sequence[float]]]]],
+                   out_dir: str | os.PathLike) -> pd.DataFrame:
+    """Export ``(motion, contacts_s)`` pairs into ``out_dir`` (the ``motions/`` folder).
+
+    Writes ``<motion_id>.trc`` and ``<motion_id>.json`` per motion and then ``index.csv``, each
+    atomically, and returns the index (columns INDEX_COLUMNS, one row per motion, None where
+    unknown). Ids come from :func:`motion_id_for`, de-duplicated with ``_2``, ``_3`` ... suffixes.
+    Files of earlier exports that this one does not name are left in place; ``index.csv`` lists
+    exactly this export's motions.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    taken: set[str] = set()
+    rows = []
+    for i, item in enumerate(items):
+        try:
+            motion, contacts_s = item
+        except (TypeError, ValueError) as exc:
+            raise ConfigError(f"export_motions: item {i} must be a (motion, contacts_s) pair, got {type(item).__name__}") from exc
+        if not isinstance(motion, Motion):
+            raise ConfigError(f"export_motions: item {i}: expected a Motion first, got {type(motion).__name__}")
+        mid = _unique_id(motion_id_for(motion, i), taken)
+        record = motion_record(motion, motion_id=mid, contacts_s=contacts_s)  # validates before writing
+        write_trc(motion, out / record["trc"], motion_id=mid)
+        atomic_write_json(out / f"{mid}.json", record)
+        rows.append({k: record[k] for k in INDEX_COLUMNS})
+    index = pd.DataFrame(rows, columns=list(INDEX_COLUMNS))
+    atomic_write_text(out / INDEX_FILE, index.to_csv(index=False, lineterminator="\n"))
+    return index
+
+
+def read_index(out_dir: str | os.PathLike) -> pd.DataFrame:
+    """``index.csv`` of an export folder; the text columns as strings, empty fields as NaN.
+    Raises InvalidRecordError unless the columns are exactly INDEX_COLUMNS."""
+    path = Path(out_dir) / INDEX_FILE
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no export index; expected the index.csv written by export_motions")
+    frame = pd.read_csv(path, dtype={"motion_id": str, "task": str, "direction": str, "trc": str})
+    if tuple(frame.columns) != INDEX_COLUMNS:
+        raise InvalidRecordError(f"{path}: columns {list(frame.columns)}; expected exactly {list(INDEX_COLUMNS)}")
+    return frame
+
+
+__all__ = [
+    "INDEX_COLUMNS", "FIXED_MARKERS", "ExportError", "motion_id_for", "contact_intervals_s", "trc_markers",
+    "frame_rate_for", "write_trc", "motion_record", "write_motion_json", "export_motions", "read_index",
+]

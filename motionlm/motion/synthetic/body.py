@@ -1,0 +1,240 @@
+"""The generator's body: one kinematic skeleton with fixed segment lengths, solved by IK.
+
+Every point the corpus uses is a point of this skeleton: the soles (a fixed point of each rigid
+foot), the hand centres (the end of each arm chain), the pelvis (the root) and the CoM (Winter's
+segment masses over the skeleton's segments). Segment lengths are Winter's fractions of the
+subject's height (:class:`BodyModel`) and never change within a motion:
+
+- pelvis -> hip: ``hip_half`` along the pelvis' left axis (yaw only);
+- hip -> knee -> ankle: two-link IK (the knee bends forward); where even the highest heel rise
+  leaves the ankle out of the leg's reach the ankle is pulled towards the hip, so the shank never
+  stretches (the count of such frames goes into the motion's meta; the pelvis height is planned
+  so that it stays zero);
+- ankle -> toe and the sole point: a rigid foot that points along the walk and raises its heel
+  about the ball of the foot where the leg needs it (late stance, toe-off);
+- pelvis -> neck -> head: the trunk, leaned forward and sideways;
+- neck -> shoulder: ``shoulder_half`` along the trunk's left axis;
+- shoulder -> elbow -> wrist -> hand: two-link IK to the hand centre (the elbow bends back and out),
+  the wrist on the elbow-hand line; a hand target beyond reach is pulled in (counted in meta).
+
+Frames are the walk's path frame: u along the walk, v to the walker's left, z up.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from motionlm.motion.readers._common import winter_com
+from motionlm.motion.synthetic.config import BodyParams
+
+#: Skeleton joints and parents (drawn by motionlm.viz.skeleton, exported as TRC markers).
+SKELETON_NAMES: tuple[str, ...] = (
+    "pelvis", "hip_L", "knee_L", "ankle_L", "toe_L", "hip_R", "knee_R", "ankle_R", "toe_R",
+    "neck", "head", "shoulder_L", "elbow_L", "wrist_L", "hand_L", "shoulder_R", "elbow_R", "wrist_R", "hand_R",
+)
+SKELETON_PARENTS: tuple[int, ...] = (-1, 0, 1, 2, 3, 0, 5, 6, 7, 0, 9, 9, 11, 12, 13, 9, 15, 16, 17)
+
+#: The skeleton's segments as (Winter segment kind, proximal joint, distal joint); masses and CoM
+#: positions are ``motionlm.motion.readers._common.WINTER_SEGMENTS``.
+SEGMENT_MASS_MODEL: tuple[tuple[str, str, str], ...] = (
+    ("thigh", "hip_L", "knee_L"), ("thigh", "hip_R", "knee_R"),
+    ("shank", "knee_L", "ankle_L"), ("shank", "knee_R", "ankle_R"),
+    ("foot", "ankle_L", "toe_L"), ("foot", "ankle_R", "toe_R"),
+    ("upper_arm", "shoulder_L", "elbow_L"), ("upper_arm", "shoulder_R", "elbow_R"),
+    ("forearm", "elbow_L", "wrist_L"), ("forearm", "elbow_R", "wrist_R"),
+    ("hand", "hand_L", "hand_L"), ("hand", "hand_R", "hand_R"),
+    ("head", "head", "head"),
+    ("trunk", "pelvis", "neck"),
+)
+
+UP = np.array([0.0, 0.0, 1.0])
+SIDES = (("L", 1.0), ("R", -1.0))  # suffix, sign of the walker's left
+
+
+@dataclass(frozen=True, slots=True)
+class BodyModel:
+    """Segment lengths (metres) of one subject: Winter's fractions of ``height_m``."""
+
+    height_m: float
+    mass_kg: float
+    thigh_m: float
+    shank_m: float
+    ankle_m: float  # ankle joint above the sole
+    foot_m: float  # heel to toe
+    upper_arm_m: float
+    forearm_m: float
+    hand_m: float
+    hip_half_m: float
+    shoulder_half_m: float
+    trunk_m: float
+    head_m: float
+
+    @classmethod
+    def of(cls, body: BodyParams, height_m: float | None = None) -> "BodyModel":
+        """The subject of ``body`` (or one of another height, mass scaled by height squared)."""
+        h = body.subject_height_m if height_m is None else float(height_m)
+        mass = body.subject_mass_kg * (h / body.subject_height_m) ** 2
+        return cls(height_m=h, mass_kg=mass, thigh_m=body.thigh_frac * h, shank_m=body.shank_frac * h,
+                   ankle_m=body.ankle_frac * h, foot_m=body.foot_frac * h, upper_arm_m=body.upper_arm_frac * h,
+                   forearm_m=body.forearm_frac * h, hand_m=body.hand_frac * h,
+                   hip_half_m=body.hip_half_width_frac * h, shoulder_half_m=body.shoulder_half_width_frac * h,
+                   trunk_m=body.trunk_frac * h, head_m=body.head_frac * h)
+
+    @property
+    def leg_m(self) -> float:
+        """Hip to ankle, fully extended."""
+        return self.thigh_m + self.shank_m
+
+    @property
+    def arm_m(self) -> float:
+        """Shoulder to hand centre, fully extended (upper arm + forearm + hand)."""
+        return self.upper_arm_m + self.forearm_m + self.hand_m
+
+    def foot_points(self, sole_flat: NDArray, pitch_rad: NDArray) -> dict[str, NDArray]:
+        """Ankle, toe and sole point of a rigid foot (path frame) whose flat sole point would be
+        ``sole_flat`` (..., 3), its heel raised by ``pitch_rad`` (...,) about the ball of the foot
+        (a quarter foot ahead of the sole point): the heel rise of late stance and toe-off."""
+        pitch = np.asarray(pitch_rad, dtype=np.float64)[..., None]
+        ball = sole_flat + np.array([0.25 * self.foot_m, 0.0, 0.0])
+        c, s = np.cos(pitch), np.sin(pitch)
+
+        def about_ball(dx: float, dz: float) -> NDArray:
+            # rotation in the (forward, up) plane that lifts points behind the ball
+            return ball + np.concatenate([dx * c + dz * s, np.zeros_like(c), -dx * s + dz * c], axis=-1)
+
+        return {"ankle": about_ball(-0.5 * self.foot_m, self.ankle_m), "toe": about_ball(0.35 * self.foot_m, 0.0),
+                "sole": about_ball(-0.25 * self.foot_m, 0.0)}
+
+
+#: The heel-rise angles tried per frame (radians); the first that lets the leg reach is used.
+PITCH_GRID_RAD = np.linspace(0.0, 0.6, 25)
+
+
+def two_link_ik(root: NDArray, target: NDArray, l1: float, l2: float, hint: NDArray) -> NDArray:
+    """Middle joint (knee, elbow) of a two-link chain from ``root`` to ``target``.
+
+    root, target: (T, 3); hint: (T, 3) or (3,), the direction the joint bends towards. The target
+    must lie within reach (callers pull it in with :func:`pull_within`); a target beyond reach would
+    put the middle joint on the straight line and leave the distal link short of it. Returns (T, 3).
+    """
+    d_vec = target - root
+    d = np.linalg.norm(d_vec, axis=-1, keepdims=True)
+    e = d_vec / np.maximum(d, 1e-9)
+    dc = np.clip(d, abs(l1 - l2) + 1e-9, l1 + l2)
+    a = (l1 ** 2 - l2 ** 2 + dc ** 2) / (2 * dc)
+    h = np.sqrt(np.maximum(l1 ** 2 - a ** 2, 0.0))
+    hint = np.broadcast_to(hint, d_vec.shape)
+    n = hint - np.sum(hint * e, axis=-1, keepdims=True) * e
+    n = n / np.maximum(np.linalg.norm(n, axis=-1, keepdims=True), 1e-9)
+    return root + a * e + h * n
+
+
+def pull_within(root: NDArray, target: NDArray, reach_m: float) -> tuple[NDArray, NDArray]:
+    """``target`` (T, 3) pulled towards ``root`` where it lies beyond ``reach_m``; and the (T,) mask
+    of the frames that needed it."""
+    d_vec = target - root
+    d = np.linalg.norm(d_vec, axis=-1)
+    over = d > reach_m
+    scale = np.where(over, reach_m / np.maximum(d, 1e-12), 1.0)
+    return root + d_vec * scale[:, None], over
+
+
+def heading_axes(yaw_rad: NDArray) -> tuple[NDArray, NDArray]:
+    """Forward and left unit vectors (T, 3) of the pelvis heading in the path frame."""
+    c, s = np.cos(yaw_rad), np.sin(yaw_rad)
+    z = np.zeros_like(yaw_rad)
+    return np.stack([c, s, z], axis=1), np.stack([-s, c, z], axis=1)
+
+
+def trunk_axes(fwd: NDArray, left: NDArray, lean_fwd_rad: NDArray, lean_side_rad: NDArray) -> tuple[NDArray, NDArray]:
+    """The trunk's unit axis (pelvis -> neck) leaned forward by ``lean_fwd_rad`` and towards the
+    walker's left by ``lean_side_rad``, and the shoulder line's left axis (orthogonal to it)."""
+    d = np.tan(lean_fwd_rad)[:, None] * fwd + np.tan(lean_side_rad)[:, None] * left + UP
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    lt = left - np.sum(left * d, axis=1, keepdims=True) * d
+    lt /= np.linalg.norm(lt, axis=1, keepdims=True)
+    return d, lt
+
+
+def shoulders(model: BodyModel, pelvis: NDArray, fwd: NDArray, left: NDArray, lean_fwd_rad: NDArray,
+              lean_side_rad: NDArray) -> dict[str, NDArray]:
+    """Neck, head and both shoulders (T, 3) of a pelvis trajectory and trunk lean."""
+    d, lt = trunk_axes(fwd, left, lean_fwd_rad, lean_side_rad)
+    neck = pelvis + model.trunk_m * d
+    out = {"neck": neck, "head": neck + model.head_m * d}
+    for suffix, side in SIDES:
+        out[f"shoulder_{suffix}"] = neck + side * model.shoulder_half_m * lt
+    return out
+
+
+def hips(model: BodyModel, pelvis: NDArray, left: NDArray) -> dict[str, NDArray]:
+    return {f"hip_{suffix}": pelvis + side * model.hip_half_m * left for suffix, side in SIDES}
+
+
+@dataclass(frozen=True, slots=True)
+class SolvedBody:
+    """The skeleton (T, J, 3) in SKELETON_NAMES order, the soles actually reached, and the IK clamps."""
+
+    joints: dict[str, NDArray]
+    soles: dict[str, NDArray]  # "LF", "RF"
+    clamped_frames: dict[str, int]  # limb -> frames whose target was beyond reach
+    heel_rise_rad: dict[str, NDArray]  # foot -> (T,) heel rise used
+
+    def stacked(self) -> NDArray:
+        return np.stack([self.joints[name] for name in SKELETON_NAMES], axis=1)
+
+
+def solve_body(model: BodyModel, *, pelvis: NDArray, yaw_rad: NDArray, lean_fwd_rad: NDArray,
+               lean_side_rad: NDArray, soles: dict[str, NDArray], hands: dict[str, NDArray]) -> SolvedBody:
+    """The whole skeleton from the pelvis, the trunk lean, the sole targets (LF, RF) and the hand
+    targets (LH, RH), all (T, 3) in the path frame. Segment lengths are exact."""
+    fwd, left = heading_axes(yaw_rad)
+    joints: dict[str, NDArray] = {"pelvis": pelvis}
+    joints.update(hips(model, pelvis, left))
+    joints.update(shoulders(model, pelvis, fwd, left, lean_fwd_rad, lean_side_rad))
+    clamped: dict[str, int] = {}
+    reached: dict[str, NDArray] = {}
+    pitches: dict[str, NDArray] = {}
+    for limb, suffix in (("LF", "L"), ("RF", "R")):
+        hip = joints[f"hip_{suffix}"]
+        # the least heel rise (about the ball of the foot) that lets the leg reach its ankle
+        grid = model.foot_points(soles[limb][:, None, :], np.broadcast_to(PITCH_GRID_RAD, (len(hip), PITCH_GRID_RAD.size)))
+        dist = np.linalg.norm(grid["ankle"] - hip[:, None, :], axis=-1)  # (T, K)
+        fits = dist <= model.leg_m - 1e-9
+        k = np.where(fits.any(axis=1), np.argmax(fits, axis=1), PITCH_GRID_RAD.size - 1)
+        foot = {name: arr[np.arange(len(hip)), k] for name, arr in grid.items()}
+        ankle, over = pull_within(hip, foot["ankle"], model.leg_m - 1e-9)
+        clamped[limb] = int(over.sum())
+        shift = ankle - foot["ankle"]  # zero unless even the highest heel rise was not enough
+        knee = two_link_ik(hip, ankle, model.thigh_m, model.shank_m, fwd)
+        joints.update({f"knee_{suffix}": knee, f"ankle_{suffix}": ankle, f"toe_{suffix}": foot["toe"] + shift})
+        reached[limb] = foot["sole"] + shift
+        pitches[limb] = PITCH_GRID_RAD[k]
+    l2 = model.forearm_m + model.hand_m
+    for limb, suffix, side in (("LH", "L", 1.0), ("RH", "R", -1.0)):
+        sh = joints[f"shoulder_{suffix}"]
+        hand, over = pull_within(sh, hands[limb], model.arm_m - 1e-9)
+        clamped[limb] = int(over.sum())
+        elbow = two_link_ik(sh, hand, model.upper_arm_m, l2, -fwd + 0.6 * side * left - 0.2 * UP)
+        wrist = elbow + (hand - elbow) * (model.forearm_m / l2)
+        joints.update({f"elbow_{suffix}": elbow, f"wrist_{suffix}": wrist, f"hand_{suffix}": hand})
+    return SolvedBody(joints=joints, soles=reached, clamped_frames=clamped, heel_rise_rad=pitches)
+
+
+def com_from_skeleton(p_world_m: NDArray) -> NDArray:
+    """Whole-body CoM (T, 3) from skeleton joints (T, J, 3) in SKELETON_NAMES order."""
+    idx = {n: i for i, n in enumerate(SKELETON_NAMES)}
+    return winter_com([(kind, p_world_m[:, idx[prox]], p_world_m[:, idx[dist]]) for kind, prox, dist in SEGMENT_MASS_MODEL])
+
+
+def com_of(joints: dict[str, NDArray]) -> NDArray:
+    return winter_com([(kind, joints[prox], joints[dist]) for kind, prox, dist in SEGMENT_MASS_MODEL])
+
+
+__all__ = [
+    "BodyModel", "SEGMENT_MASS_MODEL", "SKELETON_NAMES", "SKELETON_PARENTS", "SolvedBody", "com_from_skeleton",
+    "com_of", "heading_axes", "hips", "pull_within", "shoulders", "solve_body", "trunk_axes", "two_link_ik",
+]
