@@ -90,7 +90,7 @@ def test_scene_geometry_is_realistic(by_task):
         assert 0.72 <= table.center_m[2] <= 0.76
         # the hand supports span part of the walk, not all of it
         span = abs(rail.p1_m[0] - rail.p0_m[0])
-        assert 0.3 * m.meta["walk_length_m"] < span < 0.8 * m.meta["walk_length_m"]
+        assert 0.25 * m.meta["walk_length_m"] < span < 0.8 * m.meta["walk_length_m"] and span > 0.5
         # handrail and table stand on opposite sides
         assert np.sign(rail.p0_m[1]) == -np.sign(table.center_m[1])
 

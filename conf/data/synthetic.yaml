@@ -25,30 +25,30 @@ tasks:
 gaits:
   level:
     cadence_steps_per_min: [100.0, 120.0]
-    step_length_m: [0.62, 0.72]
-    double_support_frac: [0.18, 0.24]
+    step_length_m: [0.62, 0.7]
+    double_support_frac: [0.2, 0.26]
     step_width_m: [0.08, 0.14]
-    step_width_sd_m: 0.012
+    step_width_sd_m: 0.018
     swing_height_m: [0.06, 0.09]
     swing_lateral_arc_m: 0.01
     trunk_lean_rad: [0.02, 0.06]
     com_speed_swing_frac: [0.05, 0.09]
-    com_bob_m: [0.03, 0.045]
+    com_bob_m: [0.034, 0.044]
     arm_swing_scale: 1.0
-    step_jitter_frac: 0.04
+    step_jitter_frac: 0.03
   supported:
     cadence_steps_per_min: [90.0, 110.0]
     step_length_m: [0.55, 0.66]
     double_support_frac: [0.22, 0.3]
     step_width_m: [0.08, 0.14]
-    step_width_sd_m: 0.012
+    step_width_sd_m: 0.018
     swing_height_m: [0.06, 0.09]
     swing_lateral_arc_m: 0.01
     trunk_lean_rad: [0.04, 0.08]
     com_speed_swing_frac: [0.05, 0.09]
-    com_bob_m: [0.025, 0.04]
+    com_bob_m: [0.028, 0.042]
     arm_swing_scale: 0.5
-    step_jitter_frac: 0.04
+    step_jitter_frac: 0.03
   beam:
     cadence_steps_per_min: [65.0, 85.0]
     step_length_m: [0.35, 0.48]
@@ -61,7 +61,7 @@ gaits:
     com_speed_swing_frac: [0.06, 0.12]
     com_bob_m: [0.015, 0.03]
     arm_swing_scale: 0.4
-    step_jitter_frac: 0.04
+    step_jitter_frac: 0.03
   beam_slow:
     cadence_steps_per_min: [50.0, 65.0]
     step_length_m: [0.3, 0.42]
@@ -74,14 +74,14 @@ gaits:
     com_speed_swing_frac: [0.06, 0.12]
     com_bob_m: [0.01, 0.025]
     arm_swing_scale: 0.3
-    step_jitter_frac: 0.04
+    step_jitter_frac: 0.03
 geometry:
-  walk_length_m: [3.2, 4.2]
+  walk_length_m: [3.0, 4.0]
   handrail_height_m: [0.86, 0.97]
   handrail_radius_m: 0.02
   handrail_lateral_m: [0.4, 0.48]
   table_height_m: [0.72, 0.76]
-  table_near_edge_m: [0.28, 0.34]
+  table_near_edge_m: [0.3, 0.36]
   table_depth_m: 0.6
   beam_height_m: 0.1
   beam_width_m: 0.1
@@ -128,9 +128,10 @@ body:
   toe_off_skip: 0.15
   heel_strike_skip: 0.08
   lift_power: 0.6
-  knee_flex_m: 0.02
+  knee_flex_m: 0.04
   leg_reach_margin_m: 0.008
   max_heel_rise_rad: 0.5
+  max_toe_rise_rad: 0.35
   pelvis_smooth_s: 0.16
   sway_gain: 0.45
   yaw_gain_rad_per_m: 0.08

@@ -32,7 +32,7 @@ catalogue:
   method: code                    # code (paper: front/near/behind per extremity) | cluster
   foot_near_m: 0.12               # |x| <= this along the forward axis is "near" (feet)
   hand_near_m: 0.15               # the same for the hands
-  min_count: 2                    # samples a code (or cluster) needs to become a shape pose (1: every code seen)
+  min_count: 3                    # samples a code (or cluster) needs to become a shape pose (1: every code seen)
   max_clusters: 12                # method cluster: largest k per support pose
   cluster_radius_m: 0.12          # method cluster: smallest k with mean distance to medoid <= this
   random_state: 0                 # method cluster: seed of the k-medoids generator

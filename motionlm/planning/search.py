@@ -487,7 +487,7 @@ def diagnose(problem: Problem, heuristic: Heuristic | None) -> None:
 # the strategies
 
 
-def best_first(problem: Problem, *, prune_period: int = 10, prune_thresh_m: float = 0.5,
+def best_first(problem: Problem, *, prune_period: int = 10, prune_thresh_m: float = 0.25,
                max_iterations: int = 200_000, time_limit_s: float = 60.0, merge_states: bool = False) -> Plan:
     """Algorithm 1 (see the module docstring). ``prune_period=0``: no pruning (exhaustive, exact).
 

@@ -242,7 +242,10 @@ def _token_or_neutral_mask(token: str) -> int:
 
 
 def neutral_token(representatives: Mapping[str, object]) -> str:
-    """The LFRF shape pose whose feet are closest along the forward axis (ties: the token name)."""
+    """The LFRF shape pose of standing upright with the feet side by side under the body: the least
+    fore-aft gap between the feet plus the least fore-aft offset of their midpoint from the pelvis
+    (a pose with both feet together but well ahead of a pelvis pushed back by a forward lean is
+    not the neutral stance); ties: the token name."""
     best = None
     for tok in sorted(representatives):
         try:
@@ -253,7 +256,7 @@ def neutral_token(representatives: Mapping[str, object]) -> str:
         v = [float(x) for x in list(representatives[tok])]
         if len(v) != 12:
             raise TaskError(f"neutral_token: representative of {tok} has {len(v)} values, expected 12 (LF, RF, LH, RH xyz)")
-        gap = abs(v[0] - v[3])
+        gap = abs(v[0] - v[3]) + abs(0.5 * (v[0] + v[3]))
         if best is None or gap < best[0]:
             best = (gap, tok)
     if best is None:

@@ -187,7 +187,7 @@ class ShapePoseCatalogue:
     """
 
     def __init__(self, method: str = "code", *, foot_near_m: float = 0.12, hand_near_m: float = 0.15,
-                 min_count: int = 2, max_clusters: int = 12, cluster_radius_m: float = 0.12,
+                 min_count: int = 3, max_clusters: int = 12, cluster_radius_m: float = 0.12,
                  random_state: int | np.random.Generator | None = 0, unseen_support: str = "error") -> None:
         self.method = method
         self.foot_near_m = foot_near_m

@@ -95,22 +95,31 @@ class BodyModel:
 
     def foot_points(self, sole_flat: NDArray, pitch_rad: NDArray) -> dict[str, NDArray]:
         """Ankle, toe and sole point of a rigid foot (path frame) whose flat sole point would be
-        ``sole_flat`` (..., 3), its heel raised by ``pitch_rad`` (...,) about the ball of the foot
-        (a quarter foot ahead of the sole point): the heel rise of late stance and toe-off."""
+        ``sole_flat`` (..., 3), pitched by ``pitch_rad`` (...,): a positive pitch raises the heel
+        about the ball of the foot (a quarter foot ahead of the sole point: late stance, toe-off),
+        a negative one raises the toes about the heel (heel strike)."""
         pitch = np.asarray(pitch_rad, dtype=np.float64)[..., None]
-        ball = sole_flat + np.array([0.25 * self.foot_m, 0.0, 0.0])
-        c, s = np.cos(pitch), np.sin(pitch)
+        L, h = self.foot_m, self.ankle_m
+        up_heel = pitch >= 0
+        # pivot and offsets (forward, up) of ankle, toe and sole point from it
+        ball = sole_flat + np.array([0.25 * L, 0.0, 0.0])
+        heel = sole_flat - np.array([0.25 * L, 0.0, 0.0])
+        pivot = np.where(up_heel, ball, heel)
+        c, s = np.cos(pitch), np.sin(pitch)  # heel up: points behind the pivot rise; toe up: points ahead rise
 
-        def about_ball(dx: float, dz: float) -> NDArray:
-            # rotation in the (forward, up) plane that lifts points behind the ball
-            return ball + np.concatenate([dx * c + dz * s, np.zeros_like(c), -dx * s + dz * c], axis=-1)
+        def rotated(dx_ball: float, dz: float) -> NDArray:
+            dx = np.where(up_heel, dx_ball, dx_ball + 0.5 * L)  # the same point measured from the heel
+            x = dx * c + dz * s
+            z = -dx * s + dz * c
+            return pivot + np.concatenate([x, np.zeros_like(x), z], axis=-1)
 
-        return {"ankle": about_ball(-0.5 * self.foot_m, self.ankle_m), "toe": about_ball(0.35 * self.foot_m, 0.0),
-                "sole": about_ball(-0.25 * self.foot_m, 0.0)}
+        return {"ankle": rotated(-0.5 * L, h), "toe": rotated(0.35 * L, 0.0), "sole": rotated(-0.25 * L, 0.0)}
 
 
-#: The heel-rise angles tried per frame (radians); the first that lets the leg reach is used.
-PITCH_GRID_RAD = np.linspace(0.0, 0.6, 25)
+#: The foot pitches tried per frame, in order of size (radians; + heel up, - toes up); the first
+#: that lets the leg reach its ankle is used.
+PITCH_GRID_RAD = np.concatenate([[0.0], np.stack([np.linspace(0.025, 1.0, 40), -np.linspace(0.025, 1.0, 40)], axis=1).ravel()])
+PITCH_GRID_RAD = PITCH_GRID_RAD[np.abs(PITCH_GRID_RAD) <= np.where(PITCH_GRID_RAD < 0, 0.35, 1.0)]  # toes rise at most 0.35 rad
 
 
 def two_link_ik(root: NDArray, target: NDArray, l1: float, l2: float, hint: NDArray) -> NDArray:

@@ -27,14 +27,14 @@ class GaitParams:
     step_length_m: Range
     double_support_frac: Range  # total double support per gait cycle (two phases)
     step_width_m: Range  # lateral distance between the feet's lines
-    step_width_sd_m: float  # step-to-step scatter of a foot's lateral placement
+    step_width_sd_m: float  # SD of a foot's lateral placement about its line, step to step
     swing_height_m: Range  # sole clearance at mid-swing
     swing_lateral_arc_m: float  # outward arc of a swing foot at mid-swing (passing the stance foot)
     trunk_lean_rad: Range  # forward lean of the trunk
     com_speed_swing_frac: Range  # CoM forward speed = mean * (1 - a cos(step phase)), a drawn here
     com_bob_m: Range  # planned CoM rise and fall per step (the legs' reach may lower it further)
     arm_swing_scale: float = 1.0  # free-arm swing relative to hands.swing_amplitude_rad (less when balancing or holding)
-    step_jitter_frac: float = 0.04  # per-step relative jitter of length and duration
+    step_jitter_frac: float = 0.03  # per-step relative jitter of length and duration
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -54,12 +54,12 @@ class TaskSpec:
 class GeometryParams:
     """Scene geometry (metres). Ranges are drawn per trial."""
 
-    walk_length_m: Range = (3.2, 4.2)
+    walk_length_m: Range = (3.0, 4.0)
     handrail_height_m: Range = (0.86, 0.97)  # top of the rail (building codes)
     handrail_radius_m: float = 0.02
     handrail_lateral_m: Range = (0.40, 0.48)  # rail axis from the walk line
     table_height_m: Range = (0.72, 0.76)
-    table_near_edge_m: Range = (0.28, 0.34)  # near edge of the table top from the walk line
+    table_near_edge_m: Range = (0.30, 0.36)  # near edge of the table top from the walk line
     table_depth_m: float = 0.6
     beam_height_m: float = 0.10
     beam_width_m: float = 0.10
@@ -128,24 +128,25 @@ class BodyParams:
     toe_off_skip: float = 0.15  # the swing foot's min-jerk path starts this far in (speed at toe-off)
     heel_strike_skip: float = 0.08  # ... and ends this far before its end (speed at heel strike)
     lift_power: float = 0.6  # swing clearance arc sin(pi tau)^power (lower: quicker lift, firmer landing)
-    knee_flex_m: float = 0.02  # the standing hip sits this much below full leg extension
+    knee_flex_m: float = 0.04  # the standing hip sits this much below full leg extension
     leg_reach_margin_m: float = 0.008  # hip-to-ankle distance stays this much below the leg's length
     max_heel_rise_rad: float = 0.5  # the pelvis plan lets a foot raise its heel this far (late stance, toe-off)
+    max_toe_rise_rad: float = 0.35  # ... and its toes this far about the heel (heel strike)
     pelvis_smooth_s: float = 0.16  # the pelvis height follows the legs' reach, opened and smoothed over this
     sway_gain: float = 0.45  # lateral CoM shift towards the stance foot (fraction)
     yaw_gain_rad_per_m: float = 0.08  # pelvis yaw per metre of fore-aft foot separation
 
 
 GAIT_CLASSES_DEFAULT: dict[str, GaitParams] = {
-    "level": GaitParams(cadence_steps_per_min=(100.0, 120.0), step_length_m=(0.62, 0.72),
-                        double_support_frac=(0.18, 0.24), step_width_m=(0.08, 0.14), step_width_sd_m=0.012,
+    "level": GaitParams(cadence_steps_per_min=(100.0, 120.0), step_length_m=(0.62, 0.70),
+                        double_support_frac=(0.20, 0.26), step_width_m=(0.08, 0.14), step_width_sd_m=0.018,
                         swing_height_m=(0.06, 0.09), swing_lateral_arc_m=0.01, trunk_lean_rad=(0.02, 0.06),
-                        com_speed_swing_frac=(0.05, 0.09), com_bob_m=(0.03, 0.045),
+                        com_speed_swing_frac=(0.05, 0.09), com_bob_m=(0.034, 0.044),
                         arm_swing_scale=1.0),
     "supported": GaitParams(cadence_steps_per_min=(90.0, 110.0), step_length_m=(0.55, 0.66),
-                            double_support_frac=(0.22, 0.30), step_width_m=(0.08, 0.14), step_width_sd_m=0.012,
+                            double_support_frac=(0.22, 0.30), step_width_m=(0.08, 0.14), step_width_sd_m=0.018,
                             swing_height_m=(0.06, 0.09), swing_lateral_arc_m=0.01, trunk_lean_rad=(0.04, 0.08),
-                            com_speed_swing_frac=(0.05, 0.09), com_bob_m=(0.025, 0.04),
+                            com_speed_swing_frac=(0.05, 0.09), com_bob_m=(0.028, 0.042),
                         arm_swing_scale=0.5),
     "beam": GaitParams(cadence_steps_per_min=(65.0, 85.0), step_length_m=(0.35, 0.48),
                        double_support_frac=(0.30, 0.42), step_width_m=(0.0, 0.02), step_width_sd_m=0.004,
@@ -386,7 +387,7 @@ def _validate(cfg: SyntheticConfig) -> None:
         _check_pos(getattr(p, key), f"data.posture.{key}", allow_zero=True)
     b = cfg.body
     zero_ok = ("sway_gain", "yaw_gain_rad_per_m", "knee_flex_m", "leg_reach_margin_m", "toe_off_skip",
-               "heel_strike_skip", "pelvis_smooth_s", "max_heel_rise_rad")
+               "heel_strike_skip", "pelvis_smooth_s", "max_heel_rise_rad", "max_toe_rise_rad")
     for f in dataclasses.fields(BodyParams):
         _check_pos(getattr(b, f.name), f"data.body.{f.name}", allow_zero=f.name in zero_ok)
     for key in ("toe_off_skip", "heel_strike_skip"):

@@ -89,7 +89,7 @@ def free_arm(model: BodyModel, shoulder: NDArray, fwd: NDArray, left: NDArray, s
     the amplitude; the elbow flexes a little more when the arm swings forward. Exact lengths."""
     alpha = params.shoulder_rest_rad + params.swing_amplitude_rad * swing
     beta = params.elbow_flex_rad + 0.5 * np.maximum(params.swing_amplitude_rad * swing, 0.0)
-    abd = 0.08  # the arm hangs slightly out from the trunk
+    abd = 0.05  # the arm hangs slightly out from the trunk
 
     def direction(angle: NDArray) -> NDArray:
         d = np.sin(angle)[:, None] * fwd + side * np.sin(abd) * left - (np.cos(angle) * np.cos(abd))[:, None] * UP
@@ -150,12 +150,15 @@ def plan_hand(times_s: NDArray, shoulder: NDArray, free: NDArray, sup: HandSuppo
         lateral = params.grasp_jitter_m * rng.standard_normal()
         if sup.kind == "handrail":  # a hand wraps the rail: its centre cannot stray beside it
             lateral = float(np.clip(lateral, -RAIL_GRIP_LATERAL_M, RAIL_GRIP_LATERAL_M))
-        r = uniform(rng, params.grasp_reach_frac) * arm
         s = shoulder[min(i, n - 1)]
         g = np.array([0.0, sup.v_m + side * lateral, sup.z_m])
-        ahead2 = r ** 2 - (s[1] - g[1]) ** 2 - (s[2] - g[2]) ** 2
-        if ahead2 <= 0:
+        beside = float(np.hypot(s[1] - g[1], s[2] - g[2]))  # the distance with the hand beside the shoulder
+        # the drawn reach, or (where the support sits farther out) a little ahead of beside, but
+        # always short of the release range
+        r = max(uniform(rng, params.grasp_reach_frac) * arm, beside + 0.03 * arm)
+        if r > params.release_reach_frac[0] * arm - 0.02 * arm:
             return None
+        ahead2 = r ** 2 - beside ** 2
         g[0] = s[0] + np.sqrt(ahead2)
         return g
 
@@ -176,8 +179,11 @@ def plan_hand(times_s: NDArray, shoulder: NDArray, free: NDArray, sup: HandSuppo
     def duration(swing_n: int) -> int:
         return max(3, int(round(swing_n * uniform(rng, params.move_swing_frac))))
 
-    # first reach: the earliest move whose grasp lands inside the support
-    lift, swing = pick_leg()
+    # first reach: the earliest move (timed on either leg's swing) whose grasp lands inside the support
+    lift = np.concatenate([legs["contra"][0], legs["ipsi"][0]])
+    swing = np.concatenate([legs["contra"][1], legs["ipsi"][1]])
+    by_time = np.argsort(lift, kind="stable")
+    lift, swing = lift[by_time], swing[by_time]
     g, i0, n_tr = None, 0, 0
     for k, start in enumerate(move_starts(lift, swing)):
         n_tr = duration(int(swing[k]))

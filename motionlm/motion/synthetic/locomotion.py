@@ -92,6 +92,7 @@ class FootPlan:
     step_m: float  # nominal step length of the trial
     start_u_m: dict[str, float]
     ground_z_m: float
+    walk_m: float  # where the leading foot comes to rest (a whole number of steps)
     cadence_steps_per_min: float
     double_support_frac: float
     step_width_m: float
@@ -107,7 +108,10 @@ class FootPlan:
 
 def plan_feet(cfg: SyntheticConfig, gait: GaitParams, model: BodyModel, rng: np.random.Generator, *,
               walk_m: float, lead_foot: str, beam: bool, ground_z_m: float, body: BodyParams) -> FootPlan:
-    """Footsteps and foot trajectories of one trial (draws from ``rng`` in a fixed order)."""
+    """Footsteps and foot trajectories of one trial (draws from ``rng`` in a fixed order).
+
+    walk_m: the walk's target length; the plan walks a whole number of its drawn steps, so its own
+    ``walk_m`` lies within half a step of it."""
     scale = model.height_m / body.subject_height_m  # gait lengths are for the default subject
     fps = cfg.frame_rate_hz
     cadence = uniform(rng, gait.cadence_steps_per_min)
@@ -122,11 +126,14 @@ def plan_feet(cfg: SyntheticConfig, gait: GaitParams, model: BodyModel, rng: np.
     jit = gait.step_jitter_frac
 
     start_u = {lead_foot: 0.0, other(lead_foot): gap0}  # on the beam the lead foot starts behind
-    n_steps = max(2, int(math.ceil((walk_m - gap0) / step_nominal)))  # steps never longer than drawn
-    step_m = (walk_m - gap0) / n_steps
-    land_u = gap0 + np.arange(1, n_steps + 1) * step_m
-    land_u[:-1] += step_m * jit * rng.standard_normal(n_steps - 1)
-    land_u = np.maximum.accumulate(land_u)
+    # the walk is a whole number of the drawn steps: its length lands within half a step of walk_m
+    n_steps = max(2, int(round((walk_m - gap0) / step_nominal)))
+    step_m = step_nominal
+    walk_m = gap0 + n_steps * step_m
+    # step-to-step variation of each step's length (not of the landing positions, which would
+    # make neighbouring steps differ twice as much), the walk's end kept
+    steps = step_m * np.maximum(1.0 + jit * rng.standard_normal(n_steps), 0.5)
+    land_u = gap0 + np.cumsum(steps) * (n_steps * step_m / steps.sum())
     closing = walk_m - gap1  # the trailing foot comes beside (floor) or behind (beam) the leader
     if closing - (land_u[-2] if n_steps >= 2 else 0.0) > 0.08 * scale:
         land_u = np.append(land_u, closing)
@@ -137,15 +144,19 @@ def plan_feet(cfg: SyntheticConfig, gait: GaitParams, model: BodyModel, rng: np.
     ds_s = ds_frac * period
     half = width / 2.0
     nominal_v = {"LF": half, "RF": -half}
-    lat_scatter = gait.step_width_sd_m * rng.standard_normal(n_land)
+    # each landing scatters laterally about its foot's line, standardised over the steady steps
+    # (after the first, before the two that end standing) to zero mean and exactly
+    # step_width_sd_m, so that no short trial comes out with equal widths by chance
+    z = rng.standard_normal(n_land)
+    lo, hi = (1, n_land - 2) if n_land >= 5 else (0, n_land)
+    steady = z[lo:hi]
+    z[lo:hi] = (steady - steady.mean()) / max(float(steady.std(ddof=1)) if steady.size > 1 else 1.0, 1e-9)
+    land_v = np.array([nominal_v[f] for f in order]) + gait.step_width_sd_m * z
     if beam:
         lim = max(cfg.geometry.beam_width_m / 2 - 0.02, 0.0)
-        land_v = np.clip(np.array([nominal_v[f] for f in order]) + lat_scatter, -lim, lim)
-    else:
-        land_v = np.array([nominal_v[f] for f in order]) + lat_scatter
+        land_v = np.clip(land_v, -lim, lim)
     if len(land_u) > n_steps:
         land_v[-1] = nominal_v[order[-1]]  # the closing step: back to the standing width
-
     liftoff = t_stand0 + np.concatenate([[0.0], np.cumsum(period)[:-1]])
     t_end = liftoff[-1] + swing_s[-1] + ds_s[-1] + t_stand1
     n = int(math.floor(t_end * fps)) + 1
@@ -172,7 +183,7 @@ def plan_feet(cfg: SyntheticConfig, gait: GaitParams, model: BodyModel, rng: np.
         stance[f][i0:i1] = False
         prev[f] = (u1, v1)
     return FootPlan(times_s=times, soles=soles, stance=stance, order=order, liftoff_s=liftoff, swing_s=swing_s,
-                    land_u_m=land_u, step_m=step_m, start_u_m=start_u, ground_z_m=ground_z_m,
+                    land_u_m=land_u, step_m=step_m, start_u_m=start_u, ground_z_m=ground_z_m, walk_m=walk_m,
                     cadence_steps_per_min=cadence, double_support_frac=ds_frac, step_width_m=width)
 
 
@@ -246,9 +257,13 @@ def pelvis_height(plan: FootPlan, model: BodyModel, body: BodyParams, pelvis_uv:
     reach = model.leg_m - body.leg_reach_margin_m
     z_nominal = plan.ground_z_m + model.ankle_m + model.leg_m - body.knee_flex_m
     cap = np.full(plan.times_s.shape, z_nominal) - drop_m
-    pitch = np.linspace(0.0, body.max_heel_rise_rad, 8)
+    grid = np.linspace(0.0, 1.0, 9)
     for f, side in (("LF", 1.0), ("RF", -1.0)):
-        ankle = model.foot_points(plan.soles[f][:, None, :], np.broadcast_to(pitch, (len(cap), pitch.size)))["ankle"]
+        # a stance foot may raise its heel up to max_heel_rise_rad, a swing foot (toe-off, and the
+        # knee folding in swing) up to twice that; a landing foot its toes up to max_toe_rise_rad
+        limit = np.where(plan.stance[f], body.max_heel_rise_rad, 2.0 * body.max_heel_rise_rad)
+        pitch = np.concatenate([limit[:, None] * grid[None, :], -body.max_toe_rise_rad * grid[None, 1:].repeat(len(limit), 0)], axis=1)
+        ankle = model.foot_points(plan.soles[f][:, None, :], pitch)["ankle"]
         hip_uv = pelvis_uv + side * model.hip_half_m * left[:, :2]
         horiz2 = np.sum((hip_uv[:, None, :] - ankle[..., :2]) ** 2, axis=-1)
         horiz2 = np.minimum(horiz2, (0.999 * reach) ** 2)

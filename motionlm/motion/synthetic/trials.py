@@ -114,20 +114,27 @@ def correlated_noise(rng: np.random.Generator, n: int, std_m: float, corr_sample
     return std_m * white
 
 
-#: A free hand passing over a table stays at least this far above its top (path frame).
-TABLE_CLEARANCE_M = 0.12
+#: A moving hand passing over a table's top stays at least this far above it; a free hand hangs
+#: at least this far (horizontally) beside the table's near edge.
+TABLE_CLEARANCE_M = 0.04
 
 
-def _clear_of_table(pos: NDArray, hold: NDArray, sup, depth_m: float, inset_m: float) -> NDArray:
-    """A free (not holding) hand lifted above the table top wherever it would pass through or skim
-    the table (its footprint plus 3 cm), so it neither penetrates the table nor reads as a touch."""
+def _clear_of_table(pos: NDArray, free: NDArray, hold: NDArray, sup, depth_m: float, inset_m: float) -> NDArray:
+    """A hand that is not holding kept out of the table: a freely swinging hand (``pos == free``)
+    is moved towards the body until it hangs ``TABLE_CLEARANCE_M`` beside the near edge, a hand
+    moving to or from a grasp is lifted ``TABLE_CLEARANCE_M`` above the top where it passes over it."""
+    sign = np.sign(sup.v_m)
     v_edge = abs(sup.v_m) - inset_m  # the table's near edge
-    lat = np.sign(sup.v_m) * pos[:, 1]
-    over = (~hold) & (pos[:, 0] > sup.u_start_m - 0.03) & (pos[:, 0] < sup.u_end_m + 0.03) & \
-           (lat > v_edge - 0.03) & (lat < v_edge + depth_m + 0.03)
-    floor_z = sup.z_m + TABLE_CLEARANCE_M
+    lat = sign * pos[:, 1]
+    along = (pos[:, 0] > sup.u_start_m - 0.05) & (pos[:, 0] < sup.u_end_m + 0.05)
+    near = (~hold) & along & (lat > v_edge - TABLE_CLEARANCE_M) & (lat < v_edge + depth_m + 0.05) & \
+        (pos[:, 2] < sup.z_m + TABLE_CLEARANCE_M)
+    swinging = np.all(pos == free, axis=1)
     out = pos.copy()
-    out[:, 2] = np.where(over, np.maximum(pos[:, 2], floor_z), pos[:, 2])
+    side_out = near & swinging
+    out[side_out, 1] = sign * (v_edge - TABLE_CLEARANCE_M)
+    lift = near & ~swinging
+    out[lift, 2] = sup.z_m + TABLE_CLEARANCE_M
     return out
 
 
@@ -153,13 +160,16 @@ def generate_trial(cfg: SyntheticConfig, spec: TrialSpec, *, rng: np.random.Gene
     dirn = spec.direction
 
     # ---- per-trial draws (fixed order: keeps a trial's output stable) ----------------------
-    walk_m = uniform(rng, cfg.geometry.walk_length_m)
-    scene = build_scene(cfg, task, rng, walk_m, dirn)
+    walk_target_m = uniform(rng, cfg.geometry.walk_length_m)
     lean0 = uniform(rng, gait.trunk_lean_rad)
     speed_swing = uniform(rng, gait.com_speed_swing_frac)
     bob_m = uniform(rng, gait.com_bob_m) * cfg.subject_height_for(spec.draw_key) / body.subject_height_m
-    plan = plan_feet(cfg, gait, model, rng, walk_m=walk_m, lead_foot=spec.lead_foot, beam=task.beam,
-                     ground_z_m=scene.ground_z_m, body=body)
+    ground_z = cfg.geometry.beam_height_m if task.beam else 0.0
+    plan = plan_feet(cfg, gait, model, rng, walk_m=walk_target_m, lead_foot=spec.lead_foot, beam=task.beam,
+                     ground_z_m=ground_z, body=body)
+    walk_m = plan.walk_m
+    scene = build_scene(cfg, task, rng, walk_m, dirn)
+    hand_seed = int(rng.integers(2 ** 63))  # the holds' draws: replayed when the posture is revised
     times = plan.times_s
     n = times.shape[0]
 
@@ -175,53 +185,59 @@ def generate_trial(cfg: SyntheticConfig, spec: TrialSpec, *, rng: np.random.Gene
         if sup is not None:
             supports[limb] = (side, sup)
     z_stand = scene.ground_z_m + model.ankle_m + model.leg_m - body.knee_flex_m
-    posture = choose_posture(model, cfg.posture, z_stand, lean0, supports)
-    weight = posture_weight(com_u, [s for _, s in supports.values()], cfg.posture.ramp_m)
-    drop = posture.pelvis_drop_m * weight
-    lean_fwd = lean0 + posture.extra_lean_rad * weight
-    lean_side = posture.side_lean_rad * weight
     yaw = -body.yaw_gain_rad_per_m * (plan.soles["LF"][:, 0] - plan.soles["RF"][:, 0])
     fwd, left = heading_axes(yaw)
-
     # arm swing opposite to the legs: +1 when the contralateral foot is ahead by a step
     lead = np.clip((plan.soles["RF"][:, 0] - plan.soles["LF"][:, 0]) / max(plan.step_m, 1e-3), -1.0, 1.0)
     swing = {"LH": gait.arm_swing_scale * lead, "RH": -gait.arm_swing_scale * lead}
-
-    def body_at(pelvis_uv: NDArray, hands: dict[str, NDArray] | None, soles: dict[str, NDArray], noise_p: NDArray | None = None):
-        z = pelvis_height(plan, model, body, pelvis_uv, left, drop, fps, bob_m)
-        pelvis = np.column_stack([pelvis_uv, z])
-        if noise_p is not None:
-            pelvis = pelvis + noise_p
-        sh = shoulders(model, pelvis, fwd, left, lean_fwd, lean_side)
-        free = {limb: free_arm(model, sh[f"shoulder_{'L' if side > 0 else 'R'}"], fwd, left, side, swing[limb], cfg.hands)
-                for limb, side, _, _ in hand_sides}
-        solved = solve_body(model, pelvis=pelvis, yaw_rad=yaw, lean_fwd_rad=lean_fwd, lean_side_rad=lean_side,
-                            soles=soles, hands=free if hands is None else hands)
-        return pelvis, sh, free, solved
-
-    # ---- pelvis: solved so that the skeleton's CoM follows the plan (two fixed-point passes) ----
-    target = np.column_stack([com_u, com_v])
-    pelvis_uv = target.copy()
-    for _ in range(2):
-        _, _, _, solved = body_at(pelvis_uv, None, plan.soles)
-        offset = com_of(solved.joints)[:, :2] - pelvis_uv
-        pelvis_uv = target - offset
-    pelvis, sh, free, _ = body_at(pelvis_uv, None, plan.soles)
-
-    # ---- hands on the final shoulder path ----------------------------------------------------
-    hands_pos: dict[str, NDArray] = {}
-    hands_hold: dict[str, NDArray] = {}
-    hold_log: dict[str, list[dict]] = {}
     foot_events = np.concatenate([plan.liftoff_s, plan.landing_s])
     order = hand_sides if dirn > 0 else hand_sides[::-1]  # the world's +y hand first (mirror replays)
-    for limb, side, ipsi, contra in order:
-        sup = supports.get(limb, (side, None))[1]
-        shoulder = sh[f"shoulder_{'L' if side > 0 else 'R'}"]
-        pos, hold, log = plan_hand(times, shoulder, free[limb], sup, model, cfg.hands, rng, side,
-                                   plan.swings_of(contra), plan.swings_of(ipsi), foot_events)
-        if sup is not None and sup.kind == "table":
-            pos = _clear_of_table(pos, hold, sup, cfg.geometry.table_depth_m, cfg.hands.table_inset_m)
-        hands_pos[limb], hands_hold[limb], hold_log[limb] = pos, hold, log
+
+    def assemble(used: dict):
+        """Posture for the supports ``used``, the pelvis that makes the CoM follow its plan, and
+        the hands' holds on the resulting shoulder paths (hand draws replayed from hand_seed)."""
+        posture = choose_posture(model, cfg.posture, z_stand, lean0, used)
+        weight = posture_weight(com_u, [s for _, s in used.values()], cfg.posture.ramp_m)
+        drop = posture.pelvis_drop_m * weight
+        lean_fwd = lean0 + posture.extra_lean_rad * weight
+        lean_side = posture.side_lean_rad * weight
+
+        def body_at(pelvis_uv: NDArray, hands: dict[str, NDArray] | None, soles: dict[str, NDArray],
+                    noise_p: NDArray | None = None):
+            z = pelvis_height(plan, model, body, pelvis_uv, left, drop, fps, bob_m)
+            pelvis = np.column_stack([pelvis_uv, z])
+            if noise_p is not None:
+                pelvis = pelvis + noise_p
+            sh = shoulders(model, pelvis, fwd, left, lean_fwd, lean_side)
+            free = {limb: free_arm(model, sh[f"shoulder_{'L' if side > 0 else 'R'}"], fwd, left, side, swing[limb],
+                                   cfg.hands) for limb, side, _, _ in hand_sides}
+            solved = solve_body(model, pelvis=pelvis, yaw_rad=yaw, lean_fwd_rad=lean_fwd, lean_side_rad=lean_side,
+                                soles=soles, hands=free if hands is None else hands)
+            return pelvis, sh, free, solved
+
+        # pelvis: solved so that the skeleton's CoM follows the plan (two fixed-point passes)
+        target = np.column_stack([com_u, com_v])
+        pelvis_uv = target.copy()
+        for _ in range(2):
+            _, _, _, solved = body_at(pelvis_uv, None, plan.soles)
+            pelvis_uv = target - (com_of(solved.joints)[:, :2] - pelvis_uv)
+        _, sh, free, _ = body_at(pelvis_uv, None, plan.soles)
+        hrng = np.random.default_rng(hand_seed)
+        hands_pos, hands_hold, hold_log = {}, {}, {}
+        for limb, side, ipsi, contra in order:
+            sup = supports.get(limb, (side, None))[1]
+            shoulder = sh[f"shoulder_{'L' if side > 0 else 'R'}"]
+            pos, hold, log = plan_hand(times, shoulder, free[limb], sup, model, cfg.hands, hrng, side,
+                                       plan.swings_of(contra), plan.swings_of(ipsi), foot_events)
+            if sup is not None and sup.kind == "table":
+                pos = _clear_of_table(pos, free[limb], hold, sup, cfg.geometry.table_depth_m, cfg.hands.table_inset_m)
+            hands_pos[limb], hands_hold[limb], hold_log[limb] = pos, hold, log
+        return posture, body_at, pelvis_uv, hands_pos, hands_hold, hold_log
+
+    posture, body_at, pelvis_uv, hands_pos, hands_hold, hold_log = assemble(supports)
+    held = {limb: v for limb, v in supports.items() if hold_log[limb]}
+    if len(held) < len(supports):  # a support out of reach even so: do not lean towards it
+        posture, body_at, pelvis_uv, hands_pos, hands_hold, hold_log = assemble(held)
 
     # ---- measurement noise on the IK targets, then the skeleton with exact lengths -----------
     nrng = rng if noise_rng is None else noise_rng
@@ -273,6 +289,8 @@ def generate_trial(cfg: SyntheticConfig, spec: TrialSpec, *, rng: np.random.Gene
         "cadence_steps_per_min": round(plan.cadence_steps_per_min, 6),
         "double_support_frac": round(plan.double_support_frac, 6),
         "step_width_m": round(plan.step_width_m, 6),
+        "com_bob_plan_m": round(bob_m, 6),
+        "com_speed_swing_plan": round(speed_swing, 6),
         "beam": task.beam,
         "supports": list(task.supports),
         "posture": {"pelvis_drop_m": round(posture.pelvis_drop_m, 6), "side_lean_rad": round(posture.side_lean_rad, 6),
