@@ -4,7 +4,8 @@
     python experiments/prepare.py data=kit_mmm     (real recordings)
 
 Writes corpus.txt, corpus.json, catalogue.json, translations.csv, table1.md/.csv, metrics.json,
-catalogue.png, timeline.png, config.yaml (resolved) and provenance.json into its run directory.
+catalogue.png, timeline.png, config.yaml (resolved), provenance.json, motions/ (every motion as TRC +
+JSON, and index.csv), gait.csv, holds.csv, gait.md and gait.png into its run directory.
 All logic is in motionlm.prepare.run_prepare.
 """
 
@@ -25,11 +26,14 @@ def main(cfg: DictConfig) -> None:
     run_dir = Path(HydraConfig.get().runtime.output_dir)
     atomic_write_text(run_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
     plain = OmegaConf.to_container(cfg, resolve=True)
-    result = run_prepare({k: plain[k] for k in ("data", "segmentation", "seed", "progress", "figures", "timeline_motion")},
-                         run_dir)
+    keys = ("data", "segmentation", "seed", "progress", "figures", "timeline_motion", "export_motions", "gait_references")
+    result = run_prepare({k: plain[k] for k in keys if k in plain}, run_dir)
     s = result.summary
     print(f"{run_dir}: {s['motions']} motions, {s['support_poses']} support poses, {s['shape_poses']} shape poses, "
           f"{s['transitions']} transitions ({result.timings_s['total_s']:.1f} s)")
+    failed = [c["name"] for c in s.get("gait_acceptance", []) if c.get("ok") is False]
+    if failed:
+        print(f"gait checks outside their bounds (see gait.md): {'; '.join(failed)}")
 
 
 if __name__ == "__main__":

@@ -10,7 +10,9 @@ Library functions (the Hydra app ``experiments/prepare.py`` only composes the co
   :class:`~motionlm.corpus.PoseSentence` (tokens, CoM at each interval's middle frame, times, meta);
 - :func:`default_corpus`: the default 140-motion synthetic corpus and its catalogue;
 - :func:`table1`: the paper's Table I of a corpus beside the paper's own numbers;
-- :func:`write_outputs` / :func:`run_prepare`: every prepare output into one directory.
+- :func:`write_outputs` / :func:`run_prepare`: every prepare output into one directory, with every
+  motion exported (``motions/``: TRC + JSON + index, :mod:`motionlm.motion.export`) and its gait
+  measured (``gait.csv``, ``holds.csv``, ``gait.md``, ``gait.png``, :mod:`motionlm.motion.gait`).
 
 The catalogue of the default corpus is fitted on all its motions, as the paper built its shape
 poses from its whole data set; the cross-validation stages refit nothing, they work on the tokens.
@@ -32,7 +34,9 @@ import pandas as pd
 from motionlm._io import atomic_write_json, atomic_write_text, provenance
 from motionlm.corpus import PoseCorpus, PoseSentence
 from motionlm.errors import ConfigError
-from motionlm.motion.record import Motion
+from motionlm.motion.export import contact_intervals_s, export_motions, motion_id_for
+from motionlm.motion.gait import acceptance, contact_intervals, gait_by_task_markdown, gait_table, holds, measure_gait, timing_twins
+from motionlm.motion.record import LIMBS, Motion
 from motionlm.motion.synthetic import SyntheticConfig, generate_motions
 from motionlm.segmentation.contacts import ContactConfig, ContactTracks
 from motionlm.segmentation.shapes import ShapePoseCatalogue, ShapeSample, samples_from_motion
@@ -331,10 +335,15 @@ def run_prepare(cfg: Mapping[str, Any], out_dir: str | Path | None, *, progress:
     (None: write nothing). Returns the corpus, catalogue, summary and per-stage timings.
     """
     cfg = dict(cfg)
-    unknown = sorted(set(cfg) - {"data", "segmentation", "seed", "progress", "figures", "timeline_motion", "paths"})
+    known = {"data", "segmentation", "seed", "progress", "figures", "timeline_motion", "paths", "export_motions",
+             "gait_references"}
+    unknown = sorted(set(cfg) - known)
     if unknown:
-        raise ConfigError(f"prepare: unknown config key(s) {unknown}; expected data, segmentation, seed, progress, "
-                          "figures, timeline_motion")
+        raise ConfigError(f"prepare: unknown config key(s) {unknown}; expected some of {sorted(known - {'paths'})}")
+    export = cfg.get("export_motions", True)
+    if not isinstance(export, bool):
+        raise ConfigError(f"prepare: export_motions must be true or false, got {export!r}")
+    references = _gait_references(cfg.get("gait_references") or [])
     seed = cfg.get("seed", 0)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ConfigError(f"prepare: seed must be a non-negative integer, got {seed!r}")
@@ -358,23 +367,48 @@ def run_prepare(cfg: Mapping[str, Any], out_dir: str | Path | None, *, progress:
         from tqdm.auto import tqdm
 
         bar = tqdm(total=total, desc="prepare: generate+segment", unit="motion")
+    gait_rows: list[dict] = []
+    hold_frames: list[pd.DataFrame] = []
+    twin_rows: list[tuple] = []
     t_start = time.perf_counter()
-    while True:
-        t0 = time.perf_counter()
-        try:
-            motion = next(motions)
-        except StopIteration:
-            break
-        t1 = time.perf_counter()
-        tracks, seg = segment_motion(motion, settings)
-        t2 = time.perf_counter()
-        timings["load_s"] += t1 - t0
-        timings["segment_s"] += t2 - t1
-        if len(segmented) == timeline_index:
-            keep = (motion, tracks, seg)
-        segmented.append(seg)
-        if bar is not None:
-            bar.update(1)
+
+    def processed() -> Iterator[tuple[Motion, dict]]:
+        """Each motion segmented and measured, then handed on (with the detector's contact
+        intervals) to the exporter: motions stream through, none is kept."""
+        nonlocal keep
+        while True:
+            t0 = time.perf_counter()
+            try:
+                motion = next(motions)
+            except StopIteration:
+                return
+            t1 = time.perf_counter()
+            tracks, seg = segment_motion(motion, settings)
+            t2 = time.perf_counter()
+            timings["load_s"] += t1 - t0
+            timings["segment_s"] += t2 - t1
+            if len(segmented) == timeline_index:
+                keep = (motion, tracks, seg)
+            segmented.append(seg)
+            contacts, source = gait_contacts(motion, tracks)
+            mid = motion_id_for(motion, len(segmented) - 1)
+            row = measure_gait(motion, contacts, motion_id=mid)
+            row["contacts_from"] = source
+            gait_rows.append(row)
+            hold_frames.append(holds(motion, contacts, motion_id=mid))
+            twin_rows.append((mid, str(motion.meta.get("task", "")), str(motion.meta.get("direction", "")),
+                              contact_intervals(motion, contacts)))
+            timings["gait_s"] = timings.get("gait_s", 0.0) + time.perf_counter() - t2
+            if bar is not None:
+                bar.update(1)
+            yield motion, contact_intervals_s(motion.times_s, tracks.tracks)
+
+    index = None
+    if out_dir is not None and export:
+        index = export_motions(processed(), Path(out_dir) / "motions")
+    else:
+        for _ in processed():
+            pass
     if bar is not None:
         bar.close()
     if not segmented:
@@ -388,18 +422,104 @@ def run_prepare(cfg: Mapping[str, Any], out_dir: str | Path | None, *, progress:
         summary = corpus_summary(corpus)
     else:
         t0 = time.perf_counter()
-        flat = {"data": data, "segmentation": cfg.get("segmentation"), "seed": seed}
+        flat = {"data": data, "segmentation": cfg.get("segmentation"), "seed": seed, "export_motions": export,
+                "gait_references": [dict(r) for r in cfg.get("gait_references") or []]}
         timings["prepare_total_s"] = time.perf_counter() - t_start
         summary = write_outputs(out_dir, corpus, catalogue, config=flat, seed=seed, timings_s=timings, timeline=keep,
                                 figures=bool(cfg.get("figures", True)))
+        gait_summary = write_gait_outputs(out_dir, gait_table(gait_rows),
+                                          pd.concat(hold_frames, ignore_index=True) if hold_frames else None,
+                                          timing_twins(twin_rows), references=references, settings=settings,
+                                          figures=bool(cfg.get("figures", True)))
+        summary = {**summary, "gait_acceptance": gait_summary}
+        _merge_into_metrics(Path(out_dir) / "metrics.json", {"gait_acceptance": gait_summary,
+                                                             "exported_motions": 0 if index is None else len(index)})
         timings["write_s"] = time.perf_counter() - t0
     timings["total_s"] = time.perf_counter() - t_start
     return PrepareResult(corpus=corpus, catalogue=catalogue, summary=summary, timings_s=timings,
                          out_dir=None if out_dir is None else Path(out_dir))
 
 
+# --------------------------------------------------------------------------------------------
+# Gait outputs
+# --------------------------------------------------------------------------------------------
+
+
+def gait_contacts(motion: Motion, tracks: ContactTracks) -> tuple[dict[str, np.ndarray], str]:
+    """The contacts the gait figures are measured on, and which they are: the motion's own complete
+    ground truth where it has one (the synthetic generator's schedule: the figures then describe
+    the motion itself, not the detector's thresholds), else the detector's tracks (real data;
+    partial truth such as force plates that cover part of the walkway does not count)."""
+    truth = motion.contacts_truth
+    if truth is not None and all(limb in truth for limb in LIMBS) and "contacts_truth_valid" not in motion.meta:
+        return {limb: np.asarray(truth[limb]) for limb in LIMBS}, "truth"
+    return {limb: np.asarray(tracks.tracks[limb]) for limb in LIMBS}, "detector"
+
+
+def _gait_references(refs: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """Validate ``gait_references``: each {name, path, options?} (real walks measured beside the corpus)."""
+    out = []
+    for i, ref in enumerate(refs):
+        if not isinstance(ref, Mapping) or not {"name", "path"} <= set(ref) or set(ref) - {"name", "path", "options"}:
+            raise ConfigError(f"prepare: gait_references[{i}] must be {{name, path, options?}}, got {ref!r}")
+        out.append({"name": str(ref["name"]), "path": str(ref["path"]), "options": dict(ref.get("options") or {})})
+    return out
+
+
+def measure_references(references: Sequence[Mapping[str, Any]], settings: SegmentationSettings) -> tuple[pd.DataFrame | None, list[str]]:
+    """The gait figures of each reference recording (contacts from the detector), and a note per
+    reference that could not be read (a missing file is skipped with its reason, not an error)."""
+    from motionlm.motion.readers import read_motion
+
+    rows, notes = [], []
+    for ref in references:
+        path = Path(ref["path"])
+        if not path.is_file():
+            notes.append(f"{ref['name']}: not measured ({path} is absent)")
+            continue
+        motion = read_motion(path, **ref["options"])
+        tracks, _ = detect_and_segment(motion, settings.contacts, min_duration_s=settings.min_duration_s,
+                                       unsupported=settings.unsupported)
+        contacts, source = gait_contacts(motion, tracks)
+        row = measure_gait(motion, contacts, motion_id=ref["name"])
+        row["contacts_from"] = source
+        rows.append(row)
+    return (gait_table(rows) if rows else None), notes
+
+
+def write_gait_outputs(out_dir: str | Path, per_motion: pd.DataFrame, holds_df: pd.DataFrame | None,
+                       twins: Sequence[Mapping[str, Any]], *, references: Sequence[Mapping[str, Any]] = (),
+                       settings: SegmentationSettings | None = None, figures: bool = True) -> list[dict[str, Any]]:
+    """gait.csv (per motion), holds.csv (per hand hold), gait.md (per task beside the literature
+    and the reference walks, with the acceptance checks) and gait.png. Returns the checks."""
+    out = Path(out_dir)
+    ref_df, notes = measure_references(references, settings or SegmentationSettings())
+    atomic_write_text(out / "gait.csv", per_motion.to_csv(index=False, float_format="%.6g"))
+    if holds_df is not None:
+        atomic_write_text(out / "holds.csv", holds_df.to_csv(index=False, float_format="%.6g"))
+    checks = acceptance(per_motion, holds_df, list(twins))
+    md = gait_by_task_markdown(per_motion, holds_df, ref_df, twins=list(twins))
+    if notes:
+        md += "\n" + "\n".join(f"- {n}" for n in notes) + "\n"
+    atomic_write_text(out / "gait.md", md)
+    if figures:
+        from motionlm.viz.gait import plot_gait
+
+        plot_gait(per_motion, holds_df, out / "gait.png", reference_df=ref_df,
+                  title=f"gait of {len(per_motion)} motions (contacts: {', '.join(sorted(set(per_motion['contacts_from'])))})")
+    return [{k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in c.items()} for c in checks]
+
+
+def _merge_into_metrics(path: Path, extra: Mapping[str, Any]) -> None:
+    import json
+
+    metrics = json.loads(path.read_text(encoding="utf-8"))
+    metrics.update(extra)
+    atomic_write_json(path, metrics)
+
+
 __all__ = [
     "ACCEPTANCE", "MAX_FIT_MOTIONS", "PrepareResult", "SegmentationSettings", "SegmentedMotion", "build_corpus",
-    "corpus_summary", "default_corpus", "load_motions", "run_prepare", "segment_motion", "segment_motions",
+    "corpus_summary", "default_corpus", "gait_contacts", "measure_references", "write_gait_outputs", "load_motions", "run_prepare", "segment_motion", "segment_motions",
     "table1", "table1_markdown", "write_outputs",
 ]

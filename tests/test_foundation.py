@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from motionlm.corpus import PoseCorpus, PoseSentence
-from motionlm.errors import CorpusFormatError, UnknownTokenError
+from motionlm.errors import CorpusFormatError, InvalidRecordError, UnknownTokenError
 from motionlm.lm.scoring import EOS, UNK, Vocabulary, perplexity, sequence_log10_prob
 from motionlm.segmentation.taxonomy import mirror_support, support_limbs, support_name, token_support
 
@@ -135,3 +135,20 @@ def test_srilm_text_errors_are_specific(tmp_path):
         PoseCorpus.from_srilm_text(tmp_path / "bin.txt")
     with pytest.raises(CorpusFormatError, match="cannot read"):
         PoseCorpus.from_srilm_text(tmp_path / "missing.txt")
+
+
+def test_folds_keep_each_group_of_motions_in_one_fold():
+    sents = [PoseSentence.from_tokens(["LFRF_1", "LF_1"], meta={"group": f"walk/{i // 2:02d}"}) for i in range(10)]
+    c = PoseCorpus(sents)
+    for seed in (None, 4):
+        folds = c.folds(5, seed=seed)
+        for f in folds:
+            groups_test = {sents[i].meta["group"] for i in f.test}
+            groups_train = {sents[i].meta["group"] for i in f.train}
+            assert groups_test and not groups_test & groups_train  # a mirrored pair never straddles two folds
+        assert sorted(i for f in folds for i in f.test) == list(range(10))
+    with pytest.raises(InvalidRecordError, match="groups of motions"):
+        c.folds(6)
+    # without groups: the SRILM reference rule, motion i in fold i % k
+    plain = PoseCorpus([PoseSentence.from_tokens(["LF_1"]) for _ in range(7)])
+    assert [f.test for f in plain.folds(3)] == [(0, 3, 6), (1, 4), (2, 5)]

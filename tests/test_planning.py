@@ -138,6 +138,10 @@ class TestTask:
         assert paper_task(2, reps).start_token == "LFRF_2" and paper_task(2).start_token == "LFRF_1"
         with pytest.raises(TaskError, match="no LFRF shape pose"):
             neutral_token({"LF_1": np.zeros(12)})
+        # feet together but well ahead of a pelvis pushed back by a forward lean is not the stance
+        leaning = {"LFRF_1": np.r_[0.15, 0.1, -0.8, 0.149, -0.1, -0.8, np.zeros(6)],
+                   "LFRF_2": np.r_[0.03, 0.1, -0.9, 0.036, -0.1, -0.9, np.zeros(6)]}
+        assert neutral_token(leaning) == "LFRF_2"
 
 
 # ---- translation model --------------------------------------------------------------------

@@ -239,3 +239,78 @@ def test_the_hydra_app_writes_its_run_directory(tmp_path):
     assert "seed: 4" in (run_dir / "config.yaml").read_text()
     assert json.loads((run_dir / "metrics.json").read_text())["corpus"]["motions"] == 7
     assert "7 motions" in proc.stdout
+
+
+# ---- the motion export and the gait analysis (issue 9) ----------------------------------------
+
+
+def test_run_prepare_exports_every_motion_with_its_detected_contacts(tiny_run):
+    from motionlm.motion.export import INDEX_COLUMNS
+    from motionlm.motion.readers import read_motion
+
+    out, res = tiny_run
+    index = pd.read_csv(out / "motions" / "index.csv")
+    assert tuple(index.columns) == INDEX_COLUMNS == ("motion_id", "task", "direction", "trc", "frame_rate_hz",
+                                                      "subject_height_m")
+    assert len(index) == len(res.corpus) == 14
+    assert set(index["direction"]) == {"forward", "reverse"} and (index["frame_rate_hz"] == 100.0).all()
+    row = index.iloc[3]
+    record = json.loads((out / "motions" / f"{row['motion_id']}.json").read_text())
+    assert {"motion_id", "task", "direction", "surfaces", "contacts"} <= set(record)
+    assert set(record["contacts"]) == {"LF", "RF", "LH", "RH"}
+    assert {"name", "kind", "shape", "height_m", "center_m", "half_extent_m", "p0_m", "p1_m", "radius_m"} <= set(record["surfaces"][0])
+    # the intervals are the detector's: they bound the token intervals of the corpus sentence
+    sentence = res.corpus[3]
+    starts = sorted(t0 for iv in record["contacts"].values() for t0, _ in iv)
+    assert sentence.start_s[0] == pytest.approx(0.0) and len(starts) >= len(sentence) // 2
+    back = read_motion(out / "motions" / row["trc"])
+    assert back.n_frames == len(back.times_s) and back.meta.get("layout") == "motionlm-export"
+
+
+def test_run_prepare_writes_the_gait_tables_figure_and_checks(tiny_run):
+    out, res = tiny_run
+    per_motion = pd.read_csv(out / "gait.csv")
+    assert len(per_motion) == 14 and set(per_motion["contacts_from"]) == {"truth"}
+    assert {"step_length_m", "cadence_steps_per_min", "com_bob_m", "reach_beyond_frac", "bone_var_frac_max"} <= set(per_motion.columns)
+    hold_rows = pd.read_csv(out / "holds.csv")
+    assert len(hold_rows) > 0 and (hold_rows["reach_release"] < 1.0).all()
+    md = (out / "gait.md").read_text()
+    assert "## walk" in md and "Acceptance" in md
+    assert (out / "gait.png").read_bytes()[:4] == b"\x89PNG"
+    checks = json.loads((out / "metrics.json").read_text())["gait_acceptance"]
+    assert {c["name"] for c in checks} >= {"timing twins (same task, opposite direction, same contact timing)"}
+    assert res.summary["gait_acceptance"] == checks
+
+
+def test_gait_contacts_use_complete_truth_and_fall_back_to_the_detector():
+    from motionlm.motion.synthetic import SyntheticConfig, generate_motions
+    from motionlm.prepare import gait_contacts
+    from motionlm.segmentation.contacts import detect_contacts
+
+    m = next(generate_motions(SyntheticConfig(trials_per_task=1), seed=0))
+    tracks = detect_contacts(m)
+    c, source = gait_contacts(m, tracks)
+    assert source == "truth" and np.array_equal(c["LF"], m.contacts_truth["LF"])
+    partial = type(m)(times_s=m.times_s, points_world_m=m.points_world_m, com_world_m=m.com_world_m,
+                      R_world_body=m.R_world_body, surfaces=m.surfaces, contacts_truth=m.contacts_truth,
+                      meta={**m.meta, "contacts_truth_valid": {}})
+    c, source = gait_contacts(partial, tracks)
+    assert source == "detector" and np.array_equal(c["LF"], tracks.tracks["LF"])
+
+
+def test_a_missing_gait_reference_is_noted_not_fatal(tmp_path):
+    res = run_prepare({"data": {"source": "synthetic", "trials_per_task": 1}, "seed": 0, "figures": False,
+                       "export_motions": False,
+                       "gait_references": [{"name": "nowhere", "path": str(tmp_path / "absent.xml")}]},
+                      tmp_path / "run", progress=False)
+    assert "nowhere: not measured" in (tmp_path / "run" / "gait.md").read_text()
+    assert not (tmp_path / "run" / "motions").exists() and res.summary["motions"] == 7
+
+
+@pytest.mark.parametrize("cfg, fragment", [
+    ({"export_motions": "yes"}, "export_motions must be true or false"),
+    ({"gait_references": [{"path": "x"}]}, "gait_references[0] must be"),
+])
+def test_bad_export_or_reference_settings_are_config_errors(cfg, fragment, tmp_path):
+    with pytest.raises(ConfigError, match=fragment.replace("[", r"\[").replace("]", r"\]")):
+        run_prepare({"data": TINY, "seed": 0, **cfg}, tmp_path, progress=False)

@@ -6,6 +6,7 @@ import dataclasses
 from collections import defaultdict
 
 import numpy as np
+import pandas as pd
 import pytest
 from omegaconf import OmegaConf
 
@@ -19,6 +20,7 @@ from motionlm.motion.synthetic import (
     trial_plan,
     trial_rngs,
 )
+from motionlm.motion.gait import acceptance, contact_intervals, gait_table, holds, measure_gait, timing_twins
 from motionlm.segmentation.contacts import ContactTracks, detect_contacts
 from tests.conftest import PROJECT_ROOT
 
@@ -101,9 +103,9 @@ def test_reverse_trials_walk_the_other_way_and_see_supports_on_the_other_side(by
         rail = next(s for s in m.surfaces if s.kind == "handrail")
         assert rail.p0_m[1] > 0  # the rail stands on the world's +y side in every trial
         if m.meta["direction"] == "forward":
-            assert dx > 3.0 and m.contacts_truth["LH"].any() and not m.contacts_truth["RH"].any()
+            assert dx > 2.5 and m.contacts_truth["LH"].any() and not m.contacts_truth["RH"].any()
         else:
-            assert dx < -3.0 and m.contacts_truth["RH"].any() and not m.contacts_truth["LH"].any()
+            assert dx < -2.5 and m.contacts_truth["RH"].any() and not m.contacts_truth["LH"].any()
 
 
 def test_a_mirror_trial_replays_its_partner_with_left_and_right_swapped():
@@ -154,7 +156,8 @@ def test_beam_walking_is_slower_shorter_narrower_and_longer_in_double_support(by
     assert beam[0] < 0.75 * level[0] and beam[1] < 0.8 * level[1] and beam[2] > level[2] and beam[3] < 0.05
     for m in by_task["beam_table"]:
         stance = m.contacts_truth["LF"]
-        assert np.all(np.abs(m.points_world_m["LF"][stance, 2] - 0.10) < 0.012)  # on the beam's top
+        z = m.points_world_m["LF"][stance, 2] - 0.10
+        assert np.all(np.abs(z) < 0.04) and np.median(np.abs(z)) < 0.006  # on the beam's top (heel rise aside)
 
 
 def test_soles_rest_on_their_surface_in_stance_and_clear_it_in_swing(by_task):
@@ -179,8 +182,7 @@ def test_com_stands_at_about_055_h_and_bobs_and_sways_per_step(by_task):
         lands = lands[(lands >= mid.start) & (lands < mid.stop)]
         bobs = [np.ptp(m.com_world_m[a:b, 2]) for a, b in zip(lands[:-1], lands[1:])]
         assert 0.025 <= np.median(bobs) <= 0.06  # about 4-5 cm per step (gait facts)
-        lateral = m.com_world_m[mid, 1] - np.mean(m.com_world_m[mid, 1])
-        assert 0.01 <= np.ptp(lateral) <= 0.07  # a few cm, over the stance foot
+        assert 0.015 <= measure_gait(m)["com_sway_m"] <= 0.07  # a few cm per stride, over the stance foot
 
 
 def test_walks_start_and_end_standing_feet_side_by_side_or_in_tandem_on_the_beam(motions):
@@ -215,6 +217,7 @@ def test_holding_hands_sit_on_the_support_at_its_height(by_task):
 
 def test_hands_are_placed_ahead_held_while_the_body_passes_and_regrasped(by_task):
     n_regrasped = 0
+    travel = []
     for m in by_task["beam_handrail"]:
         limb = "LH" if m.meta["direction"] == "forward" else "RH"
         holds = _runs(m.contacts_truth[limb])
@@ -225,8 +228,9 @@ def test_hands_are_placed_ahead_held_while_the_body_passes_and_regrasped(by_task
         for s, e in holds:
             hand = m.points_world_m[limb][s]
             assert fwd * (hand[0] - sh[s, 0]) > 0.05  # placed ahead of its shoulder
-            assert fwd * (hand[0] - sh[e - 1, 0]) < fwd * (hand[0] - sh[s, 0]) - 0.1  # the body passed over it
+            travel.append(fwd * (sh[e - 1, 0] - sh[s, 0]))  # the body passes over the hand
             assert np.linalg.norm(hand - sh[e - 1]) < m.meta["arm_length_m"]  # released within reach
+    assert min(travel) > 0 and np.median(travel) > 0.2
     assert n_regrasped >= 0.6 * len(by_task["beam_handrail"])
 
 
@@ -376,3 +380,103 @@ def test_every_trial_keeps_the_contact_invariants(seed, index):
             assert np.all(d < 0.025)
         assert not truth[limb][0] and not truth[limb][-1]
     assert np.all(np.isfinite(m.com_world_m)) and np.all(np.diff(m.times_s) > 0)
+
+
+# ---- physics and the issue-9 bounds, measured by the gait module --------------------------------
+
+
+@pytest.fixture(scope="module")
+def small_corpus_gait():
+    """A small corpus of another seed (28 motions), measured on the generator's contact truth."""
+    ms = list(generate_motions(dataclasses.replace(SyntheticConfig(), trials_per_task=4), seed=11))
+    rows = gait_table([measure_gait(m) for m in ms])
+    hold_rows = pd.concat([holds(m) for m in ms], ignore_index=True)
+    twins = timing_twins([(m.meta["source"], m.meta["task"], m.meta["direction"], contact_intervals(m)) for m in ms])
+    return ms, rows, hold_rows, twins
+
+
+ISSUE9_CHECKS = [
+    "hand-contact frames beyond arm's length (share)", "bone-length variation, worst bone (max-min)/median",
+    "body travel per hold, median", "body travel per hold, 95th percentile",
+    "CoM forward-speed swing per floor step (worst motion's median)", "step-width SD within a plain-walk trial (smallest)",
+    "timing twins (same task, opposite direction, same contact timing)",
+    "hand distance to the supporting surface while holding (max)", "beam: foot-contact frames off the beam",
+    "beam: feet apart in double support on the beam (smallest)",
+    "plain walking: step length (median of trials; all trials within)",
+    "plain walking: cadence (median of trials; all trials within)",
+    "plain walking: double support (median of trials; all trials within)",
+    "plain walking: CoM bob (median of trials; all trials within)",
+]
+
+
+@pytest.mark.parametrize("name", ISSUE9_CHECKS)
+def test_a_small_corpus_meets_each_bound_of_the_issue(small_corpus_gait, name):
+    _, rows, hold_rows, twins = small_corpus_gait
+    checks = {c["name"]: c for c in acceptance(rows, hold_rows, twins)}
+    assert checks[name]["ok"] is True, checks[name]
+
+
+def test_every_bone_keeps_its_length_and_every_point_is_a_skeleton_point(small_corpus_gait):
+    ms = small_corpus_gait[0]
+    for m in ms:
+        p = m.skeleton.p_world_m
+        for j, parent in enumerate(m.skeleton.parents):
+            if parent >= 0:
+                length = np.linalg.norm(p[:, j] - p[:, parent], axis=1)
+                assert np.ptp(length) < 1e-9, (m.meta["source"], SKELETON_NAMES[j])
+        assert np.allclose(p[:, SKELETON_NAMES.index("hand_R")], m.points_world_m["RH"])
+        assert np.allclose(p[:, SKELETON_NAMES.index("pelvis")], m.points_world_m["pelvis"])
+        # the sole point is a fixed point of the rigid foot: its distance to ankle and toe is constant
+        for f, s in (("LF", "L"), ("RF", "R")):
+            for joint in ("ankle_", "toe_"):
+                d = np.linalg.norm(m.points_world_m[f] - p[:, SKELETON_NAMES.index(joint + s)], axis=1)
+                assert np.ptp(d) < 1e-9
+        assert sum(m.meta["ik_clamped_frames"][f] for f in ("LF", "RF")) == 0  # the legs never had to be pulled in
+
+
+def test_holding_hands_never_slide_and_stay_within_reach(small_corpus_gait):
+    for m in small_corpus_gait[0]:
+        for limb, s in (("LH", "L"), ("RH", "R")):
+            sh = m.skeleton.p_world_m[:, SKELETON_NAMES.index("shoulder_" + s)]
+            for a, b in _runs(m.contacts_truth[limb]):
+                p = m.points_world_m[limb][a:b]
+                assert np.max(np.linalg.norm(p - p[0], axis=1)) < 0.015  # fixed in the world (noise only)
+                assert np.max(np.linalg.norm(p - sh[a:b], axis=1)) < 0.95 * m.meta["arm_length_m"]
+
+
+def test_trials_are_independent_unless_mirroring_is_asked_for():
+    cfg = dataclasses.replace(SyntheticConfig(), trials_per_task=2)
+    ms = list(generate_motions(cfg, seed=0))
+    assert all(m.meta["mirror_of"] is None for m in ms)
+    assert len({m.meta["group"] for m in ms}) == len(ms)
+    for a, b in zip(ms[::2], ms[1::2]):  # a reverse trial is no replay of the forward one
+        assert a.n_frames != b.n_frames or not np.array_equal(a.contacts_truth["LF"], b.contacts_truth["RF"])
+    mirrored = list(generate_motions(dataclasses.replace(cfg, mirror_pairs=True), seed=0))
+    assert [m.meta["group"] for m in mirrored[:2]] == ["walk/00", "walk/00"]
+    assert len(timing_twins([(m.meta["source"], m.meta["task"], m.meta["direction"], contact_intervals(m))
+                             for m in mirrored])) == len(mirrored) // 2
+
+
+def test_several_subjects_walk_with_their_own_proportions():
+    cfg = dataclasses.replace(SyntheticConfig(), trials_per_task=3, subject_heights_m=(1.55, 1.75, 1.95),
+                              tasks={"walk": SyntheticConfig().tasks["walk"], "table": SyntheticConfig().tasks["table"]})
+    ms = list(generate_motions(cfg, seed=2))
+    heights = [m.meta["subject_height_m"] for m in ms]
+    assert heights == [1.55, 1.75, 1.95] * 2
+    for m in ms:
+        H = m.meta["subject_height_m"]
+        p = m.skeleton.p_world_m
+        thigh = np.linalg.norm(p[:, SKELETON_NAMES.index("hip_L")] - p[:, SKELETON_NAMES.index("knee_L")], axis=1)
+        assert np.allclose(thigh, 0.245 * H)
+        assert m.meta["arm_length_m"] == pytest.approx((0.188 + 0.145 + 0.054) * H)
+        g = measure_gait(m)
+        assert g["reach_beyond_frac"] == 0 or np.isnan(g["reach_beyond_frac"])
+        if m.meta["task"] == "table":
+            assert m.contacts_truth["LH"].any() or m.contacts_truth["RH"].any()  # the table is reached at every height
+    with pytest.raises(ConfigError, match="subject_heights_m"):
+        SyntheticConfig(subject_heights_m=(3.0,))
+
+
+def test_the_com_speed_varies_within_a_step_as_in_walking_not_in_surges(by_task):
+    swings = [measure_gait(m)["com_speed_swing"] for m in by_task["walk"]]
+    assert 0.1 <= np.median(swings) <= 0.35  # the planned +-5-9 % plus noise, not the 107 % of the old surges

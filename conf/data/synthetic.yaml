@@ -99,17 +99,17 @@ hands:
   event_gap_s: 0.07
   grasp_jitter_m: 0.015
   table_inset_m: 0.06
-  lift_m: 0.06
+  lift_m: 0.08
   contact_offset_m: 0.01
   edge_margin_m: 0.1
   swing_amplitude_rad: 0.2
   elbow_flex_rad: 0.3
   shoulder_rest_rad: 0.0
 posture:
-  base_reach_frac: 0.7
-  max_pelvis_drop_m: 0.12
-  max_side_lean_rad: 0.3
-  max_extra_lean_rad: 0.5
+  base_reach_frac: 0.74
+  max_pelvis_drop_m: 0.08
+  max_side_lean_rad: 0.35
+  max_extra_lean_rad: 0.7
   ramp_m: 0.8
 body:
   subject_height_m: 1.75

@@ -227,7 +227,7 @@ def solve_body(model: BodyModel, *, pelvis: NDArray, yaw_rad: NDArray, lean_fwd_
         sh = joints[f"shoulder_{suffix}"]
         hand, over = pull_within(sh, hands[limb], model.arm_m - 1e-9)
         clamped[limb] = int(over.sum())
-        elbow = two_link_ik(sh, hand, model.upper_arm_m, l2, -fwd + 0.6 * side * left - 0.2 * UP)
+        elbow = two_link_ik(sh, hand, model.upper_arm_m, l2, -fwd + 0.3 * side * left - 0.3 * UP)
         wrist = elbow + (hand - elbow) * (model.forearm_m / l2)
         joints.update({f"elbow_{suffix}": elbow, f"wrist_{suffix}": wrist, f"hand_{suffix}": hand})
     return SolvedBody(joints=joints, soles=reached, clamped_frames=clamped, heel_rise_rad=pitches)

@@ -87,7 +87,7 @@ class HandParams:
     event_gap_s: float = 0.07  # a hand grasps or releases at least this long before or after a foot event
     grasp_jitter_m: float = 0.015  # lateral scatter of grasps on a table (clipped to 1 cm on a rail)
     table_inset_m: float = 0.06  # a hand presses this far inside the table's near edge
-    lift_m: float = 0.06  # arc height of a hand move
+    lift_m: float = 0.08  # arc height of a hand move (clear of the support: a capture system sees it leave)
     contact_offset_m: float = 0.01  # hand-centre distance to the surface while holding
     edge_margin_m: float = 0.10  # grasps stay this far inside the support's ends
     swing_amplitude_rad: float = 0.20  # free arm: shoulder flexion amplitude, opposite to the legs
@@ -101,10 +101,10 @@ class PostureParams:
     forward and to the side. Chosen per trial, the least that brings the support within
     ``base_reach_frac`` of the arm's length directly beside the shoulder."""
 
-    base_reach_frac: float = 0.70
-    max_pelvis_drop_m: float = 0.12
-    max_side_lean_rad: float = 0.3
-    max_extra_lean_rad: float = 0.5  # extra forward trunk lean
+    base_reach_frac: float = 0.74
+    max_pelvis_drop_m: float = 0.08
+    max_side_lean_rad: float = 0.35
+    max_extra_lean_rad: float = 0.7  # extra forward trunk lean
     ramp_m: float = 0.8  # the posture blends in and out over this much walk
 
 

@@ -151,7 +151,8 @@ def plan_feet(cfg: SyntheticConfig, gait: GaitParams, model: BodyModel, rng: np.
     lo, hi = (1, n_land - 2) if n_land >= 5 else (0, n_land)
     steady = z[lo:hi]
     z[lo:hi] = (steady - steady.mean()) / max(float(steady.std(ddof=1)) if steady.size > 1 else 1.0, 1e-9)
-    land_v = np.array([nominal_v[f] for f in order]) + gait.step_width_sd_m * z
+    side_sign = np.array([1.0 if f == "LF" else -1.0 for f in order])  # outward positive: a mirrored walk mirrors it
+    land_v = np.array([nominal_v[f] for f in order]) + side_sign * gait.step_width_sd_m * z
     if beam:
         lim = max(cfg.geometry.beam_width_m / 2 - 0.02, 0.0)
         land_v = np.clip(land_v, -lim, lim)
