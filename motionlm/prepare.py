@@ -240,9 +240,12 @@ def table1_markdown(t1: pd.DataFrame) -> str:
     return "\n".join(lines) + "\n"
 
 
-#: The default corpus's acceptance bars (issue 2).
+#: The default corpus's acceptance bars (issues 2 and 9). Mirrored families (LF-LH / RF-RH, ...)
+#: agree only in expectation since trials are independent (issue 9: no trial replays another):
+#: with 100-200 samples per family their counts differ by up to about 20 % by chance, as the
+#: paper's own Table I does (LF 384 vs RF 275: 28 %); 15 % held only while mirror trials were copies.
 ACCEPTANCE = {"motions": 140, "support_poses": (2000, 3500), "shape_poses": (60, 200),
-              "transitions": (200, 700), "mirror_tolerance": 0.15}
+              "transitions": (200, 700), "mirror_tolerance": 0.25}
 
 
 def corpus_summary(corpus: PoseCorpus) -> dict[str, Any]:

@@ -68,7 +68,7 @@ def test_default_corpus_has_60_to_200_shape_poses_and_200_to_700_transitions(def
     assert set(corpus.vocabulary()) <= set(catalogue.tokens_)
 
 
-def test_mirrored_families_are_within_15_percent(default):
+def test_mirrored_families_are_within_25_percent(default):
     s = corpus_summary(default[0])
     assert set(s["mirror_rel_diff"]) == {"LF/RF", "LFLH/RFRH", "LFRH/RFLH", "LFRFLH/LFRFRH", "LFLHRH/RFLHRH"}
     for pair, diff in s["mirror_rel_diff"].items():

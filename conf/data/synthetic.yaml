@@ -133,5 +133,5 @@ body:
   max_heel_rise_rad: 0.5
   max_toe_rise_rad: 0.35
   pelvis_smooth_s: 0.16
-  sway_gain: 0.45
+  sway_gain: 0.35
   yaw_gain_rad_per_m: 0.08

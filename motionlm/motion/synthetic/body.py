@@ -209,25 +209,33 @@ def solve_body(model: BodyModel, *, pelvis: NDArray, yaw_rad: NDArray, lean_fwd_
     pitches: dict[str, NDArray] = {}
     for limb, suffix in (("LF", "L"), ("RF", "R")):
         hip = joints[f"hip_{suffix}"]
-        # the least heel rise (about the ball of the foot) that lets the leg reach its ankle
-        grid = model.foot_points(soles[limb][:, None, :], np.broadcast_to(PITCH_GRID_RAD, (len(hip), PITCH_GRID_RAD.size)))
-        dist = np.linalg.norm(grid["ankle"] - hip[:, None, :], axis=-1)  # (T, K)
-        fits = dist <= model.leg_m - 1e-9
-        k = np.where(fits.any(axis=1), np.argmax(fits, axis=1), PITCH_GRID_RAD.size - 1)
-        foot = {name: arr[np.arange(len(hip)), k] for name, arr in grid.items()}
+        # the least foot pitch (heel up about the ball, or toes up about the heel) that lets the
+        # leg reach its ankle; most frames need none, so the grid is searched only where it is needed
+        foot = model.foot_points(soles[limb], np.zeros(len(hip)))
+        need = np.flatnonzero(np.linalg.norm(foot["ankle"] - hip, axis=-1) > model.leg_m - 1e-9)
+        pitch = np.zeros(len(hip))
+        if need.size:
+            grid = model.foot_points(soles[limb][need, None, :], np.broadcast_to(PITCH_GRID_RAD, (need.size, PITCH_GRID_RAD.size)))
+            fits = np.linalg.norm(grid["ankle"] - hip[need, None, :], axis=-1) <= model.leg_m - 1e-9  # (n, K)
+            k = np.where(fits.any(axis=1), np.argmax(fits, axis=1), PITCH_GRID_RAD.size - 1)
+            for name, arr in grid.items():
+                foot[name][need] = arr[np.arange(need.size), k]
+            pitch[need] = PITCH_GRID_RAD[k]
         ankle, over = pull_within(hip, foot["ankle"], model.leg_m - 1e-9)
         clamped[limb] = int(over.sum())
         shift = ankle - foot["ankle"]  # zero unless even the highest heel rise was not enough
         knee = two_link_ik(hip, ankle, model.thigh_m, model.shank_m, fwd)
         joints.update({f"knee_{suffix}": knee, f"ankle_{suffix}": ankle, f"toe_{suffix}": foot["toe"] + shift})
         reached[limb] = foot["sole"] + shift
-        pitches[limb] = PITCH_GRID_RAD[k]
+        pitches[limb] = pitch
     l2 = model.forearm_m + model.hand_m
+    trunk_dir, _ = trunk_axes(fwd, left, lean_fwd_rad, lean_side_rad)
     for limb, suffix, side in (("LH", "L", 1.0), ("RH", "R", -1.0)):
         sh = joints[f"shoulder_{suffix}"]
         hand, over = pull_within(sh, hands[limb], model.arm_m - 1e-9)
         clamped[limb] = int(over.sum())
-        elbow = two_link_ik(sh, hand, model.upper_arm_m, l2, -fwd + 0.3 * side * left - 0.3 * UP)
+        # the elbow bends back, a little out and down along the trunk (it hangs, whatever the lean)
+        elbow = two_link_ik(sh, hand, model.upper_arm_m, l2, -0.6 * fwd + 0.3 * side * left - trunk_dir)
         wrist = elbow + (hand - elbow) * (model.forearm_m / l2)
         joints.update({f"elbow_{suffix}": elbow, f"wrist_{suffix}": wrist, f"hand_{suffix}": hand})
     return SolvedBody(joints=joints, soles=reached, clamped_frames=clamped, heel_rise_rad=pitches)

@@ -133,7 +133,7 @@ class BodyParams:
     max_heel_rise_rad: float = 0.5  # the pelvis plan lets a foot raise its heel this far (late stance, toe-off)
     max_toe_rise_rad: float = 0.35  # ... and its toes this far about the heel (heel strike)
     pelvis_smooth_s: float = 0.16  # the pelvis height follows the legs' reach, opened and smoothed over this
-    sway_gain: float = 0.45  # lateral CoM shift towards the stance foot (fraction)
+    sway_gain: float = 0.35  # lateral CoM shift towards the stance foot (fraction)
     yaw_gain_rad_per_m: float = 0.08  # pelvis yaw per metre of fore-aft foot separation
 
 

@@ -20,7 +20,6 @@ All in the walk's path frame (u along the walk, v to the walker's left, z up).
 
 from __future__ import annotations
 
-import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -43,12 +42,16 @@ class Posture:
     base_reach: dict[str, float]  # per hand with a support: distance beside the shoulder / arm length
 
 
-def _base_reach(model: BodyModel, pelvis_z: float, lean_rad: float, side_rad: float, side: float,
-                sup: HandSupport) -> float:
-    fwd, left = np.array([[1.0, 0.0, 0.0]]), np.array([[0.0, 1.0, 0.0]])
-    d, lt = trunk_axes(fwd, left, np.array([lean_rad]), np.array([side_rad]))
-    sh = np.array([0.0, 0.0, pelvis_z]) + model.trunk_m * d[0] + side * model.shoulder_half_m * lt[0]
-    return float(np.hypot(sh[1] - sup.v_m, sh[2] - sup.z_m)) / model.arm_m
+def _base_reach(model: BodyModel, pelvis_z: NDArray, lean_rad: NDArray, side_rad: NDArray, side: float,
+                sup: HandSupport) -> NDArray:
+    """Shoulder-to-support distance over the arm's length with the hand beside the shoulder, for
+    postures given as arrays (pelvis height, forward lean, side lean; one value per posture)."""
+    n = lean_rad.shape[0]
+    fwd, left = np.tile([1.0, 0.0, 0.0], (n, 1)), np.tile([0.0, 1.0, 0.0], (n, 1))
+    d, lt = trunk_axes(fwd, left, lean_rad, side_rad)
+    sh_y = model.trunk_m * d[:, 1] + side * model.shoulder_half_m * lt[:, 1]
+    sh_z = pelvis_z + model.trunk_m * d[:, 2] + side * model.shoulder_half_m * lt[:, 2]
+    return np.hypot(sh_y - sup.v_m, sh_z - sup.z_m) / model.arm_m
 
 
 def choose_posture(model: BodyModel, params: PostureParams, pelvis_z_m: float, lean_rad: float,
@@ -61,15 +64,13 @@ def choose_posture(model: BodyModel, params: PostureParams, pelvis_z_m: float, l
     drops = np.linspace(0.0, params.max_pelvis_drop_m, 8)
     sides = np.linspace(-params.max_side_lean_rad, params.max_side_lean_rad, 11)
     extras = np.linspace(0.0, params.max_extra_lean_rad, 6)
-    best, best_key = None, None
-    for d, s, e in itertools.product(drops, sides, extras):
-        reach = {h: _base_reach(model, pelvis_z_m - d, lean_rad + e, s, side, sup) for h, (side, sup) in supports.items()}
-        worst = max(reach.values())
-        cost = d / 0.05 + abs(s) / 0.15 + e / 0.2
-        key = (max(worst - params.base_reach_frac, 0.0), cost)
-        if best_key is None or key < best_key:
-            best, best_key = Posture(float(d), float(s), float(e), reach), key
-    return best
+    d, s, e = (a.ravel() for a in np.meshgrid(drops, sides, extras, indexing="ij"))  # itertools.product order
+    reach = {h: _base_reach(model, pelvis_z_m - d, lean_rad + e, s, side, sup) for h, (side, sup) in supports.items()}
+    worst = np.max(np.stack(list(reach.values())), axis=0)
+    excess = np.maximum(worst - params.base_reach_frac, 0.0)
+    cost = d / 0.05 + np.abs(s) / 0.15 + e / 0.2
+    best = int(np.lexsort((cost, excess))[0])  # the least excess first, then the least cost (ties: grid order)
+    return Posture(float(d[best]), float(s[best]), float(e[best]), {h: float(r[best]) for h, r in reach.items()})
 
 
 def posture_weight(pelvis_u_m: NDArray, supports: list[HandSupport], ramp_m: float) -> NDArray:
