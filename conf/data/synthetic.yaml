@@ -104,12 +104,12 @@ hands:
   edge_margin_m: 0.1
   swing_amplitude_rad: 0.2
   elbow_flex_rad: 0.3
-  shoulder_rest_rad: 0.0
+  shoulder_rest_rad: 0.05
 posture:
-  base_reach_frac: 0.74
-  max_pelvis_drop_m: 0.08
+  base_reach_frac: 0.7
+  max_pelvis_drop_m: 0.1
   max_side_lean_rad: 0.35
-  max_extra_lean_rad: 0.7
+  max_extra_lean_rad: 0.45
   ramp_m: 0.8
 body:
   subject_height_m: 1.75

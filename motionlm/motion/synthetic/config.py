@@ -92,7 +92,7 @@ class HandParams:
     edge_margin_m: float = 0.10  # grasps stay this far inside the support's ends
     swing_amplitude_rad: float = 0.20  # free arm: shoulder flexion amplitude, opposite to the legs
     elbow_flex_rad: float = 0.3  # free arm: elbow flexion at rest
-    shoulder_rest_rad: float = 0.0  # free arm: shoulder flexion at rest (< 0: the upper arm hangs a little back)
+    shoulder_rest_rad: float = 0.05  # free arm: shoulder flexion at rest (< 0: the upper arm hangs a little back)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -101,10 +101,10 @@ class PostureParams:
     forward and to the side. Chosen per trial, the least that brings the support within
     ``base_reach_frac`` of the arm's length directly beside the shoulder."""
 
-    base_reach_frac: float = 0.74
-    max_pelvis_drop_m: float = 0.08
+    base_reach_frac: float = 0.70
+    max_pelvis_drop_m: float = 0.1
     max_side_lean_rad: float = 0.35
-    max_extra_lean_rad: float = 0.7  # extra forward trunk lean
+    max_extra_lean_rad: float = 0.45  # extra forward trunk lean
     ramp_m: float = 0.8  # the posture blends in and out over this much walk
 
 
