@@ -88,6 +88,7 @@ geometry:
   beam_tandem_gap_m: [0.24, 0.3]
   support_start_m: [0.6, 1.2]
   support_end_m: [0.6, 1.2]
+  support_stagger_m: 0.15
 hands:
   grasp_reach_frac: [0.74, 0.82]
   release_reach_frac: [0.85, 0.91]

@@ -115,6 +115,11 @@ class BodyModel:
 
         return {"ankle": rotated(-0.5 * L, h), "toe": rotated(0.35 * L, 0.0), "sole": rotated(-0.25 * L, 0.0)}
 
+    def foot_offsets(self, pitch_rad: NDArray) -> dict[str, NDArray]:
+        """Ankle, toe and sole point relative to the flat sole point, per pitch (K,) -> (K, 3) each:
+        the same for every frame, so a pitch search over many frames adds these to the soles."""
+        return {k: v[0] for k, v in self.foot_points(np.zeros((1, 3)), np.asarray(pitch_rad, dtype=float)[None, :]).items()}
+
 
 #: The foot pitches tried per frame, in order of size (radians; + heel up, - toes up); the first
 #: that lets the leg reach its ankle is used.
@@ -215,7 +220,7 @@ def solve_body(model: BodyModel, *, pelvis: NDArray, yaw_rad: NDArray, lean_fwd_
         need = np.flatnonzero(np.linalg.norm(foot["ankle"] - hip, axis=-1) > model.leg_m - 1e-9)
         pitch = np.zeros(len(hip))
         if need.size:
-            grid = model.foot_points(soles[limb][need, None, :], np.broadcast_to(PITCH_GRID_RAD, (need.size, PITCH_GRID_RAD.size)))
+            grid = {k: soles[limb][need, None, :] + off[None] for k, off in model.foot_offsets(PITCH_GRID_RAD).items()}
             fits = np.linalg.norm(grid["ankle"] - hip[need, None, :], axis=-1) <= model.leg_m - 1e-9  # (n, K)
             k = np.where(fits.any(axis=1), np.argmax(fits, axis=1), PITCH_GRID_RAD.size - 1)
             for name, arr in grid.items():

@@ -66,6 +66,7 @@ class GeometryParams:
     beam_tandem_gap_m: Range = (0.24, 0.30)  # standing on the beam: feet in tandem, centres this far apart
     support_start_m: Range = (0.6, 1.2)  # a hand support begins this far after the walk start
     support_end_m: Range = (0.6, 1.2)  # and ends this far before the walk end
+    support_stagger_m: float = 0.15  # two supports of one task: each end within this of the other's
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -364,6 +365,7 @@ def _validate(cfg: SyntheticConfig) -> None:
     _check_range(geo.beam_tandem_gap_m, "data.geometry.beam_tandem_gap_m", lo=0.06, hi=0.6)
     _check_range(geo.support_start_m, "data.geometry.support_start_m", lo=0.0)
     _check_range(geo.support_end_m, "data.geometry.support_end_m", lo=0.0)
+    _check_pos(geo.support_stagger_m, "data.geometry.support_stagger_m", allow_zero=True)
     for key in ("handrail_radius_m", "table_depth_m", "beam_height_m", "beam_width_m"):
         _check_pos(getattr(geo, key), f"data.geometry.{key}")
     if geo.support_start_m[1] + geo.support_end_m[1] + 0.5 > geo.walk_length_m[0]:

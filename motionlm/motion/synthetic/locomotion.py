@@ -262,9 +262,10 @@ def pelvis_height(plan: FootPlan, model: BodyModel, body: BodyParams, pelvis_uv:
     for f, side in (("LF", 1.0), ("RF", -1.0)):
         # a stance foot may raise its heel up to max_heel_rise_rad, a swing foot (toe-off, and the
         # knee folding in swing) up to twice that; a landing foot its toes up to max_toe_rise_rad
-        limit = np.where(plan.stance[f], body.max_heel_rise_rad, 2.0 * body.max_heel_rise_rad)
-        pitch = np.concatenate([limit[:, None] * grid[None, :], -body.max_toe_rise_rad * grid[None, 1:].repeat(len(limit), 0)], axis=1)
-        ankle = model.foot_points(plan.soles[f][:, None, :], pitch)["ankle"]
+        stance_pitch = np.concatenate([body.max_heel_rise_rad * grid, -body.max_toe_rise_rad * grid[1:]])
+        swing_pitch = np.concatenate([2.0 * body.max_heel_rise_rad * grid, -body.max_toe_rise_rad * grid[1:]])
+        off_stance, off_swing = model.foot_offsets(stance_pitch)["ankle"], model.foot_offsets(swing_pitch)["ankle"]
+        ankle = plan.soles[f][:, None, :] + np.where(plan.stance[f][:, None, None], off_stance[None], off_swing[None])
         hip_uv = pelvis_uv + side * model.hip_half_m * left[:, :2]
         horiz2 = np.sum((hip_uv[:, None, :] - ankle[..., :2]) ** 2, axis=-1)
         horiz2 = np.minimum(horiz2, (0.999 * reach) ** 2)

@@ -64,9 +64,14 @@ def build_scene(cfg: SyntheticConfig, task: TaskSpec, rng: np.random.Generator, 
                                 center_m=(walk_m / 2, 0.0, geo.beam_height_m),
                                 half_extent_m=(length / 2, geo.beam_width_m / 2)))
     sides: dict[int, tuple] = {}
+    # both supports of a two-support task stand along the same stretch of the walk (a corridor
+    # with a rail on one side and a table on the other), each end shifted a little
+    from_start0 = uniform(rng, geo.support_start_m)
+    before_end0 = uniform(rng, geo.support_end_m)
     for side, kind in zip((1, -1), task.supports):
-        from_start = uniform(rng, geo.support_start_m)
-        before_end = uniform(rng, geo.support_end_m)
+        shift = geo.support_stagger_m
+        from_start = float(np.clip(from_start0 + rng.uniform(-shift, shift), *geo.support_start_m))
+        before_end = float(np.clip(before_end0 + rng.uniform(-shift, shift), *geo.support_end_m))
         x0, x1 = (from_start, walk_m - before_end) if dirn > 0 else (before_end, walk_m - from_start)
         if kind == "handrail":
             top = uniform(rng, geo.handrail_height_m)
