@@ -314,3 +314,14 @@ def test_a_missing_gait_reference_is_noted_not_fatal(tmp_path):
 def test_bad_export_or_reference_settings_are_config_errors(cfg, fragment, tmp_path):
     with pytest.raises(ConfigError, match=fragment.replace("[", r"\[").replace("]", r"\]")):
         run_prepare({"data": TINY, "seed": 0, **cfg}, tmp_path, progress=False)
+
+
+def test_the_same_seed_exports_byte_identical_motions(tmp_path):
+    cfg = {"data": {"source": "synthetic", "trials_per_task": 1}, "seed": 4, "figures": False, "gait_references": []}
+    run_prepare(cfg, tmp_path / "a", progress=False)
+    run_prepare(cfg, tmp_path / "b", progress=False)
+    files = sorted(p.name for p in (tmp_path / "a" / "motions").iterdir())
+    assert len(files) == 2 * 7 + 1
+    for name in files:
+        assert (tmp_path / "a" / "motions" / name).read_bytes() == (tmp_path / "b" / "motions" / name).read_bytes(), name
+    assert (tmp_path / "a" / "gait.csv").read_bytes() == (tmp_path / "b" / "gait.csv").read_bytes()
