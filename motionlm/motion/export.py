@@ -46,7 +46,7 @@ from numpy.typing import NDArray
 
 from motionlm._io import atomic_write_json, atomic_write_text
 from motionlm.errors import ConfigError, InvalidRecordError, ShapeError
-from motionlm.motion.record import LIMBS, Motion
+from motionlm.motion.record import LIMBS, Motion, true_runs
 
 #: The columns of ``motions/index.csv``, in this order.
 INDEX_COLUMNS: tuple[str, ...] = ("motion_id", "task", "direction", "trc", "frame_rate_hz", "subject_height_m")
@@ -128,9 +128,8 @@ def contact_intervals_s(times_s: NDArray[np.float64], tracks: Mapping[str, NDArr
         tr = np.asarray(track, dtype=bool)
         if tr.shape != t.shape:
             raise ShapeError(f"contact_intervals_s: track {limb!r} has shape {tr.shape}; expected {t.shape} like times_s")
-        d = np.diff(np.concatenate([[0], tr.astype(np.int8), [0]]))
-        starts, ends = np.flatnonzero(d == 1), np.flatnonzero(d == -1) - 1
-        out[str(limb)] = np.stack([t[starts], t[ends]], axis=1).tolist()
+        starts, ends = true_runs(tr)
+        out[str(limb)] = np.stack([t[starts], t[ends - 1]], axis=1).tolist()
     return out
 
 

@@ -38,7 +38,7 @@ import pandas as pd
 from numpy.typing import NDArray
 
 from motionlm.errors import InvalidRecordError, ShapeError
-from motionlm.motion.record import Motion
+from motionlm.motion.record import Motion, true_runs
 
 FEET: tuple[str, str] = ("LF", "RF")
 HANDS: tuple[str, str] = ("LH", "RH")
@@ -172,12 +172,6 @@ PLAIN_WALK_TASK = "walk"
 # --------------------------------------------------------------------------------------------
 
 
-def runs(track: NDArray[np.bool_]) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-    """Starts and (exclusive) ends of the True runs of a (T,) bool track."""
-    d = np.diff(np.concatenate(([0], np.asarray(track, dtype=np.int8), [0])))
-    return np.flatnonzero(d == 1), np.flatnonzero(d == -1)
-
-
 def lowpass_zero_phase(x: NDArray[np.float64], rate_hz: float, cutoff_hz: float = COM_LOWPASS_HZ,
                        order: int = COM_LOWPASS_ORDER) -> tuple[NDArray[np.float64], str]:
     """Zero-phase Butterworth low-pass of ``x`` (T, ...) along axis 0; returns (filtered, method).
@@ -285,7 +279,7 @@ class _Gait:
         self.t = motion.times_s
         dt = float(np.median(np.diff(self.t)))
         self.t_end = np.append(self.t[1:], self.t[-1] + dt)  # end time of each frame
-        self.runs = {limb: runs(self.contacts[limb]) for limb in FEET + HANDS}
+        self.runs = {limb: true_runs(self.contacts[limb]) for limb in FEET + HANDS}
         # landings (frame, foot index) sorted in time, and lift-offs
         land = [(int(s), k) for k, foot in enumerate(FEET) for s in self.runs[foot][0] if s > 0]
         self.landings = sorted(land)
@@ -621,7 +615,7 @@ def contact_intervals(motion: Motion, contacts: Mapping[str, Any] | None = None)
     t_end = np.append(t[1:], t[-1] + float(np.median(np.diff(t))))
     out = {}
     for limb in FEET + HANDS:
-        s, e = runs(cts[limb])
+        s, e = true_runs(cts[limb])
         out[limb] = [(float(t[a]), float(t_end[b - 1])) for a, b in zip(s, e)]
     return out
 
@@ -889,5 +883,5 @@ def gait_by_task_markdown(per_motion_df: pd.DataFrame, holds_df: pd.DataFrame | 
 __all__ = [
     "ACCEPTANCE_BOUNDS", "ARM_JOINTS", "HOLD_COLUMNS", "LITERATURE", "LitRange", "PER_MOTION_COLUMNS",
     "acceptance", "bone_variation", "contact_intervals", "gait_by_task_markdown", "gait_table", "holds",
-    "literature_for", "lowpass_zero_phase", "measure_gait", "runs", "timing_twins",
+    "literature_for", "lowpass_zero_phase", "measure_gait", "timing_twins",
 ]

@@ -29,6 +29,13 @@ def _readonly(arr: NDArray) -> NDArray:
     return arr
 
 
+def true_runs(mask: NDArray[np.bool_]) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """Starts and (exclusive) ends of the runs of True in a (T,) bool track (contacts, force
+    above a threshold, ...): the one run finder of the motion layer."""
+    d = np.diff(np.concatenate(([0], np.asarray(mask, dtype=np.int8), [0])))
+    return np.flatnonzero(d == 1), np.flatnonzero(d == -1)
+
+
 def check_shape(arr: NDArray, shape: tuple[int | None, ...], *, name: str) -> None:
     """Raise ShapeError unless ``arr`` has ``shape`` (None matches any size)."""
     if arr.ndim != len(shape) or any(s is not None and s != a for s, a in zip(shape, arr.shape)):

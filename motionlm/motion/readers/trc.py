@@ -54,7 +54,7 @@ from motionlm.motion.readers._common import (
     winter_com,
     yup_to_world,
 )
-from motionlm.motion.record import Motion, Skeleton, floor
+from motionlm.motion.record import Motion, Skeleton, floor, true_runs
 
 #: Default marker roles for the Rajagopal / OpenSim full-body marker set. Each entry may list
 #: alternatives; the first present in the file is used.
@@ -527,15 +527,9 @@ def read_grf(path: str | os.PathLike, *, vertical_axis: str = "y", columns: Mapp
     return GrfData(times_s=readonly(t), vertical_force_n=forces, sample_rate_hz=float((len(t) - 1) / (t[-1] - t[0])))
 
 
-def _runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:
-    """[start, end) index runs of True."""
-    d = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
-    return list(zip(np.flatnonzero(d == 1).tolist(), np.flatnonzero(d == -1).tolist()))
-
-
 def _stance_intervals_s(grf: GrfData, threshold_n: float) -> dict[str, list[tuple[float, float]]]:
     """Per foot, (first, last) sample time of each run of vertical force above the threshold."""
-    return {limb: [(float(grf.times_s[a]), float(grf.times_s[b - 1])) for a, b in _runs(f > threshold_n)]
+    return {limb: [(float(grf.times_s[a]), float(grf.times_s[b - 1])) for a, b in zip(*true_runs(f > threshold_n))]
             for limb, f in sorted(grf.vertical_force_n.items())}
 
 
