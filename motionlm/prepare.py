@@ -38,7 +38,7 @@ from motionlm.motion.export import contact_intervals_s, export_motions, motion_i
 from motionlm.motion.gait import acceptance, contact_intervals, gait_by_task_markdown, gait_table, holds, measure_gait, timing_twins
 from motionlm.motion.record import LIMBS, Motion
 from motionlm.motion.synthetic import SyntheticConfig, generate_motions
-from motionlm.segmentation.contacts import ContactConfig, ContactTracks
+from motionlm.segmentation.contacts import ContactConfig, ContactTracks, detect_contacts
 from motionlm.segmentation.shapes import ShapePoseCatalogue, ShapeSample, samples_from_motion
 from motionlm.segmentation.support import SupportInterval
 from motionlm.segmentation.support import segment_motion as detect_and_segment
@@ -291,11 +291,12 @@ class PrepareResult:
 def write_outputs(out_dir: str | Path, corpus: PoseCorpus, catalogue: ShapePoseCatalogue, *,
                   config: Mapping[str, Any], seed: int, timings_s: Mapping[str, float] | None = None,
                   timeline: tuple[Motion, ContactTracks, SegmentedMotion] | None = None,
-                  figures: bool = True) -> dict[str, Any]:
+                  figures: bool = True, extra_metrics: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """Every prepare output into ``out_dir``: corpus.txt, corpus.json, catalogue.json,
     translations.csv, table1.md, table1.csv, metrics.json, provenance.json, catalogue.png and
-    timeline.png (with ``figures``; the timeline needs ``timeline``). The Hydra app adds the resolved
-    config. Returns the corpus summary written into metrics.json."""
+    timeline.png (with ``figures``; the timeline needs ``timeline``). ``extra_metrics`` go into
+    metrics.json beside the corpus figures (run_prepare: the gait checks and the export count).
+    The Hydra app adds the resolved config. Returns the corpus summary written into metrics.json."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     corpus.to_srilm_text(out / "corpus.txt")
@@ -308,7 +309,8 @@ def write_outputs(out_dir: str | Path, corpus: PoseCorpus, catalogue: ShapePoseC
     summary = corpus_summary(corpus)
     prov = provenance(seed)
     metrics = {"schema": 1, "kind": "prepare", "status": "ok", "error": None, "config": dict(config),
-               "corpus": summary, "acceptance": ACCEPTANCE, "timings_s": dict(timings_s or {}), "provenance": prov}
+               "corpus": summary, "acceptance": ACCEPTANCE, "timings_s": dict(timings_s or {}), "provenance": prov,
+               **dict(extra_metrics or {})}
     atomic_write_json(out / "provenance.json", prov)
     if figures:
         from motionlm.viz.catalogue import save_catalogue_figure
@@ -428,15 +430,15 @@ def run_prepare(cfg: Mapping[str, Any], out_dir: str | Path | None, *, progress:
         flat = {"data": data, "segmentation": cfg.get("segmentation"), "seed": seed, "export_motions": export,
                 "gait_references": [dict(r) for r in cfg.get("gait_references") or []]}
         timings["prepare_total_s"] = time.perf_counter() - t_start
-        summary = write_outputs(out_dir, corpus, catalogue, config=flat, seed=seed, timings_s=timings, timeline=keep,
-                                figures=bool(cfg.get("figures", True)))
         gait_summary = write_gait_outputs(out_dir, gait_table(gait_rows),
                                           pd.concat(hold_frames, ignore_index=True) if hold_frames else None,
                                           timing_twins(twin_rows), references=references, settings=settings,
                                           figures=bool(cfg.get("figures", True)))
+        summary = write_outputs(out_dir, corpus, catalogue, config=flat, seed=seed, timings_s=timings, timeline=keep,
+                                figures=bool(cfg.get("figures", True)),
+                                extra_metrics={"gait_acceptance": gait_summary,
+                                               "exported_motions": 0 if index is None else len(index)})
         summary = {**summary, "gait_acceptance": gait_summary}
-        _merge_into_metrics(Path(out_dir) / "metrics.json", {"gait_acceptance": gait_summary,
-                                                             "exported_motions": 0 if index is None else len(index)})
         timings["write_s"] = time.perf_counter() - t0
     timings["total_s"] = time.perf_counter() - t_start
     return PrepareResult(corpus=corpus, catalogue=catalogue, summary=summary, timings_s=timings,
@@ -481,9 +483,7 @@ def measure_references(references: Sequence[Mapping[str, Any]], settings: Segmen
             notes.append(f"{ref['name']}: not measured ({path} is absent)")
             continue
         motion = read_motion(path, **ref["options"])
-        tracks, _ = detect_and_segment(motion, settings.contacts, min_duration_s=settings.min_duration_s,
-                                       unsupported=settings.unsupported)
-        contacts, source = gait_contacts(motion, tracks)
+        contacts, source = gait_contacts(motion, detect_contacts(motion, settings.contacts))
         row = measure_gait(motion, contacts, motion_id=ref["name"])
         row["contacts_from"] = source
         rows.append(row)
@@ -511,14 +511,6 @@ def write_gait_outputs(out_dir: str | Path, per_motion: pd.DataFrame, holds_df: 
         plot_gait(per_motion, holds_df, out / "gait.png", reference_df=ref_df,
                   title=f"gait of {len(per_motion)} motions (contacts: {', '.join(sorted(set(per_motion['contacts_from'])))})")
     return [{k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in c.items()} for c in checks]
-
-
-def _merge_into_metrics(path: Path, extra: Mapping[str, Any]) -> None:
-    import json
-
-    metrics = json.loads(path.read_text(encoding="utf-8"))
-    metrics.update(extra)
-    atomic_write_json(path, metrics)
 
 
 __all__ = [
