@@ -173,15 +173,24 @@ def trunk_axes(fwd: NDArray, left: NDArray, lean_fwd_rad: NDArray, lean_side_rad
     return d, lt
 
 
-def shoulders(model: BodyModel, pelvis: NDArray, fwd: NDArray, left: NDArray, lean_fwd_rad: NDArray,
-              lean_side_rad: NDArray) -> dict[str, NDArray]:
-    """Neck, head and both shoulders (T, 3) of a pelvis trajectory and trunk lean."""
+@dataclass(frozen=True, slots=True)
+class UpperBody:
+    """The trunk of a pelvis trajectory: neck, head and shoulders (T, 3), and its axis (T, 3)."""
+
+    joints: dict[str, NDArray]
+    trunk_dir: NDArray  # unit axis pelvis -> neck (the elbows hang along it)
+
+
+def upper_body(model: BodyModel, pelvis: NDArray, fwd: NDArray, left: NDArray, lean_fwd_rad: NDArray,
+               lean_side_rad: NDArray) -> UpperBody:
+    """Neck, head and both shoulders of a pelvis trajectory and trunk lean (computed once and
+    shared by the hand planner and :func:`solve_body`)."""
     d, lt = trunk_axes(fwd, left, lean_fwd_rad, lean_side_rad)
     neck = pelvis + model.trunk_m * d
-    out = {"neck": neck, "head": neck + model.head_m * d}
+    joints = {"neck": neck, "head": neck + model.head_m * d}
     for suffix, side in SIDES:
-        out[f"shoulder_{suffix}"] = neck + side * model.shoulder_half_m * lt
-    return out
+        joints[f"shoulder_{suffix}"] = neck + side * model.shoulder_half_m * lt
+    return UpperBody(joints=joints, trunk_dir=d)
 
 
 def hips(model: BodyModel, pelvis: NDArray, left: NDArray) -> dict[str, NDArray]:
@@ -195,68 +204,62 @@ class SolvedBody:
     joints: dict[str, NDArray]
     soles: dict[str, NDArray]  # "LF", "RF"
     clamped_frames: dict[str, int]  # limb -> frames whose target was beyond reach
-    heel_rise_rad: dict[str, NDArray]  # foot -> (T,) heel rise used
 
     def stacked(self) -> NDArray:
         return np.stack([self.joints[name] for name in SKELETON_NAMES], axis=1)
 
 
-def solve_body(model: BodyModel, *, pelvis: NDArray, yaw_rad: NDArray, lean_fwd_rad: NDArray,
-               lean_side_rad: NDArray, soles: dict[str, NDArray], hands: dict[str, NDArray]) -> SolvedBody:
-    """The whole skeleton from the pelvis, the trunk lean, the sole targets (LF, RF) and the hand
-    targets (LH, RH), all (T, 3) in the path frame. Segment lengths are exact."""
+def solve_body(model: BodyModel, *, pelvis: NDArray, yaw_rad: NDArray, upper: UpperBody,
+               soles: dict[str, NDArray], hands: dict[str, NDArray]) -> SolvedBody:
+    """The whole skeleton from the pelvis, its trunk (:func:`upper_body`), the sole targets
+    (LF, RF) and the hand targets (LH, RH), all (T, 3) in the path frame. Segment lengths are exact."""
     fwd, left = heading_axes(yaw_rad)
     joints: dict[str, NDArray] = {"pelvis": pelvis}
     joints.update(hips(model, pelvis, left))
-    joints.update(shoulders(model, pelvis, fwd, left, lean_fwd_rad, lean_side_rad))
+    joints.update(upper.joints)
     clamped: dict[str, int] = {}
     reached: dict[str, NDArray] = {}
-    pitches: dict[str, NDArray] = {}
     for limb, suffix in (("LF", "L"), ("RF", "R")):
         hip = joints[f"hip_{suffix}"]
         # the least foot pitch (heel up about the ball, or toes up about the heel) that lets the
         # leg reach its ankle; most frames need none, so the grid is searched only where it is needed
         foot = model.foot_points(soles[limb], np.zeros(len(hip)))
         need = np.flatnonzero(np.linalg.norm(foot["ankle"] - hip, axis=-1) > model.leg_m - 1e-9)
-        pitch = np.zeros(len(hip))
         if need.size:
             grid = {k: soles[limb][need, None, :] + off[None] for k, off in model.foot_offsets(PITCH_GRID_RAD).items()}
             fits = np.linalg.norm(grid["ankle"] - hip[need, None, :], axis=-1) <= model.leg_m - 1e-9  # (n, K)
             k = np.where(fits.any(axis=1), np.argmax(fits, axis=1), PITCH_GRID_RAD.size - 1)
             for name, arr in grid.items():
                 foot[name][need] = arr[np.arange(need.size), k]
-            pitch[need] = PITCH_GRID_RAD[k]
         ankle, over = pull_within(hip, foot["ankle"], model.leg_m - 1e-9)
         clamped[limb] = int(over.sum())
         shift = ankle - foot["ankle"]  # zero unless even the highest heel rise was not enough
         knee = two_link_ik(hip, ankle, model.thigh_m, model.shank_m, fwd)
         joints.update({f"knee_{suffix}": knee, f"ankle_{suffix}": ankle, f"toe_{suffix}": foot["toe"] + shift})
         reached[limb] = foot["sole"] + shift
-        pitches[limb] = pitch
     l2 = model.forearm_m + model.hand_m
-    trunk_dir, _ = trunk_axes(fwd, left, lean_fwd_rad, lean_side_rad)
     for limb, suffix, side in (("LH", "L", 1.0), ("RH", "R", -1.0)):
         sh = joints[f"shoulder_{suffix}"]
         hand, over = pull_within(sh, hands[limb], model.arm_m - 1e-9)
         clamped[limb] = int(over.sum())
         # the elbow bends back, a little out and down along the trunk (it hangs, whatever the lean)
-        elbow = two_link_ik(sh, hand, model.upper_arm_m, l2, -0.6 * fwd + 0.3 * side * left - trunk_dir)
+        elbow = two_link_ik(sh, hand, model.upper_arm_m, l2, -0.6 * fwd + 0.3 * side * left - upper.trunk_dir)
         wrist = elbow + (hand - elbow) * (model.forearm_m / l2)
         joints.update({f"elbow_{suffix}": elbow, f"wrist_{suffix}": wrist, f"hand_{suffix}": hand})
-    return SolvedBody(joints=joints, soles=reached, clamped_frames=clamped, heel_rise_rad=pitches)
+    return SolvedBody(joints=joints, soles=reached, clamped_frames=clamped)
 
 
 def com_from_skeleton(p_world_m: NDArray) -> NDArray:
     """Whole-body CoM (T, 3) from skeleton joints (T, J, 3) in SKELETON_NAMES order."""
-    idx = {n: i for i, n in enumerate(SKELETON_NAMES)}
-    return winter_com([(kind, p_world_m[:, idx[prox]], p_world_m[:, idx[dist]]) for kind, prox, dist in SEGMENT_MASS_MODEL])
+    return com_of({name: p_world_m[:, i] for i, name in enumerate(SKELETON_NAMES)})
 
 
 def com_of(joints: dict[str, NDArray]) -> NDArray:
+    """Whole-body CoM (T, 3) from joints by name (Winter's segment masses over SEGMENT_MASS_MODEL)."""
     return winter_com([(kind, joints[prox], joints[dist]) for kind, prox, dist in SEGMENT_MASS_MODEL])
 
 
 __all__ = [
     "BodyModel", "SEGMENT_MASS_MODEL", "SKELETON_NAMES", "SKELETON_PARENTS", "SolvedBody", "com_from_skeleton",
-    "com_of", "heading_axes", "hips", "pull_within", "shoulders", "solve_body", "trunk_axes", "two_link_ik",
+    "UpperBody", "com_of", "heading_axes", "hips", "pull_within", "solve_body", "trunk_axes", "two_link_ik", "upper_body",
 ]

@@ -23,8 +23,8 @@ from motionlm.motion.synthetic.body import (
     BodyModel,
     com_of,
     heading_axes,
-    shoulders,
     solve_body,
+    upper_body,
 )
 from motionlm.motion.synthetic.config import SyntheticConfig
 from motionlm.motion.synthetic.hands import choose_posture, free_arm, plan_hand, posture_weight
@@ -208,11 +208,12 @@ def generate_trial(cfg: SyntheticConfig, spec: TrialSpec, *, rng: np.random.Gene
             pelvis = np.column_stack([pelvis_uv, z])
             if noise_p is not None:
                 pelvis = pelvis + noise_p
-            sh = shoulders(model, pelvis, fwd, left, lean_fwd, lean_side)
+            upper = upper_body(model, pelvis, fwd, left, lean_fwd, lean_side)
+            sh = upper.joints
             free = {limb: free_arm(model, sh[f"shoulder_{'L' if side > 0 else 'R'}"], fwd, left, side, swing[limb],
                                    cfg.hands) for limb, side, _, _ in hand_sides}
-            solved = solve_body(model, pelvis=pelvis, yaw_rad=yaw, lean_fwd_rad=lean_fwd, lean_side_rad=lean_side,
-                                soles=soles, hands=free if hands is None else hands)
+            solved = solve_body(model, pelvis=pelvis, yaw_rad=yaw, upper=upper, soles=soles,
+                                hands=free if hands is None else hands)
             return pelvis, sh, free, solved
 
         # pelvis: solved so that the skeleton's CoM follows the plan (two fixed-point passes)
@@ -296,7 +297,6 @@ def generate_trial(cfg: SyntheticConfig, spec: TrialSpec, *, rng: np.random.Gene
         "posture": {"pelvis_drop_m": round(posture.pelvis_drop_m, 6), "side_lean_rad": round(posture.side_lean_rad, 6),
                     "extra_lean_rad": round(posture.extra_lean_rad, 6)},
         "ik_clamped_frames": dict(solved.clamped_frames),
-        "holds": {limb: log for limb, log in hold_log.items() if log},
     }
     return Motion(times_s=times, points_world_m=points_world, com_world_m=com, R_world_body=R,
                   surfaces=scene.surfaces, skeleton=Skeleton(names=SKELETON_NAMES, parents=SKELETON_PARENTS, p_world_m=skel_world),
