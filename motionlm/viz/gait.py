@@ -121,28 +121,23 @@ def plot_gait(per_motion_df: pd.DataFrame, holds_df: pd.DataFrame | None, path: 
     ax.set_ylabel("step length (m)")
     ax.set_title("step length vs cadence")
     ax.legend(fontsize=6, loc="lower right")
-    # (b) double support
-    ax = axes[0, 1]
-    _strip(ax, df, "double_support_frac", tasks, colours)
-    _band(ax, *_lit("double_support_frac"), colour="tab:green", label="literature ≈0.2 (level)")
-    lo, hi = B["walk_double_support_frac"]
-    walk_bound(ax, lo)
-    walk_bound(ax, hi, label=f"acceptance, plain walk {lo}–{hi}")
-    ax.set_ylim(bottom=0)
-    ax.set_ylabel("share of the walking part")
-    ax.set_title("double support")
-    ax.legend(fontsize=6)
-    # (c) CoM bob
-    ax = axes[0, 2]
-    _strip(ax, df, "com_bob_m", tasks, colours)
-    _band(ax, *_lit("com_bob_m"), colour="tab:green", label="literature 0.04–0.05 m (level)")
-    lo, hi = B["walk_com_bob_m"]
-    walk_bound(ax, lo)
-    walk_bound(ax, hi, label=f"acceptance, plain walk {lo}–{hi} m")
-    ax.set_ylabel("CoM max - min height per step (m)")
-    ax.set_title("CoM bob")
-    ax.set_ylim(bottom=0)
-    ax.legend(fontsize=6)
+    def walk_panel(ax, col: str, literature: str, bound: str, unit: str, ylabel: str, title: str) -> None:
+        """Per-task strip of ``col`` with its literature band and the plain-walk acceptance bounds."""
+        _strip(ax, df, col, tasks, colours)
+        _band(ax, *_lit(col), colour="tab:green", label=literature)
+        lo, hi = B[bound]
+        walk_bound(ax, lo)
+        walk_bound(ax, hi, label=f"acceptance, plain walk {lo}–{hi}{unit}")
+        ax.set_ylim(bottom=0)
+        ax.set_ylabel(ylabel)
+        ax.set_title(title)
+        ax.legend(fontsize=6)
+
+    # (b) double support, (c) CoM bob
+    walk_panel(axes[0, 1], "double_support_frac", "literature ≈0.2 (level)", "walk_double_support_frac", "",
+               "share of the walking part", "double support")
+    walk_panel(axes[0, 2], "com_bob_m", "literature 0.04–0.05 m (level)", "walk_com_bob_m", " m",
+               "CoM max - min height per step (m)", "CoM bob")
     # (d) CoM speed swing
     ax = axes[0, 3]
     floor_df = df[~df["beam"].astype(bool)]
