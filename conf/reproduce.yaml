@@ -40,6 +40,7 @@ neural:
   overrides:             # applied to conf/model/lstm.yaml and transformer.yaml in this job only:
     progress: false      # the default sizes and epochs (100 / 80, early stopping) train in seconds per fold
     num_threads: 1
+  mixture: true          # also the EM mixture of the best n-gram and the LSTM (conf/model/mixture.yaml's method)
 
 learning_curve:
   sizes: [140, 700, 1400, 7000]

@@ -1,32 +1,105 @@
-"""Small I/O helpers shared by every stage: atomic writes and run provenance."""
+"""Small I/O helpers shared by every stage: safe (atomic) writes, SRILM-like inputs and outputs,
+and run provenance.
+
+Writes (:func:`atomic_write_bytes` and the text/JSON wrappers, :func:`write_output`)
+------------------------------------------------------------------------------------
+* The data goes to a temp file ``.NAME.<pid>.<random>.tmp`` beside the target, is flushed and
+  fsynced, then renamed over the target (``os.replace``): a reader never sees a partial file and a
+  failed write leaves the old file untouched.
+* The temp file is removed on every exit path Python sees (any exception, KeyboardInterrupt,
+  ``SystemExit``). Nothing is installed globally: under Python's default SIGTERM action (and
+  always on SIGKILL) the process dies without unwinding, so the temp file stays behind. Such a
+  leftover is removed by the next write into the same folder: ``.NAME.<pid>.<random>.tmp`` whose
+  ``<pid>`` is no longer a live process goes; one of a live process (another writer at work) is
+  never touched. A program that wants SIGTERM to clean up at once can turn it into an exception
+  (``signal.signal(signal.SIGTERM, lambda *a: sys.exit(143))``): the write then unwinds normally.
+  (A pid is only meaningful on this machine: do not share one output folder between writers on
+  several hosts, e.g. over NFS.)
+* A new file gets the mode a plain ``open(path, "w")`` gives (``0o666 & ~umask``, and a default
+  ACL if the folder has one): the temp file is created with mode ``0o666`` and the kernel applies
+  the umask, so the process-wide umask is never read or changed. Replacing an existing file keeps
+  its permission bits (and, where allowed, its owner and group). Hard links to the old file keep
+  the old contents (the name gets a new inode; SRILM rewrites in place instead).
+* A target that is a symbolic link: the file it points to is replaced, the link stays a link.
+* A target that exists but is not a regular file (``/dev/null``, ``/dev/stdout``, a named pipe) is
+  opened and written in place, as SRILM does; nothing is renamed over it.
+
+Outputs and inputs of the n-gram command lines
+----------------------------------------------
+* :func:`write_output` -- ``-`` is standard output, ``NAME.gz`` is gzip-compressed
+  (deterministically), anything else an atomic write as above.
+* :func:`open_input` -- ``-`` is standard input; gzip data is recognised by its magic bytes
+  (whatever the name); returns the (decompressed) bytes.
+"""
 
 from __future__ import annotations
 
+import errno
+import gzip
+import io
 import json
 import os
+import re
+import secrets
+import stat
 import subprocess
-import tempfile
+import sys
+import threading
+import zlib
 from pathlib import Path
 from typing import Any
 
+#: the name that means standard input (:func:`open_input`) or standard output (:func:`write_output`)
+STDIO = "-"
 
+_GZIP_MAGIC = b"\x1f\x8b"
+_TMP_RE = re.compile(r"\.(.+)\.([0-9]+)\.([A-Za-z0-9]+)\.tmp\Z", re.DOTALL)
+
+
+# ------------------------------------------------------------------ atomic writes
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
-    """Write ``data`` to ``path`` atomically (temp file in the same folder, then rename)."""
+    """Write ``data`` to ``path`` atomically; returns ``Path(path)``.
+
+    See the module doc: temp file beside the target (removed on failure), fsync, rename; mode as a
+    plain ``open()`` would give (an existing file's mode is kept); a symlink's target is written;
+    stale temp files of dead processes are cleaned up; a non-regular existing target (a device, a
+    pipe) is written in place.
+    """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    target = _resolve_target(path)
+    parent = target.parent
+    parent.mkdir(parents=True, exist_ok=True)
     try:
+        st = os.stat(target)
+    except FileNotFoundError:
+        st = None
+    if st is not None and stat.S_ISDIR(st.st_mode):
+        raise IsADirectoryError(errno.EISDIR, "is a directory, cannot write a file over it", str(path))
+    if st is not None and not stat.S_ISREG(st.st_mode):
+        with open(target, "wb") as fh:  # /dev/null, /dev/stdout, a FIFO: write in place like SRILM
+            fh.write(data)
+        return path
+    _remove_stale_temps(parent, target.name)
+    fd, tmp = _create_temp(parent, target.name)
+    try:
+        if st is not None:
+            _copy_mode_and_owner(fd, st)
         with os.fdopen(fd, "wb") as fh:
+            fd = -1  # the file object owns it now
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+        os.replace(tmp, target)
+        tmp = None
+    finally:
+        if fd != -1:
+            os.close(fd)
+        if tmp is not None:
+            try:
+                os.unlink(tmp)
+            except FileNotFoundError:
+                pass
+    _note_folder_state(parent)
     return path
 
 
@@ -40,6 +113,211 @@ def atomic_write_json(path: str | os.PathLike, obj: Any, *, indent: int = 2) -> 
     return atomic_write_text(path, json.dumps(obj, indent=indent, sort_keys=True, default=_json_default) + "\n")
 
 
+def _resolve_target(path: Path) -> Path:
+    """The file a write to ``path`` must replace: a symlink's final target, else ``path`` itself."""
+    if not os.path.islink(path):
+        return path
+    target = Path(os.path.realpath(path))
+    if os.path.islink(target):  # realpath stops at a loop
+        raise OSError(errno.ELOOP, "too many levels of symbolic links", str(path))
+    return target
+
+
+def _create_temp(parent: Path, name: str) -> tuple[int, str]:
+    """Create ``parent/.name.<pid>.<random>.tmp`` exclusively, mode 0o666 less the umask."""
+    flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0) | getattr(os, "O_BINARY", 0)
+    for _ in range(100):
+        tmp = os.path.join(parent, f".{name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
+        try:
+            return os.open(tmp, flags, 0o666), tmp
+        except FileExistsError:
+            continue
+    raise FileExistsError(errno.EEXIST, "could not create a unique temp file", str(parent / f".{name}.*.tmp"))
+
+
+def _copy_mode_and_owner(fd: int, st: os.stat_result) -> None:
+    """Give the temp file the replaced file's permission bits (and owner/group where permitted)."""
+    if hasattr(os, "fchown") and (st.st_uid, st.st_gid) != (os.geteuid(), os.getegid()):
+        try:
+            os.fchown(fd, st.st_uid, st.st_gid)
+        except OSError:
+            try:  # not root: the group may still be ours to give
+                os.fchown(fd, -1, st.st_gid)
+            except OSError:
+                pass
+    try:
+        os.fchmod(fd, stat.S_IMODE(st.st_mode))
+    except (AttributeError, OSError):  # no fchmod (Windows)
+        pass
+
+
+def pid_alive(pid: int) -> bool:
+    """Whether ``pid`` is a live process on this machine (a process of another user counts as alive)."""
+    if pid <= 0:
+        return True  # never ours: treat as in use
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    except OSError:
+        return True  # unknown: keep the file
+    return True
+
+
+# Per folder (st_dev, st_ino): (st_mtime_ns after our last write there, {NAME: [temp names left
+# at the last scan]}). While a folder's mtime is unchanged nothing was created in it since, so a
+# write need not list it again (a folder of 10,000 files costs milliseconds per listing).
+_FOLDERS: dict[tuple[int, int], tuple[int, dict[str, list[str]]]] = {}
+_FOLDERS_LOCK = threading.Lock()
+
+
+def _folder_state(parent: Path) -> tuple[tuple[int, int], int] | None:
+    """((device, inode), mtime_ns) of a folder, None where it cannot be read."""
+    try:
+        pst = os.stat(parent)
+    except OSError:
+        return None
+    return (pst.st_dev, pst.st_ino), pst.st_mtime_ns
+
+
+def _remove_stale_temps(parent: Path, name: str) -> None:
+    """Remove ``parent/.name.<pid>.<random>.tmp`` files whose pid is dead (best effort, never raises)."""
+    state = _folder_state(parent)
+    if state is None:
+        return
+    key, mtime_ns = state
+    with _FOLDERS_LOCK:
+        known = _FOLDERS.get(key)
+    if known is not None and known[0] == mtime_ns:
+        candidates = known[1].pop(name, [])
+    else:
+        by_name: dict[str, list[str]] = {}
+        try:
+            with os.scandir(parent) as it:
+                for entry in it:
+                    n = entry.name
+                    if n[:1] == "." and n[-4:] == ".tmp":
+                        m = _TMP_RE.match(n)
+                        if m:
+                            by_name.setdefault(m.group(1), []).append(n)
+        except OSError:
+            return
+        candidates = by_name.pop(name, [])
+        with _FOLDERS_LOCK:
+            _FOLDERS[key] = (mtime_ns, by_name)
+    kept = []
+    for n in candidates:
+        m = _TMP_RE.match(n)
+        if m and not pid_alive(int(m.group(2))):
+            try:
+                os.unlink(os.path.join(parent, n))
+            except FileNotFoundError:
+                pass
+            except OSError:
+                kept.append(n)
+        else:
+            kept.append(n)  # a live writer's: look again next time
+    if kept:
+        with _FOLDERS_LOCK:
+            known = _FOLDERS.get(key)
+            if known is not None:
+                known[1].setdefault(name, []).extend(kept)
+
+
+def _note_folder_state(parent: Path) -> None:
+    state = _folder_state(parent)
+    if state is None:
+        return
+    key, mtime_ns = state
+    with _FOLDERS_LOCK:
+        known = _FOLDERS.get(key)
+        if known is not None:
+            _FOLDERS[key] = (mtime_ns, known[1])
+
+
+# ------------------------------------------------------------------ command-line outputs / inputs
+def gzip_bytes(data: bytes) -> bytes:
+    """gzip ``data`` deterministically: mtime 0, no file name, OS byte 255, level 6 (gzip's default)."""
+    buf = io.BytesIO()
+    with gzip.GzipFile(filename="", mode="wb", fileobj=buf, compresslevel=6, mtime=0) as gz:
+        gz.write(data)
+    return buf.getvalue()
+
+
+def write_output(path: str | os.PathLike, data: str | bytes) -> Path | None:
+    """Write a command-line output the way SRILM's tools do (``-lm``, ``-write``, ``-write-lm``).
+
+    * ``"-"`` (the string): standard output -- the bytes go to ``sys.stdout.buffer`` (after flushing
+      ``sys.stdout``); when ``sys.stdout`` has no buffer (``io.StringIO``, pytest's capture,
+      ``contextlib.redirect_stdout``) the UTF-8 text is written with ``sys.stdout.write``. Returns None.
+    * a name ending in ``.gz``: gzip-compressed (:func:`gzip_bytes`, byte-identical across runs),
+      then written atomically.
+    * anything else: :func:`atomic_write_bytes`.
+
+    ``data`` is text (encoded as UTF-8) or bytes. Returns ``Path(path)`` for a file. A file
+    literally named ``-`` is written by passing ``Path("-")`` or ``"./-"``.
+    """
+    if isinstance(path, str) and path == STDIO:
+        out = sys.stdout
+        buf = getattr(out, "buffer", None)
+        if buf is not None:
+            out.flush()
+            buf.write(data.encode("utf-8") if isinstance(data, str) else data)
+            buf.flush()
+        else:
+            out.write(data if isinstance(data, str) else data.decode("utf-8", errors="surrogateescape"))
+            out.flush()
+        return None
+    raw = data.encode("utf-8") if isinstance(data, str) else bytes(data)
+    if os.fspath(path).endswith(".gz"):
+        raw = gzip_bytes(raw)
+    return atomic_write_bytes(path, raw)
+
+
+def input_name(path: str | os.PathLike) -> str:
+    """How messages name an input: ``<stdin>`` for ``"-"``, else the path as given."""
+    return "<stdin>" if isinstance(path, str) and path == STDIO else os.fspath(path)
+
+
+def open_input(path: str | os.PathLike) -> bytes:
+    """The bytes of a command-line input, the way SRILM's tools open ``-text``, ``-read``, ``-lm``, ``-ppl``.
+
+    * ``"-"`` (the string): standard input, read to the end (``sys.stdin.buffer``; when
+      ``sys.stdin`` has no buffer, e.g. an ``io.StringIO``, its text encoded as UTF-8).
+    * data starting with the gzip magic bytes ``1f 8b`` is decompressed, whatever the name
+      (concatenated gzip members are read in turn); other data is returned as is.
+
+    Raises ``FileNotFoundError`` for a missing file, ``IsADirectoryError`` for a folder (other
+    ``OSError`` as the OS reports it), and ``gzip.BadGzipFile`` (an ``OSError``) naming the input
+    for corrupt or truncated gzip data; callers turn them into their own error types. A file
+    literally named ``-`` is read by passing ``Path("-")`` or ``"./-"``.
+    """
+    if isinstance(path, str) and path == STDIO:
+        inp = sys.stdin
+        buf = getattr(inp, "buffer", None)
+        if buf is not None:
+            data = buf.read()
+        else:
+            txt = inp.read()
+            data = txt.encode("utf-8", errors="surrogateescape") if isinstance(txt, str) else bytes(txt)
+    else:
+        p = Path(path)
+        if p.is_dir():  # read_bytes() on a folder raises IsADirectoryError on Linux, PermissionError on Windows
+            raise IsADirectoryError(errno.EISDIR, "is a directory", str(path))
+        data = p.read_bytes()
+    if data[:2] == _GZIP_MAGIC:
+        try:
+            data = gzip.decompress(data)
+        except (OSError, EOFError, zlib.error) as e:
+            raise gzip.BadGzipFile(f"{input_name(path)}: corrupt or truncated gzip data ({e})") from None
+    return data
+
+
+# ------------------------------------------------------------------ JSON, provenance
 def _json_default(obj: Any) -> Any:
     import numpy as np
 

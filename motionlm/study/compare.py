@@ -23,7 +23,7 @@ from motionlm._io import atomic_write_text
 from motionlm.errors import ConfigError
 from motionlm.study.jobs import METRICS_FILE, flatten
 
-MODEL_KINDS = ("ngram", "lstm", "transformer")
+MODEL_KINDS = ("ngram", "lstm", "transformer", "mixture")
 
 #: The paper's Table II (5-fold CV perplexity), keyed by (order, smoothing).
 PAPER_TABLE2: dict[tuple[int, str], float] = {
@@ -34,15 +34,18 @@ PAPER_TABLE2: dict[tuple[int, str], float] = {
     (6, "gt"): 4.3471, (6, "kn"): 6.2004, (6, "wb"): 3.7511,
 }
 
-SMOOTHING_NAMES = {"gt": "Good-Turing", "kn": "Kneser-Ney", "wb": "Witten-Bell", "ukn": "orig. Kneser-Ney"}
-_SMOOTHING_ORDER = ("gt", "kn", "wb", "ukn")
+SMOOTHING_NAMES = {"gt": "Good-Turing", "kn": "Kneser-Ney", "wb": "Witten-Bell", "ukn": "orig. Kneser-Ney",
+                   "cdiscount": "absolute discounting", "addsmooth": "additive smoothing"}
+_SMOOTHING_ORDER = ("gt", "kn", "wb", "ukn", "cdiscount", "addsmooth")
+#: smoothings with a constant of their own (model.<name>): the D of -cdiscount, the delta of -addsmooth
+_CONSTANT = {"cdiscount": "D", "addsmooth": "δ"}
 
 #: model settings that do not change the trained model (ignored when telling runs apart)
 _NON_SEMANTIC = ("progress", "num_threads", "resume", "checkpoint")
 
 RUN_COLUMNS = [
     "run_dir", "kind", "label", "model_key", "status", "error", "order", "smoothing", "interpolate", "cutoffs",
-    "pooled_ppl", "pooled_ppl1", "mean_ppl", "std_ppl", "mean_ppl1", "folds_ok", "n_folds", "oovs",
+    "constant", "pooled_ppl", "pooled_ppl1", "mean_ppl", "std_ppl", "mean_ppl1", "folds_ok", "n_folds", "oovs",
     "corpus_motions", "corpus_sha256", "mtime",
 ]
 
@@ -54,18 +57,39 @@ def _get(cfg: Mapping, *names: str, default=None):
     return default
 
 
-def column_label(smoothing: str, interpolate: bool = False, cutoffs: object = "default") -> str:
-    """Table II column: 'wb', 'wb+int', 'wb/nocut', 'wb+int/nocut'."""
-    label = str(smoothing) + ("+int" if interpolate else "")
+def column_label(smoothing: str, interpolate: bool = False, cutoffs: object = "default", constant: object = None) -> str:
+    """Table II column: 'wb', 'wb+int', 'wb/nocut', 'wb+int/nocut'; a smoothing with a constant
+    names it: 'cdiscount(0.5)', 'addsmooth(1)+int'."""
+    label = str(smoothing)
+    if str(smoothing) in _CONSTANT and constant is not None and constant == constant:
+        label += f"({float(constant):g})"
+    label += "+int" if interpolate else ""
     if str(cutoffs) not in ("default", "None", "null") and cutoffs is not None:
         label += "/nocut" if str(cutoffs) == "none" else f"/cut{cutoffs}"
     return label
 
 
 def run_label(row: Mapping) -> str:
+    if row.get("kind") == "mixture" and row.get("components"):
+        return f"mixture ({' + '.join(row['components'])})"
     if row.get("kind") == "ngram":
-        return f"{int(row['order'])}-gram {column_label(row['smoothing'], bool(row['interpolate']), row['cutoffs'])}"
+        return f"{int(row['order'])}-gram {column_label(row['smoothing'], bool(row['interpolate']), row['cutoffs'], row.get('constant'))}"
     return str(row.get("kind"))
+
+
+def _component_labels(cfg: Mapping) -> list[str]:
+    """'4-gram wb', 'lstm' ... of a mixture's flattened model.components.<name>.* configuration."""
+    names = list(dict.fromkeys(k.split(".")[2] for k in cfg if k.startswith("model.components.") and k.count(".") >= 3))
+    out = []
+    for n in names:
+        sub = {k.split(".", 3)[3]: v for k, v in cfg.items() if k.startswith(f"model.components.{n}.")}
+        if sub.get("kind") == "ngram" and sub.get("order") is not None:
+            out.append(f"{int(sub['order'])}-gram " + column_label(sub.get("smoothing"), bool(sub.get("interpolate")),
+                                                                 sub.get("cutoffs", "default"),
+                                                                 sub.get(str(sub.get("smoothing")))))
+        else:
+            out.append(str(sub.get("kind", n)))
+    return out
 
 
 def read_metrics_row(path: Path) -> dict | None:
@@ -88,6 +112,7 @@ def read_metrics_row(path: Path) -> dict | None:
         "smoothing": _get(cfg, "model.smoothing", "smoothing"),
         "interpolate": bool(_get(cfg, "model.interpolate", "interpolate", default=False)),
         "cutoffs": str(_get(cfg, "model.cutoffs", "cutoffs", default="default")),
+        "constant": None,
         "pooled_ppl": float(pooled.get("ppl", math.nan)) if ok else math.nan,
         "pooled_ppl1": float(pooled.get("ppl1", math.nan)) if ok else math.nan,
         "mean_ppl": float(m.get("mean_ppl", math.nan)) if ok else math.nan,
@@ -107,6 +132,14 @@ def read_metrics_row(path: Path) -> dict | None:
         if row["order"] is None or row["smoothing"] is None:
             raise ConfigError(f"{path}: an n-gram metrics.json needs config model.order and model.smoothing")
         row["order"] = int(row["order"])
+        sm = str(row["smoothing"])
+        if sm in _CONSTANT:
+            from motionlm.lm.ngram.discount import DEFAULT_ADDSMOOTH, DEFAULT_CDISCOUNT
+
+            default = DEFAULT_CDISCOUNT if sm == "cdiscount" else DEFAULT_ADDSMOOTH
+            row["constant"] = float(_get(cfg, f"model.{sm}", sm, default=default))
+    if row["kind"] == "mixture":
+        row["components"] = _component_labels(cfg)
     row["label"] = run_label(row)
     return row
 
@@ -250,9 +283,13 @@ def short_error(error: str | None) -> str:
 
 
 def _pretty(col: str) -> str:
-    """'wb+int/nocut' -> 'Witten-Bell (interp., nocut)'."""
+    """'wb+int/nocut' -> 'Witten-Bell (interp., nocut)'; 'cdiscount(0.5)' -> 'absolute discounting (D=0.5)'."""
     base = col.split("+")[0].split("/")[0]
-    extras = (["interp."] if "+int" in col else []) + ([col.split("/", 1)[1]] if "/" in col else [])
+    const = []
+    if "(" in base:
+        base, value = base[:-1].split("(", 1)
+        const = [f"{_CONSTANT.get(base, 'c')}={value}"]
+    extras = const + (["interp."] if "+int" in col else []) + ([col.split("/", 1)[1]] if "/" in col else [])
     return SMOOTHING_NAMES.get(base, base) + (f" ({', '.join(extras)})" if extras else "")
 
 
@@ -270,7 +307,7 @@ def table2(df: pd.DataFrame, *, value: str = "pooled_ppl", corpus_sha256: str | 
     if ng.empty:
         raise ConfigError("table2: no n-gram runs found; run experiments/sweep.py first (or check the folders given)")
     ng = _single_corpus(ng)
-    ng["column"] = [column_label(s, i, c) for s, i, c in zip(ng["smoothing"], ng["interpolate"], ng["cutoffs"])]
+    ng["column"] = [column_label(s, i, c, k) for s, i, c, k in zip(ng["smoothing"], ng["interpolate"], ng["cutoffs"], ng["constant"])]
     orders = sorted(int(o) for o in ng["order"].unique())
     cols = sorted(ng["column"].unique(), key=_column_key)
     values = pd.DataFrame(math.nan, index=orders, columns=cols)
@@ -291,7 +328,7 @@ def table2(df: pd.DataFrame, *, value: str = "pooled_ppl", corpus_sha256: str | 
 
 
 def _column_key(col: str) -> tuple:
-    base = col.split("+")[0].split("/")[0]
+    base = col.split("+")[0].split("/")[0].split("(")[0]
     rank = _SMOOTHING_ORDER.index(base) if base in _SMOOTHING_ORDER else len(_SMOOTHING_ORDER)
     return ("/" in col, "+int" in col, rank, col)
 

@@ -187,13 +187,25 @@ def run_reproduce(cfg: Mapping, run_dir: str | Path, *, fit: Callable | None = N
             o = run_cv_job(corpus, mcfg, run_dir=run / "neural" / name, cv=cv, corpus_spec=spec.to_dict(), fit=fit,
                            tensorboard=tb, progress=say)
             say(f"neural: {name} pooled ppl {o.pooled_ppl:.4f} ({o.metrics.get('elapsed_s')} s)")
+        if neural.get("mixture", True) and "lstm" in models:
+            # the EM mixture of the best n-gram and the LSTM (weights on held-out training text)
+            mcfg = {"kind": "mixture", "weights": "em", "heldout_every": int(neural.get("mixture_heldout_every", 5)),
+                    "components": {"ngram": dict(best_cfg or models["ngram"]),
+                                   "lstm": _neural_cfg(models["lstm"], neural.get("overrides"))}}
+            say(f"neural: n-gram + LSTM mixture {cv.n_folds}-fold CV (EM weights on every "
+                f"{mcfg['heldout_every']}th training motion)")
+            o = run_cv_job(corpus, mcfg, run_dir=run / "neural" / "mixture", cv=cv, corpus_spec=spec.to_dict(), fit=fit,
+                           tensorboard=tb, progress=say)
+            say(f"neural: mixture pooled ppl {o.pooled_ppl:.4f} ({o.metrics.get('elapsed_s')} s)")
         dfm = scan_runs([p for p in (run / "sweep", run / "neural") if p.exists()])
         table = model_table(dfm)
         table.to_csv(run / "neural_vs_ngram.csv", index=False)
         summary["neural_vs_ngram"] = {r["model"]: (None if math.isnan(r["pooled_ppl"]) else float(r["pooled_ppl"]))
                                       for _, r in table.iterrows()}
         rep.heading("Neural vs n-gram").text(
-            "The best n-gram configuration of Table II against the LSTM and the Transformer, on the same folds "
+            "The best n-gram configuration of Table II against the LSTM and the Transformer, and their linear "
+            "mixture (the best n-gram with the LSTM, weights fitted by EM on every 5th training motion with the "
+            "components refitted without it, never on the test fold), on the same folds "
             "and with the same perplexity function (SRILM's rules: `</s>` counted, OOVs excluded). Neural "
             f"settings in this run: {_brief(neural.get('overrides') or {})} (see conf/reproduce.yaml: "
             "the models' own sizes and epochs, with early stopping). The paper has no neural models.\n\n"

@@ -1,25 +1,29 @@
 """ARPA back-off files: SRILM's writer (layout, strcmp sort order, ``%.7g`` of float32 values,
-``-99`` for log 0) and a reader for SRILM's and KenLM's files (``-99`` or ``0`` for ``<s>``,
-missing backoff weights, ``<unk>`` present or not). Malformed files raise ArpaFormatError with
-``file:line``.
+``-99`` for log 0) and a strict reader for SRILM's and KenLM's files (``-99`` or ``0`` for ``<s>``,
+missing backoff weights, ``<unk>`` present or not; plain, gzip-compressed or standard input).
+Malformed files raise ArpaFormatError with ``file:line`` (the rules are listed above
+:func:`read_arpa`).
 """
 
 from __future__ import annotations
 
+import contextlib
+import gc
+import gzip
 import os
 import re
 from pathlib import Path
 
 import numpy as np
 
-from motionlm._io import atomic_write_text
+from motionlm._io import input_name, open_input, write_output
 from motionlm.errors import ArpaFormatError
 from motionlm.lm.ngram.counts import MAX_ORDER
 from motionlm.lm.scoring import UNK, Vocabulary
 
 F32 = np.float32
-_NGRAM_RE = re.compile(r"^ngram\s+(\d+)\s*=\s*(\d+)\s*$")
-_SECTION_RE = re.compile(r"^\\(\d+)-grams:\s*$")
+_NGRAM_RE = re.compile(r"ngram[ \t]+([0-9]+)[ \t]*=[ \t]*([0-9]+)\Z")  # on the line stripped of " \t\r"
+_SECTION_RE = re.compile(r"\\([0-9]+)-grams:\Z")
 
 
 def _fmt(x: float) -> str:
@@ -60,144 +64,404 @@ def arpa_text(lm) -> str:
     return "\n".join(out) + "\n"
 
 
-def write_arpa(lm, path: str | os.PathLike) -> Path:
-    """Write ``lm`` to ``path`` atomically (no partial file on failure)."""
-    return atomic_write_text(path, arpa_text(lm))
+def write_arpa(lm, path: str | os.PathLike) -> Path | None:
+    """Write ``lm`` to ``path`` with :func:`motionlm._io.write_output`: atomically (no partial file
+    on failure), gzip-compressed for a name ending in ``.gz``, to standard output for ``"-"``."""
+    return write_output(path, arpa_text(lm))
+
+
+# ------------------------------------------------------------------ reader
+#
+# What read_arpa accepts -- files that SRILM 1.7 (Ngram::read) and KenLM (lm/read_arpa.cc) both
+# read without complaint:
+#   * anything before the ``\data\`` line (SRILM skips it); ``ngram N=count`` lines for N = 1..max;
+#     ``\N-grams:`` sections, each at most once, holding exactly the header's count of entries;
+#     ``\end\`` (what follows it is ignored, as SRILM does).
+#   * fields separated by spaces, tabs and carriage returns, SRILM's and KenLM's separators, so a
+#     CRLF file reads like an LF one and a word may hold any other character (a no-break space, a
+#     form feed, ...). A UTF-8 byte-order mark at the very start is skipped. The bytes may be
+#     gzip-compressed (found by the magic bytes, whatever the name); ``-`` is standard input.
+#   * numbers in C's decimal syntax, what printf's ``%g`` writes (SRILM, KenLM, our writer):
+#     ``[-+]?(digits[.[digits]]|.digits)([eE][-+]?digits)?``, ASCII only; and for a log10
+#     probability the literal ``-inf`` (glibc's ``%g`` of log 0, read by both toolkits). Spellings
+#     only Python's float() takes are rejected: ``1_000``, ``-0_5``, ``infinity``, ``Inf``, ``nan``,
+#     hexadecimal floats, non-ASCII digits, surrounding whitespace.
+#   * a log10 probability is <= 0 (KenLM refuses a positive one, "Positive log probability";
+#     SRILM warns and clamps it); -99 and below mean log 0 (SRILM writes -99, KenLM 0 for <s>).
+#   * a backoff weight is finite (KenLM refuses +-inf and NaN, "Bad backoff"); -99 and below mean
+#     log 0; positive weights are fine (SRILM writes them).
+#   * no value outside the float32 range (|x| > 3.4028235e38), the type both toolkits store:
+#     ``-1e999`` is no way to write log 0, ``-99`` is.
+# Every violation raises ArpaFormatError("FILE:LINE: what was wrong: what was expected"); the
+# first one in the file is reported (the header/section counts and duplicates after all lines).
+
+_WS = " \t\r"  # SRILM's and KenLM's field separators, less the line end
+# characters str.split() takes for whitespace that SRILM and KenLM keep inside a word
+_OTHER_WS = re.compile("[\x0b\x0c\x1c-\x1f\x85\xa0\u1680\u2000-\u200a\u2028\u2029\u202f\u205f\u3000]")
+_FIELDS = re.compile(r"[^ \t\r]+").findall
+_MARK = re.compile(r"\n[ \t\r]*\\")  # a line starting with a backslash: \N-grams:, \end\ or an error
+_NUM_CHARS = re.compile(r"[^-+0-9.eEinf\n]")  # over these characters float() takes what strtod does, and inf
+_NUM = re.compile(r"[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][-+]?[0-9]+)?\Z")
+_BOM = b"\xef\xbb\xbf"
+_LP, _BW = "log10 probability", "backoff weight"
 
 
 def _err(path, line: int, msg: str) -> ArpaFormatError:
     return ArpaFormatError(f"{path}:{line}: {msg}")
 
 
-def _parse_float(tok: str, path, line: int, what: str) -> float:
+class _Section:
+    """One ``\\k-grams:`` section: the fields of its non-blank lines, where they are, their values."""
+
+    def __init__(self, k: int, line: int, seg: list[str], split) -> None:
+        self.k, self.line = k, line  # line: the (1-based) line of the \k-grams: header
+        fl = list(map(split, seg))
+        while fl and not fl[-1]:
+            fl.pop()
+        if all(fl):
+            self.rows = None  # entry j is on line line + 1 + j
+        else:
+            self.rows = [j for j, f in enumerate(fl) if f]
+            fl = [f for f in fl if f]
+        self.seg = seg  # the raw lines, for messages; seg and fields are dropped once parsed
+        self.fields = fl
+        self.n = len(fl)  # the number of entries
+        self.lens: set[int] = set()
+        self.lp = self.bw = None
+        self.words: tuple = ()
+
+    def line_of(self, j: int) -> int:
+        return self.line + 1 + (j if self.rows is None else self.rows[j])
+
+    def text_of(self, j: int) -> str:
+        return self.seg[self.line_of(j) - self.line - 1].strip(_WS)
+
+
+def _number_syntax(tok: str, what: str) -> str:
+    """The message for ``tok``, not a valid ARPA number: what is wrong, what is expected."""
+    expect = ("expected a decimal number such as -1.2345 or -2.5e-05 (-99 or -inf for log 0)" if what == _LP
+              else "expected a decimal number such as -0.30103 or 1.5e-05 (-99 for log 0)")
+    low = tok.lower().lstrip("+-")
+    if low in ("nan", "nan(ind)", "1.#qnan", "1.#ind"):
+        why = f"NaN is not a {what}"
+    elif low in ("inf", "infinity", "1.#inf"):
+        if what == _BW:
+            why = "a backoff weight must be finite"
+        elif tok.startswith("-"):
+            why = "write log 0 as -inf in lower case, or -99"
+        else:
+            why = "+inf is a log10 probability above 0"
+    elif "_" in tok:
+        why = "'_' digit separators are not ARPA number syntax"
+    elif low.startswith("0x"):
+        why = "hexadecimal floats are not ARPA number syntax"
+    elif not tok.isascii():
+        why = "non-ASCII characters in a number"
+    else:
+        why = "not a number"
+    return f"bad {what} {tok!r} ({why}): {expect}"
+
+
+def _column(tokens, what: str) -> tuple[np.ndarray | None, int | None, str]:
+    """Parse and check one number column: (float64 values, None, "") or (None, index of the first
+    bad token, message)."""
+    vals = None
+    if _NUM_CHARS.search("\n".join(tokens)) is None:
+        try:
+            vals = np.fromiter(map(float, tokens), np.float64, count=len(tokens))
+        except ValueError:
+            pass
+    if vals is None:  # the slow path finds the first malformed token
+        for i, t in enumerate(tokens):
+            if not (_NUM.match(t) or (what == _LP and t == "-inf")):
+                return None, i, _number_syntax(t, what)
+        raise AssertionError("unreachable: a token float() refuses fails the grammar")  # pragma: no cover
+    # every token is now a C decimal number or one of inf, +inf, -inf
+    with np.errstate(over="ignore"):
+        bad = np.isinf(vals.astype(np.float32))
+    if what == _LP:
+        for i in np.flatnonzero(bad & (vals < 0)).tolist():
+            if tokens[i] == "-inf":
+                bad[i] = False
+        bad |= vals > 0
+    if not bad.any():
+        return vals, None, ""
+    i = int(np.argmax(bad))
+    t, v = tokens[i], float(vals[i])
+    if what == _LP and 0 < v < np.inf:
+        msg = f"positive log10 probability {t} (a probability above 1): expected a value <= 0 (-99 or -inf for log 0)"
+    elif t.lstrip("+-").startswith("i"):
+        msg = _number_syntax(t, what)
+    else:
+        msg = (f"bad {what} {t!r} (absurd magnitude, outside the float32 range): expected a log10 value"
+               + (" <= 0 (-99 or -inf for log 0)" if what == _LP else " (-99 for log 0)"))
+    return None, i, msg
+
+
+def _values(sec: _Section, name: str, upto: int | None = None) -> None:
+    """Parse the numbers and words of ``sec`` (of its first ``upto`` entries), raising for the first bad line."""
+    k = sec.k
+    fl = sec.fields if upto is None else sec.fields[:upto]
+    m = len(fl)
+    cols = list(zip(*fl)) if m else [()] * (k + 1)  # every row has k+1 or k+2 fields: >= k+1 columns
+    lp, bad_lp, msg_lp = _column(cols[0], _LP)
+    bw = np.full(m, np.nan)
+    bad_bw = None
+    lens = sec.lens if upto is None else set(map(len, fl))
+    if lens == {k + 2}:  # every entry has a backoff weight
+        vals, bad_bw, msg_bw = _column(cols[k + 1], _BW)
+        if vals is not None:
+            bw = vals
+    elif k + 2 in lens:  # some have
+        pos = [j for j, f in enumerate(fl) if len(f) > k + 1]
+        vals, b, msg_bw = _column([fl[j][k + 1] for j in pos], _BW)
+        if vals is not None:
+            bw[pos] = vals
+        else:
+            bad_bw = pos[b]
+    if bad_lp is not None or bad_bw is not None:
+        if bad_bw is None or (bad_lp is not None and bad_lp <= bad_bw):
+            raise _err(name, sec.line_of(bad_lp), msg_lp)
+        raise _err(name, sec.line_of(bad_bw), msg_bw)
+    sec.lp, sec.bw, sec.words = lp, bw, tuple(cols[1:k + 1])
+    if upto is None:
+        sec.fields = sec.seg = None
+
+
+def _check_fields(sec: _Section, name: str, use_n: int) -> None:
+    k = sec.k
+    sec.lens = lens = set(map(len, sec.fields))
+    if lens <= {k + 1, k + 2}:
+        return
+    j = next(j for j, f in enumerate(sec.fields) if len(f) not in (k + 1, k + 2))
+    if k <= use_n:
+        _values(sec, name, upto=j)  # an earlier line's bad number comes first
+    raise _err(name, sec.line_of(j), f"a {k}-gram line needs a log10 probability, {k} words and an optional backoff "
+                                     f"weight; got {len(sec.fields[j])} fields: {sec.text_of(j)[:60]!r}")
+
+
+def _load(path, name: str) -> str:
+    """The text of the ARPA file ``path``: read (``-`` = stdin, gzip by magic bytes), BOM skipped, checked UTF-8."""
     try:
-        v = float(tok)
-    except ValueError:
-        raise _err(path, line, f"bad {what} {tok!r}: expected a number (log10 value)") from None
-    if v != v:
-        raise _err(path, line, f"bad {what} {tok!r}: NaN is not a log10 probability")
-    return v
-
-
-def read_arpa(path: str | os.PathLike, order: int | None = None, *, unk: bool | None = None):
-    """Read an ARPA file into an NgramLM (see the module doc)."""
-    from motionlm.lm.ngram.model import NgramLM
-
-    p = Path(path)
-    if order is not None and (isinstance(order, bool) or not isinstance(order, (int, np.integer)) or not 1 <= int(order) <= MAX_ORDER):
-        raise ArpaFormatError(f"{path}: order={order!r}: expected an integer from 1 to {MAX_ORDER}")
-    try:
-        data = p.read_bytes()
+        data = open_input(path)
     except FileNotFoundError:
-        raise ArpaFormatError(f"{path}: no such file (give an ARPA back-off model file)") from None
+        raise ArpaFormatError(f"{name}: no such file (give an ARPA back-off model file)") from None
     except IsADirectoryError:
-        raise ArpaFormatError(f"{path}: is a directory, expected an ARPA file") from None
+        raise ArpaFormatError(f"{name}: is a directory, expected an ARPA file") from None
+    except gzip.BadGzipFile as e:
+        raise ArpaFormatError(f"{e}: expected a complete gzip-compressed ARPA file") from None
+    if data[:3] == _BOM:
+        data = data[3:]
+    for kind, tool, is_it in (("bzip2", "bunzip2", data[:3] == b"BZh" and data[3:4].isdigit()
+                               and data[4:10] in (b"1AY&SY", b"\x17rE8P\x90")),
+                              ("xz", "unxz", data[:6] == b"\xfd7zXZ\x00")):
+        if is_it:
+            raise _err(name, 1, f"this looks like a {kind}-compressed file: decompress it ({tool}) or gzip it; "
+                                f"expected an ARPA text file, plain or gzip-compressed")
     if b"\x00" in data:
         line = data[: data.index(b"\x00")].count(b"\n") + 1
-        raise _err(path, line, "NUL byte: this looks like a binary file (a KenLM binary?), expected an ARPA text file")
+        raise _err(name, line, "NUL byte: this looks like a binary file (a KenLM binary?), expected an ARPA text file")
     try:
-        text = data.decode("utf-8")
+        return data.decode("utf-8")
     except UnicodeDecodeError as e:
         line = data[: e.start].count(b"\n") + 1
-        raise _err(path, line, f"not UTF-8 text ({e.reason}); expected an ARPA text file") from None
+        raise _err(name, line, f"not UTF-8 text ({e.reason}); expected an ARPA text file") from None
+
+
+@contextlib.contextmanager
+def _gc_paused():
+    """Pause the cyclic garbage collector while parsing: the millions of acyclic lists and strings
+    would trigger full collections over and over (5x slower). Reference counting still frees."""
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was:
+            gc.enable()
+
+
+def _parse(text: str, name: str, order: int | None) -> tuple[int, dict[int, _Section]]:
+    """Validate ``text`` and split it into sections: (the order to use, {k: section for k <= max order})."""
+    split = _FIELDS if _OTHER_WS.search(text) else str.split
     lines = text.split("\n")
-    i = 0
     n = len(lines)
-    while i < n and lines[i].strip() != "\\data\\":
+    i = off = 0  # off: the offset of line i in text
+    while i < n and lines[i].strip(_WS) != "\\data\\":
+        off += len(lines[i]) + 1
         i += 1
     if i == n:
-        raise ArpaFormatError(f"{path}:1: missing \\data\\ header: not an ARPA file (it must start with a \\data\\ line)")
-    i += 1
+        raise ArpaFormatError(f"{name}:1: missing \\data\\ header: not an ARPA file (it must start with a \\data\\ line)")
     declared: dict[int, int] = {}
-    while i < n:
-        s = lines[i].strip()
+    while True:
+        off += len(lines[i]) + 1
+        i += 1
+        if i == n:
+            break
+        s = lines[i].strip(_WS)
         if s == "":
-            i += 1
             continue
         m = _NGRAM_RE.match(s)
-        if m:
-            k, c = int(m.group(1)), int(m.group(2))
-            if not 1 <= k <= MAX_ORDER:
-                raise _err(path, i + 1, f"'ngram {k}=...': order {k} is outside 1..{MAX_ORDER}")
-            declared[k] = c
-            i += 1
-            continue
-        break
+        if not m:
+            break
+        k, c = int(m.group(1)), int(m.group(2))
+        if not 1 <= k <= MAX_ORDER:
+            raise _err(name, i + 1, f"'ngram {k}=...': order {k} is outside 1..{MAX_ORDER}")
+        if k in declared:
+            raise _err(name, i + 1, f"'ngram {k}=...' appears twice in the header")
+        declared[k] = c
     if not declared:
-        raise _err(path, i + 1, "no 'ngram N=count' lines after \\data\\")
+        raise _err(name, i + 1, "no 'ngram N=count' lines after \\data\\")
     max_k = max(declared)
     if sorted(declared) != list(range(1, max_k + 1)):
-        raise _err(path, i + 1, f"header declares orders {sorted(declared)}: expected 1..{max_k}")
+        raise _err(name, i + 1, f"header declares orders {sorted(declared)}: expected 1..{max_k}")
     use_n = max_k if order is None else min(int(order), max_k)
-    entries: dict[int, tuple[list, list, list, list]] = {}
+    # the lines from line i on that start with a backslash, up to \end\
+    marks: list[int] = []
+    if i < n and lines[i].lstrip(_WS)[:1] == "\\":
+        marks.append(i)
+    if not (marks and lines[i].strip(_WS) == "\\end\\"):
+        ln, pos = i, off
+        for mm in _MARK.finditer(text, off):
+            ln += text.count("\n", pos, mm.start() + 1)
+            pos = mm.start() + 1
+            marks.append(ln)
+            if lines[ln].strip(_WS) == "\\end\\":
+                break
+    for j in range(i, marks[0] if marks else n):
+        s = lines[j].strip(_WS)
+        if s:
+            raise _err(name, j + 1, f"n-gram line {s[:40]!r} before any \\N-grams: section")
+    sections: dict[int, _Section] = {}
     seen_end = False
-    cur = None
-    section_line: dict[int, int] = {}
-    while i < n:
-        raw = lines[i]
-        s = raw.strip()
-        ln = i + 1
-        i += 1
-        if s == "":
-            continue
+    for t, a in enumerate(marks):
+        s = lines[a].strip(_WS)
         if s == "\\end\\":
             seen_end = True
             break
         m = _SECTION_RE.match(s)
-        if m:
-            k = int(m.group(1))
-            if k not in declared:
-                raise _err(path, ln, f"section \\{k}-grams: but the header declares orders 1..{max_k}")
-            if k in entries:
-                raise _err(path, ln, f"section \\{k}-grams: appears twice")
-            cur = k
-            section_line[k] = ln
-            entries[k] = ([], [], [], [])
-            continue
-        if s.startswith("\\"):
-            raise _err(path, ln, f"unexpected line {s[:40]!r}: expected an n-gram, a \\N-grams: section or \\end\\")
-        if cur is None:
-            raise _err(path, ln, f"n-gram line {s[:40]!r} before any \\N-grams: section")
-        f = s.split()
-        if len(f) not in (cur + 1, cur + 2):
-            raise _err(path, ln, f"a {cur}-gram line needs a log10 probability, {cur} words and an optional backoff weight; "
-                                 f"got {len(f)} fields: {s[:60]!r}")
-        if cur > use_n:
-            entries[cur][0].append(None)
-            continue
-        lp = _parse_float(f[0], path, ln, "log10 probability")
-        bw = _parse_float(f[cur + 1], path, ln, "backoff weight") if len(f) == cur + 2 else None
-        ent = entries[cur]
-        ent[0].append(tuple(f[1:cur + 1]))
-        ent[1].append(lp)
-        ent[2].append(bw)
-        ent[3].append(ln)
+        if not m:
+            raise _err(name, a + 1, f"unexpected line {s[:40]!r}: expected an n-gram, a \\N-grams: section or \\end\\")
+        k = int(m.group(1))
+        if k not in declared:
+            raise _err(name, a + 1, f"section \\{k}-grams: but the header declares orders 1..{max_k}")
+        if k in sections:
+            raise _err(name, a + 1, f"section \\{k}-grams: appears twice")
+        sec = _Section(k, a + 1, lines[a + 1:marks[t + 1] if t + 1 < len(marks) else n], split)
+        _check_fields(sec, name, use_n)
+        if k <= use_n:
+            _values(sec, name)
+        else:  # counted and laid out right: enough for a section n-gram -order does not use
+            sec.fields = sec.seg = None
+        sections[k] = sec
     if not seen_end:
-        raise _err(path, n, "missing \\end\\: the file is truncated")
+        raise _err(name, n, "missing \\end\\: the file is truncated")
     for k, c in declared.items():
-        got = len(entries.get(k, ([],))[0])
+        got = sections[k].n if k in sections else 0
         if got != c:
-            where = section_line.get(k, n)
-            raise _err(path, where, f"the header declares ngram {k}={c} but the \\{k}-grams: section has {got} entries")
+            where = sections[k].line if k in sections else n
+            raise _err(name, where, f"the header declares ngram {k}={c} but the \\{k}-grams: section has {got} entries")
+        if k not in sections:  # "ngram k=0" and no section: an empty one
+            sections[k] = _Section(k, n, [], split)
+            if k <= use_n:
+                _values(sections[k], name)
+    return use_n, sections
+
+
+def read_arpa(path: str | os.PathLike, order: int | None = None, *, unk: bool | None = None):
+    """Read an ARPA file into an NgramLM (see the module doc and the rules above).
+
+    ``path``: a file (plain or gzip-compressed, found by its magic bytes) or ``"-"`` for standard
+    input. ``order``: read n-grams up to this order only (the higher sections are checked for
+    layout and counted, their numbers not parsed, as ``ngram -order`` skips them). ``unk``: open
+    vocabulary; None = open when the file gives <unk> a probability.
+    """
+    from motionlm.lm.ngram.model import NgramLM
+
+    name = input_name(path)
+    if order is not None and (isinstance(order, bool) or not isinstance(order, (int, np.integer)) or not 1 <= int(order) <= MAX_ORDER):
+        raise ArpaFormatError(f"{name}: order={order!r}: expected an integer from 1 to {MAX_ORDER}")
+    text = _load(path, name)
+    with _gc_paused():
+        use_n, sections = _parse(text, name, order)
+        del text
+        return _build(NgramLM, sections, use_n, name, unk)
+
+
+def _row_keys(a: np.ndarray, B: int) -> list[np.ndarray]:
+    """Integer sort keys of the rows of ``a`` (ids < B): columns packed base B, as many per int64 as fit."""
+    k = a.shape[1]
+    per = 1
+    while per < k and B ** (per + 1) < 2 ** 62:
+        per += 1
+    out = []
+    for s in range(0, k, per):
+        key = a[:, s].astype(np.int64)
+        for c in range(s + 1, min(s + per, k)):
+            key = key * B + a[:, c]
+        out.append(key)
+    return out
+
+
+def _lex_order(keys: list[np.ndarray]) -> np.ndarray:
+    """The stable permutation sorting rows by ``keys`` (most significant first)."""
+    return np.argsort(keys[0], kind="stable") if len(keys) == 1 else np.lexsort(keys[::-1])
+
+
+def _unique_rows(a: np.ndarray, B: int) -> np.ndarray:
+    """``np.unique(a, axis=0)`` (sorted distinct rows) for ids < B, 2-3x faster."""
+    if len(a) < 2:
+        return a.copy()
+    keys = _row_keys(a, B)
+    o = _lex_order(keys)
+    new = np.zeros(len(a), bool)
+    new[0] = True
+    for key in keys:
+        ks = key[o]
+        new[1:] |= ks[1:] != ks[:-1]
+    return a[o[new]]
+
+
+def _first_repeat(a: np.ndarray, B: int) -> int | None:
+    """The smallest index i whose row equals an earlier row, or None."""
+    if len(a) < 2:
+        return None
+    keys = _row_keys(a, B)
+    o = _lex_order(keys)
+    same = np.ones(len(a) - 1, bool)
+    for key in keys:
+        ks = key[o]
+        same &= ks[1:] == ks[:-1]
+    if not same.any():
+        return None
+    return int(o[1:][same].min())  # stable order: the later of two equal rows comes second
+
+
+def _build(NgramLM, sections: dict[int, _Section], use_n: int, path: str, unk: bool | None):
+    """The NgramLM of the validated sections (orders 1..use_n)."""
     # ---- vocabulary
     words: set[str] = set()
     for k in range(1, use_n + 1):
-        for g in entries[k][0]:
-            words.update(g)
+        for col in sections[k].words:
+            words.update(col)
     vocab = Vocabulary.build(words)
     B = len(vocab)
     index = vocab._index  # noqa: SLF001
+    lookup = index.__getitem__
     unk_open = False
     # ---- per-order id arrays, values
     listed_ids: list = [None]
     listed_lp: list = [None]
     listed_bw: list = [None]
     for k in range(1, use_n + 1):
-        grams, lps, bws, lns = entries[k]
-        ids = np.array([[index[t] for t in g] for g in grams], dtype=np.int64).reshape(len(grams), k)
-        lp = np.array(lps, dtype=np.float64)
+        sec = sections[k]
+        m = sec.n
+        ids = np.empty((m, k), dtype=np.int64)
+        for c in range(k):
+            ids[:, c] = np.fromiter(map(lookup, sec.words[c]), np.int64, count=m)
+        lp = sec.lp
         lp32 = np.where(lp <= -99, -np.inf, lp).astype(F32)
-        bw = np.array([np.nan if b is None or k == use_n else b for b in bws], dtype=np.float64)
+        bw = sec.bw if k < use_n else np.full(m, np.nan)
         bw32 = np.where(bw <= -99, -np.inf, bw).astype(F32)
         listed_ids.append(ids)
         listed_lp.append(lp32)
@@ -205,20 +469,17 @@ def read_arpa(path: str | os.PathLike, order: int | None = None, *, unk: bool | 
         if k == 1 and UNK in index:
             j = np.flatnonzero(ids[:, 0] == index[UNK])
             unk_open = bool(len(j) and np.isfinite(lp32[j[0]]))
-        # duplicates
-        if len(ids) > 1:
-            u, first, cnt = np.unique(ids, axis=0, return_index=True, return_counts=True)
-            if (cnt > 1).any():
-                dup = np.flatnonzero(cnt > 1)[0]
-                later = [x for x in np.flatnonzero((ids == u[dup]).all(axis=1))][1]
-                raise _err(path, lns[later], f"duplicate {k}-gram {' '.join(grams[later])!r}")
+        later = _first_repeat(ids, B)
+        if later is not None:
+            gram = " ".join(sec.words[c][later] for c in range(k))
+            raise _err(path, sec.line_of(later), f"duplicate {k}-gram {gram!r}")
     # ---- closed (prefix and suffix) row sets per order
     sets: list = [None] * (use_n + 2)
     sets[use_n + 1] = np.zeros((0, use_n + 1), dtype=np.int64)
     for k in range(use_n, 1, -1):
         hi = sets[k + 1]
         parts = [listed_ids[k], hi[:, :-1], hi[:, 1:]]
-        sets[k] = np.unique(np.concatenate(parts, axis=0), axis=0) if sum(len(x) for x in parts) else np.zeros((0, k), np.int64)
+        sets[k] = _unique_rows(np.concatenate(parts, axis=0), B)
     keys = [np.zeros(1, np.int64), np.arange(B, dtype=np.int64)]
 
     def rows_of(ids: np.ndarray, k: int) -> np.ndarray:
@@ -274,6 +535,6 @@ def read_arpa(path: str | os.PathLike, order: int | None = None, *, unk: bool | 
         node[k] = nd
     if use_n >= 1:
         node[use_n] = np.zeros(len(keys[use_n]), bool)
-    file_counts = {k: len(entries[k][0]) for k in range(1, use_n + 1)}
+    file_counts = {k: sections[k].n for k in range(1, use_n + 1)}
     return NgramLM(vocab, use_n, keys, logp, has, bow, node, suffix, unk=unk_open if unk is None else bool(unk),
                    file_counts=file_counts)

@@ -12,6 +12,7 @@ context and every backed-off context of a counted n-gram is a row.
 
 from __future__ import annotations
 
+import gzip
 import os
 from itertools import chain, repeat
 from dataclasses import dataclass
@@ -104,15 +105,16 @@ def count_ngrams(seq: np.ndarray, sent_end: np.ndarray, order: int, base: int) -
     return tables
 
 
-def kn_modified_counts(tables: list[CountTable], k: int, bos_id: int, base: int) -> np.ndarray:
+def kn_modified_counts(tables: list[CountTable], k: int, nonevent: np.ndarray, base: int) -> np.ndarray:
     """SRILM's Kneser-Ney count modification of order k (< N): the number of distinct (k+1)-grams
-    x·g with a positive count, except for n-grams starting with <s>, which keep their raw counts."""
+    x·g with a positive count, except for n-grams starting with a non-event word (``nonevent``: a
+    mask over word ids: <s>, -pau-, and <unk> in a closed vocabulary), which keep their raw counts
+    (ModKneserNey::prepareCounts skips them: no word can precede a non-event start)."""
     t = tables[k]
     hi = tables[k + 1]
     mod = np.bincount(hi.suffix[hi.counts > 0], minlength=len(t)).astype(np.int64)
     first = first_words(tables, k, base)
-    starts_bos = first == bos_id
-    return np.where(starts_bos, t.counts, mod)
+    return np.where(nonevent[first], t.counts, mod)
 
 
 def first_words(tables: list[CountTable], k: int, base: int) -> np.ndarray:
@@ -137,48 +139,220 @@ def ngram_ids(keys, k: int, rows, base: int) -> np.ndarray:
     return out
 
 
-def read_text(path: str | os.PathLike) -> tuple[list[list[str]], int]:
-    """SRILM ``-text``: one sentence per line, whitespace-separated tokens, empty lines ignored.
+#: SRILM's word separators (Vocab.h ``wordSeparators``): space, tab, carriage return, newline. Other
+#: Unicode spaces (NBSP, U+3000, ...) are part of a word, in every reader and writer alike.
+WORD_SEPARATORS = " \t\r\n"
+_SEP_TABLE = str.maketrans({"\t": " ", "\r": " "})
+PAUSE = "-pau-"  # SRILM's pause word: a non-event, counted as context, skipped in -ppl
+BOM = "\ufeff"
 
-    Returns (sentences, number of lines). Raises CorpusFormatError naming the file and line for
-    undecodable (binary) input, FileNotFoundError-derived CorpusFormatError for a missing file.
-    """
-    p = Path(path)
+
+def split_words(line: str) -> list[str]:
+    """The words of one line as SRILM's strtok(line, " \\t\\r\\n") finds them."""
+    return [w for w in line.translate(_SEP_TABLE).split(" ") if w]
+
+
+def _input_text(path, what: str) -> str:
+    """The decoded text of an input file: ``-`` is standard input, gzip is detected by its magic
+    bytes, a leading UTF-8 byte-order mark is removed (only there: elsewhere it stays in its word)."""
+    from motionlm._io import open_input
+
     try:
-        data = p.read_bytes()
+        data = open_input(path)
     except FileNotFoundError:
-        raise CorpusFormatError(f"{path}: no such file (give an existing SRILM text file: one sentence per line)") from None
+        raise CorpusFormatError(f"{path}: no such file (give an existing {what})") from None
     except IsADirectoryError:
-        raise CorpusFormatError(f"{path}: is a directory, expected an SRILM text file") from None
+        raise CorpusFormatError(f"{path}: is a directory, expected {what}") from None
+    except gzip.BadGzipFile as e:  # its message already names the input
+        raise CorpusFormatError(f"{e}; expected {what} (gzip-compressed or plain)") from None
+    except OSError as e:
+        raise CorpusFormatError(f"{path}: cannot read it ({e.strerror or e}); expected {what}") from None
     if b"\x00" in data:
         line = data[: data.index(b"\x00")].count(b"\n") + 1
-        raise CorpusFormatError(f"{path}:{line}: NUL byte: this looks like a binary file, expected UTF-8 text, one sentence per line")
+        raise CorpusFormatError(f"{path}:{line}: NUL byte: this looks like a binary file, expected UTF-8 text ({what})")
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as e:
         line = data[: e.start].count(b"\n") + 1
-        raise CorpusFormatError(f"{path}:{line}: not UTF-8 text ({e.reason} at byte {e.start}); expected one sentence per line") from None
+        raise CorpusFormatError(f"{path}:{line}: not UTF-8 text ({e.reason} at byte {e.start}); expected {what}") from None
+    return text[1:] if text.startswith(BOM) else text
+
+
+def _lines(text: str) -> list[str]:
     lines = text.split("\n")
     if lines and lines[-1] == "":
         lines.pop()
-    # SRILM separates words by spaces and tabs only
-    sentences = [[w for w in ln.replace("\t", " ").split(" ") if w] for ln in lines]
-    return [s for s in sentences if s], len(lines)
+    return lines
 
 
-def write_counts(sentences: list[list[str]], order: int, path: str | os.PathLike, *, vocab: list[str] | None = None) -> Path:
-    """SRILM ``-write``: every counted n-gram of orders 1..order with its raw count,
-    ``w1 ... wk<TAB>count``, sorted (strcmp) depth first as ``ngram-count -sort -write`` does."""
-    from motionlm._io import atomic_write_text
+def read_text(path: str | os.PathLike) -> tuple[list[list[str]], int]:
+    """SRILM ``-text``/``-ppl`` input: one sentence per line, words separated by spaces, tabs and
+    carriage returns (so CRLF files read as LF files), empty lines ignored, a UTF-8 BOM at the
+    start of the file removed, gzip (by magic bytes) and ``-`` (standard input) read transparently.
+    An explicit ``<s>`` first or ``</s>`` last on a line is dropped, since SRILM adds them only where
+    they are missing (in mid-line they stay ordinary words).
 
-    voc = build_vocabulary(sentences, vocab)
+    Returns (sentences, number of lines). Raises CorpusFormatError naming the file and line for a
+    missing, binary or undecodable file.
+    """
+    lines = _lines(_input_text(path, "SRILM text: one sentence per line"))
+    sentences = []
+    for ln in lines:
+        ws = split_words(ln)
+        if ws and ws[0] == BOS:
+            ws = ws[1:]
+        if ws and ws[-1] == EOS:
+            ws = ws[:-1]
+        if ws:
+            sentences.append(ws)
+    return sentences, len(lines)
+
+
+def read_vocab(path: str | os.PathLike) -> list[str]:
+    """SRILM ``-vocab``: the first word of every non-empty line (further fields, such as a count
+    column, are ignored, as Vocab::read ignores them)."""
+    out = []
+    for ln in _lines(_input_text(path, "vocabulary file: one word per line")):
+        ws = split_words(ln)
+        if ws:
+            out.append(ws[0])
+    return out
+
+
+@dataclass(frozen=True)
+class NgramCounts:
+    """Counted n-grams of orders 1..order over a vocabulary (``tables[0]`` is the empty context);
+    what ``ngram-count`` holds after ``-text`` or ``-read``. ``oovs``: words mapped to <unk>."""
+
+    vocab: Vocabulary
+    tables: list[CountTable]
+    oovs: int = 0
+
+    @property
+    def order(self) -> int:
+        return len(self.tables) - 1
+
+
+def count_sentences(sentences: list[list[str]], order: int, vocab_words: list[str] | None = None) -> NgramCounts:
+    """Count ``sentences`` as ``ngram-count -text`` does (``vocab_words``: a fixed -vocab list;
+    the pause word -pau-, always in SRILM's vocabulary, is kept where the text uses it)."""
+    if vocab_words is not None and any(PAUSE in s for s in sentences):
+        vocab_words = list(vocab_words) + [PAUSE]
+    voc = build_vocabulary(sentences, vocab_words)
+    seq, sent_end, oovs = encode(sentences, voc)
+    return NgramCounts(voc, count_ngrams(seq, sent_end, order, len(voc)), oovs)
+
+
+def read_counts(path: str | os.PathLike, order: int, *, vocab_words: list[str] | None = None,
+                limit_vocab: bool = False) -> NgramCounts:
+    """SRILM ``-read``: a counts file, one ``w1 ... wk<TAB>count`` per line (any whitespace between
+    fields, any order of lines, as ``ngram-count -write`` writes it). N-grams longer than ``order``
+    are skipped; counts of the same n-gram add up. With ``vocab_words`` (``-vocab``) other words
+    map to <unk>, or with ``limit_vocab`` (``-limit-vocab``) their n-grams are skipped.
+
+    Raises CorpusFormatError (file:line) for a line without a count or with a bad count."""
+    if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or not 1 <= int(order) <= MAX_ORDER:
+        raise CorpusFormatError(f"{path}: order={order!r}: expected an integer from 1 to {MAX_ORDER}")
+    grams: dict[int, dict[tuple[str, ...], int]] = {k: {} for k in range(1, order + 1)}
+    for ln_no, ln in enumerate(_lines(_input_text(path, "SRILM counts file: 'w1 ... wk<TAB>count' per line")), start=1):
+        f = split_words(ln)
+        if not f:
+            continue
+        if len(f) < 2:
+            raise CorpusFormatError(f"{path}:{ln_no}: {ln[:60]!r}: expected an n-gram and its count ('w1 ... wk<TAB>count')")
+        c = f[-1]
+        if not c.isdigit() or not c.isascii():
+            raise CorpusFormatError(f"{path}:{ln_no}: count {c!r} of {' '.join(f[:-1])!r}: expected a non-negative integer")
+        k = len(f) - 1
+        if k > MAX_ORDER:
+            raise CorpusFormatError(f"{path}:{ln_no}: a {k}-gram: at most {MAX_ORDER} words per line")
+        if k > order:
+            continue
+        g = tuple(f[:-1])
+        d = grams[k]
+        d[g] = d.get(g, 0) + int(c)
+    words = {w for d in grams.values() for g in d for w in g}
+    if vocab_words is not None:
+        known = set(vocab_words) | {BOS, EOS, UNK}
+        if PAUSE in words:
+            vocab_words = list(vocab_words) + [PAUSE]
+            known.add(PAUSE)
+        voc = Vocabulary.build(vocab_words)
+    else:
+        known = None
+        voc = Vocabulary.build(words)
     B = len(voc)
-    seq, sent_end, _ = encode(sentences, voc)
-    tables = count_ngrams(seq, sent_end, order, B)
+    index = voc._index  # noqa: SLF001
+    unk = voc.unk_id
+    ids_by_order: list = [None]
+    counts_by_order: list = [None]
+    oovs = 0
+    for k in range(1, order + 1):
+        d = grams[k]
+        if limit_vocab and known is not None:
+            d = {g: c for g, c in d.items() if all(w in known for w in g)}
+        ids = np.array([[index.get(w, unk) for w in g] for g in d], dtype=np.int64).reshape(len(d), k)
+        cnt = np.fromiter(d.values(), dtype=np.int64, count=len(d))
+        if k == 1 and known is not None:
+            oovs = int(cnt[ids[:, 0] == unk].sum()) if len(ids) else 0
+        ids_by_order.append(ids)
+        counts_by_order.append(cnt)
+    return NgramCounts(voc, tables_from_ngrams(ids_by_order, counts_by_order, B), oovs)
+
+
+def tables_from_ngrams(ids_by_order: list, counts_by_order: list, base: int) -> list[CountTable]:
+    """CountTables (closed under prefixes and suffixes: missing ones get count 0) from per-order
+    (n, k) id arrays and their counts; equal n-grams (e.g. two OOVs mapped to <unk>) add up."""
+    order = len(ids_by_order) - 1
+    sets: list = [None] * (order + 2)
+    sets[order + 1] = np.zeros((0, order + 1), dtype=np.int64)
+    for k in range(order, 1, -1):
+        hi = sets[k + 1]
+        parts = [ids_by_order[k], hi[:, :-1], hi[:, 1:]]
+        allk = np.concatenate(parts, axis=0)
+        sets[k] = np.unique(allk, axis=0) if len(allk) else np.zeros((0, k), np.int64)
+    tables: list[CountTable] = []
+    total = int(sum(int(c.sum()) for c in counts_by_order[1:2])) if order >= 1 else 0
+    tables.append(CountTable(0, np.zeros(1, np.int64), np.array([total], np.int64), np.zeros(1, np.int64), base))
+    c1 = np.bincount(ids_by_order[1][:, 0], weights=counts_by_order[1], minlength=base).astype(np.int64) if order else None
+    tables.append(CountTable(1, np.arange(base, dtype=np.int64), c1, np.zeros(base, np.int64), base))
+    for k in range(2, order + 1):
+        prev = tables[k - 1].keys
+
+        def rows_of(ids: np.ndarray, j: int) -> np.ndarray:
+            r = ids[:, 0].astype(np.int64)
+            for m in range(2, j + 1):
+                r = np.searchsorted(tables[m].keys, r * base + ids[:, m - 1])
+            return r
+
+        S = sets[k]
+        par = rows_of(S[:, :-1], k - 1) if len(S) else np.zeros(0, np.int64)
+        keys = par * base + S[:, -1]
+        perm = np.argsort(keys, kind="stable")
+        keys, S = keys[perm], S[perm]
+        suffix = rows_of(S[:, 1:], k - 1) if len(S) else np.zeros(0, np.int64)
+        counts = np.zeros(len(keys), dtype=np.int64)
+        ids = ids_by_order[k]
+        if len(ids):
+            kk = rows_of(ids[:, :-1], k - 1) * base + ids[:, -1]
+            np.add.at(counts, np.searchsorted(keys, kk), counts_by_order[k])
+        del prev
+        tables.append(CountTable(k, keys, counts, suffix, base))
+    return tables
+
+
+def write_counts(counts: NgramCounts, path: str | os.PathLike) -> Path:
+    """SRILM ``-write``: every counted n-gram of orders 1..order with its count,
+    ``w1 ... wk<TAB>count``, sorted (strcmp) depth first as ``ngram-count -sort -write`` does
+    (``-`` writes to standard output, a ``.gz`` name compresses)."""
+    from motionlm._io import write_output
+
+    voc, tables = counts.vocab, counts.tables
+    B = len(voc)
     toks = voc.tokens
     keys = [t.keys for t in tables]
     rows: list[tuple[tuple[bytes, ...], str]] = []
-    for k in range(1, order + 1):
+    for k in range(1, counts.order + 1):
         t = tables[k]
         nz = np.flatnonzero(t.counts > 0)
         ids = ngram_ids(keys, k, nz, B)
@@ -186,8 +360,18 @@ def write_counts(sentences: list[list[str]], order: int, path: str | os.PathLike
             words = tuple(toks[x] for x in row)
             rows.append((tuple(w.encode("utf-8") for w in words), f"{' '.join(words)}\t{c}"))
     rows.sort(key=lambda x: x[0])
-    return atomic_write_text(path, "".join(line + "\n" for _, line in rows))
+    return write_output(path, "".join(line + "\n" for _, line in rows))
 
 
-__all__ = ["write_counts", "BOS", "EOS", "UNK", "MAX_ORDER", "CountTable", "build_vocabulary", "encode", "count_ngrams",
-           "kn_modified_counts", "first_words", "ngram_ids", "read_text"]
+def write_vocab(vocab_words, path: str | os.PathLike) -> Path:
+    """SRILM ``-write-vocab``: one word per line, sorted bytewise (strcmp), always with SRILM's
+    special words ``-pau-``, ``</s>``, ``<s>`` and ``<unk>``."""
+    from motionlm._io import write_output
+
+    words = sorted(set(vocab_words) | {PAUSE, BOS, EOS, UNK}, key=lambda w: w.encode("utf-8"))
+    return write_output(path, "".join(w + "\n" for w in words))
+
+
+__all__ = ["write_counts", "write_vocab", "read_counts", "read_vocab", "count_sentences", "tables_from_ngrams",
+           "NgramCounts", "split_words", "WORD_SEPARATORS", "PAUSE", "BOS", "EOS", "UNK", "MAX_ORDER", "CountTable",
+           "build_vocabulary", "encode", "count_ngrams", "kn_modified_counts", "first_words", "ngram_ids", "read_text"]

@@ -14,8 +14,13 @@ import numpy as np
 from motionlm.errors import EstimationError
 
 PROB_EPSILON = 3e-6
-METHODS = ("gt", "wb", "kn", "ukn")
-SRILM_NAMES = {"gt": "GoodTuring", "wb": "WittenBell", "kn": "ModKneserNey", "ukn": "KneserNey"}
+METHODS = ("gt", "wb", "kn", "ukn", "cdiscount", "addsmooth")
+SRILM_NAMES = {"gt": "GoodTuring", "wb": "WittenBell", "kn": "ModKneserNey", "ukn": "KneserNey",
+               "cdiscount": "ConstDiscount", "addsmooth": "AddSmooth"}
+# methods whose lower-order weight is not zero, so that -interpolate changes the estimates
+INTERPOLATING = ("wb", "kn", "ukn", "cdiscount")
+DEFAULT_CDISCOUNT = 0.5  # -cdiscount D has no default in SRILM; ours for smoothing="cdiscount"
+DEFAULT_ADDSMOOTH = 1.0  # -addsmooth delta: Laplace's add-one
 DEFAULT_GTMIN = {1: 1, 2: 1, **{k: 2 for k in range(3, 10)}}
 DEFAULT_GTMAX = {1: 1, **{k: 7 for k in range(2, 10)}}
 
@@ -38,6 +43,8 @@ class Discount:
     d1: float = 0.0
     d2: float = 0.0
     d3: float = 0.0
+    constant: float = 0.0  # cdiscount: D (clamped to [0, 1]); addsmooth: delta (>= 0)
+    vocab_size: int = 0  # addsmooth: the number of event words (SRILM's Discount::vocabSize)
     log: tuple[str, ...] = field(default=(), compare=False)
 
     @property
@@ -47,6 +54,8 @@ class Discount:
             return self.gtmin <= 1 and self.gtmax <= 0
         if self.method in ("kn", "ukn"):
             return self.gtmin <= 1 and self.d1 == 0 and self.d2 == 0 and self.d3 == 0
+        if self.method in ("cdiscount", "addsmooth"):
+            return self.gtmin <= 1 and self.constant == 0
         return False
 
     def discount(self, c: np.ndarray, total: np.ndarray, obs: np.ndarray) -> np.ndarray:
@@ -61,9 +70,15 @@ class Discount:
             dd = np.where(c <= 1, self.d1, np.where(c == 2, self.d2, self.d3))
             with np.errstate(divide="ignore", invalid="ignore"):
                 d = (c - dd) / c
-        else:  # ukn
+        elif self.method == "ukn":
             with np.errstate(divide="ignore", invalid="ignore"):
                 d = (c - self.d1) / c
+        elif self.method == "cdiscount":
+            with np.errstate(divide="ignore", invalid="ignore"):
+                d = (c - self.constant) / c
+        else:  # addsmooth: p = (c + delta) / (total + V * delta)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                d = (1.0 + self.constant / c) / (1.0 + self.vocab_size * self.constant / np.asarray(total, dtype=np.float64))
         d = np.where(c < self.gtmin, 0.0, d)
         return np.where(c <= 0, 1.0, d)
 
@@ -74,19 +89,29 @@ class Discount:
             return (self.d1 * (obs - min2) + self.d2 * (min2 - min3) + self.d3 * min3) / total
         if self.method == "ukn":
             return self.d1 * obs / total
+        if self.method == "cdiscount":
+            return self.constant * obs / total
         return np.zeros_like(np.asarray(total, dtype=np.float64))
 
 
 def estimate_discount(method: str, order: int, counts: np.ndarray, *, gtmin: int, gtmax: int,
-                      interpolate: bool, modified: bool) -> Discount:
+                      interpolate: bool, modified: bool, constant: float = 0.0, vocab_size: int = 0) -> Discount:
     """Estimate the discount of ``order`` from its counts (already KN-modified where ``modified``),
-    the n-grams whose last word is a non-event excluded by the caller.
+    the n-grams whose last word is a non-event excluded by the caller. ``constant``: the D of
+    ``cdiscount`` or the delta of ``addsmooth`` (clamped as SRILM clamps them); ``vocab_size``:
+    the number of event words, which additive smoothing spreads delta over.
 
     Raises EstimationError with SRILM's message (and its log lines in ``.log``) where SRILM fails.
     """
     log: list[str] = [f"using {SRILM_NAMES[method]} for {order}-grams"]
     if method == "wb":
         return Discount("wb", order, gtmin, interpolate=interpolate, log=tuple(log))
+    if method == "cdiscount":
+        return Discount("cdiscount", order, gtmin, interpolate=interpolate, constant=min(max(float(constant), 0.0), 1.0),
+                        log=tuple(log))
+    if method == "addsmooth":
+        return Discount("addsmooth", order, gtmin, interpolate=interpolate, constant=max(float(constant), 0.0),
+                        vocab_size=int(vocab_size), log=tuple(log))
     if method == "gt":
         pos = counts[(counts > 0) & (counts <= gtmax + 1)]
         n = np.bincount(pos, minlength=gtmax + 2)[: gtmax + 2]
@@ -116,7 +141,7 @@ def estimate_discount(method: str, order: int, counts: np.ndarray, *, gtmin: int
                         log.append(f"warning: discount coeff {i} is out of range: {_g(coeff)}")
                         coeff = 1.0
                 coeffs[i] = coeff
-        return Discount("gt", order, gtmin, gtmax=mx, coeffs=tuple(coeffs), log=tuple(log))
+        return Discount("gt", order, gtmin, gtmax=mx, coeffs=tuple(coeffs), interpolate=interpolate, log=tuple(log))
     # Kneser-Ney
     if modified:
         log.append(f"modifying {order}-gram counts for Kneser-Ney smoothing")

@@ -18,9 +18,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from motionlm.errors import ConfigError, EstimationError
-from motionlm.lm.ngram.counts import MAX_ORDER, build_vocabulary, count_ngrams, encode, kn_modified_counts, ngram_ids
+from motionlm.lm.ngram.counts import (
+    MAX_ORDER, PAUSE, NgramCounts, count_sentences, kn_modified_counts, ngram_ids,
+)
 from motionlm.lm.ngram.discount import (
-    DEFAULT_GTMAX, DEFAULT_GTMIN, METHODS, PROB_EPSILON, Discount, estimate_discount,
+    DEFAULT_ADDSMOOTH, DEFAULT_CDISCOUNT, DEFAULT_GTMAX, DEFAULT_GTMIN, METHODS, PROB_EPSILON, Discount,
+    estimate_discount,
 )
 from motionlm.lm.ngram.index import KeyIndex
 from motionlm.lm.scoring import Vocabulary
@@ -49,10 +52,15 @@ class OrderSpec:
     interpolate: bool
     gtmin: int
     gtmax: int
+    constant: float = 0.0  # cdiscount's D, addsmooth's delta
 
 
-def resolve_specs(order: int, smoothing, interpolate, cutoffs, gtmax) -> list[OrderSpec]:
-    """Resolve estimate()'s arguments into one OrderSpec per order 1..order (SRILM's defaults)."""
+def resolve_specs(order: int, smoothing, interpolate, cutoffs, gtmax, cdiscount=None, addsmooth=None) -> list[OrderSpec]:
+    """Resolve estimate()'s arguments into one OrderSpec per order 1..order (SRILM's defaults).
+
+    ``interpolate`` is kept for every method, as SRILM keeps it: for Good-Turing and additive
+    smoothing the lower-order weight is zero, so it changes no probability (only which retry
+    SRILM's estimator tries first)."""
     if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or not 1 <= int(order) <= MAX_ORDER:
         raise ConfigError(f"order={order!r}: the n-gram order must be an integer from 1 to {MAX_ORDER} (SRILM's maximum)")
     order = int(order)
@@ -91,7 +99,20 @@ def resolve_specs(order: int, smoothing, interpolate, cutoffs, gtmax) -> list[Or
     for k in range(1, order + 1):
         if mins[k] < 0 or maxs[k] < 0:
             raise ConfigError(f"gt{k}min={mins[k]}, gt{k}max={maxs[k]}: counts must be >= 0")
-    return [OrderSpec(meth[k], interp[k] and meth[k] != "gt", mins[k], maxs[k]) for k in range(1, order + 1)]
+
+    def constant(v) -> float:
+        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)) or not math.isfinite(float(v)) or v < 0:
+            raise ConfigError(f"discount constant {v!r}: expected a finite number >= 0 (cdiscount D in [0, 1], addsmooth delta)")
+        return float(v)
+
+    cd = per_order(cdiscount, "cdiscount", lambda k: DEFAULT_CDISCOUNT, constant)
+    ad = per_order(addsmooth, "addsmooth", lambda k: DEFAULT_ADDSMOOTH, constant)
+    for k in range(1, order + 1):
+        if meth[k] == "cdiscount" and cd[k] > 1:
+            raise ConfigError(f"cdiscount={cd[k]} (order {k}): absolute discounting subtracts D in [0, 1] from every count")
+    return [OrderSpec(meth[k], interp[k], mins[k], maxs[k],
+                      cd[k] if meth[k] == "cdiscount" else ad[k] if meth[k] == "addsmooth" else 0.0)
+            for k in range(1, order + 1)]
 
 
 class NgramLM:
@@ -479,15 +500,20 @@ def estimate(
     unk: bool = False,
     vocab=None,
     log: list | None = None,
+    cdiscount=None,
+    addsmooth=None,
 ) -> NgramLM:
     """Estimate a backoff n-gram model exactly as SRILM 1.7.3's ``ngram-count`` does.
 
-    sentences: list of token lists (no <s>/</s>). smoothing: 'gt' | 'wb' | 'kn' | 'ukn', or a
-    mapping {order: method} (other orders Good-Turing), like -wbdiscount3. interpolate: bool or
-    {order: bool}. cutoffs: 'default' (SRILM's gtNmin: 1, 1, 2, 2, ...), 'none' (all 1) or
-    {order: gtNmin} over the defaults. gtmax: None (SRILM's gtNmax: 1, 7, 7, ...) or {order: max}.
-    unk: open vocabulary (<unk> is a word). vocab: a fixed word list (training words outside it
-    become <unk>). log: a list that receives the lines ``ngram-count -debug 1`` prints.
+    sentences: list of token lists (no <s>/</s>). smoothing: 'gt' | 'wb' | 'kn' | 'ukn' |
+    'cdiscount' | 'addsmooth', or a mapping {order: method} (other orders Good-Turing), like
+    -wbdiscount3. interpolate: bool or {order: bool}. cutoffs: 'default' (SRILM's gtNmin: 1, 1, 2,
+    2, ...), 'none' (all 1) or {order: gtNmin} over the defaults. gtmax: None (SRILM's gtNmax: 1,
+    7, 7, ...) or {order: max}. cdiscount: absolute discounting's D in [0, 1] (float or {order: D},
+    default 0.5; SRILM -cdiscount[N]); addsmooth: additive smoothing's delta (default 1; SRILM
+    -addsmooth[N]). unk: open vocabulary (<unk> is a word). vocab: a fixed word list (training
+    words outside it become <unk>). log: a list that receives the lines ``ngram-count -debug 1``
+    prints.
 
     Good: estimate([["a", "b"], ["b", "a"]], order=2, smoothing="wb")
     Bad:  estimate("a b", ...)   # sentences must be lists of tokens
@@ -505,18 +531,52 @@ def estimate(
     if any(not isinstance(w, str) or not w for s in sents[:1000] for w in s):
         sents = [[str(w) for w in s if str(w)] for s in sents]
         sents = [s for s in sents if s]
-    specs = resolve_specs(order, smoothing, interpolate, cutoffs, gtmax)
-    N = len(specs)
+    specs = resolve_specs(order, smoothing, interpolate, cutoffs, gtmax, cdiscount, addsmooth)
     if not sents:
         raise EstimationError("no training sentences: every sentence is empty; give at least one non-empty sentence")
+    counts = count_sentences(sents, len(specs), None if vocab is None else [str(w) for w in vocab])
+    return _estimate(counts, specs, unk=unk, log=log)
+
+
+def estimate_counts(
+    counts: NgramCounts,
+    *,
+    order: int | None = None,
+    smoothing="gt",
+    interpolate=False,
+    cutoffs="default",
+    gtmax=None,
+    unk: bool = False,
+    log: list | None = None,
+    cdiscount=None,
+    addsmooth=None,
+) -> NgramLM:
+    """:func:`estimate` from counts already made (``ngram-count -read COUNTS``; see
+    ``counts.read_counts`` and ``counts.count_sentences``); ``order`` defaults to the counts' order
+    and may not exceed it."""
+    n = counts.order if order is None else order
+    specs = resolve_specs(n, smoothing, interpolate, cutoffs, gtmax, cdiscount, addsmooth)
+    if len(specs) > counts.order:
+        raise ConfigError(f"order={n}: the counts hold n-grams up to order {counts.order} only")
+    if len(specs) < counts.order:
+        counts = NgramCounts(counts.vocab, counts.tables[: len(specs) + 1], counts.oovs)
+    if int(counts.tables[1].counts.sum()) == 0:
+        raise EstimationError("no n-gram counts: the counts are empty; give a counts file with 'w1 ... wk<TAB>count' lines")
+    return _estimate(counts, specs, unk=unk, log=log)
+
+
+def _estimate(counts: NgramCounts, specs: list[OrderSpec], *, unk: bool, log: list | None) -> NgramLM:
+    """SRILM's estimate2 over counted n-grams (see estimate)."""
+    N = len(specs)
     logbuf: list[str] = log if log is not None else []
-    voc = build_vocabulary(sents, None if vocab is None else [str(w) for w in vocab])
+    voc = counts.vocab
+    tables = counts.tables
     B = len(voc)
     bos, eos, unk_id = voc.bos_id, voc.eos_id, voc.unk_id
-    seq, sent_end, _oovs = encode(sents, voc)
-    tables = count_ngrams(seq, sent_end, N, B)
     nonevent = np.zeros(B, dtype=bool)
     nonevent[bos] = True
+    if PAUSE in voc:
+        nonevent[voc.id(PAUSE)] = True
     if not unk:
         nonevent[unk_id] = True
     V = int(B - nonevent.sum())
@@ -527,12 +587,12 @@ def estimate(
     for k in range(1, N + 1):
         sp = specs[k - 1]
         modified = sp.method in ("kn", "ukn") and k < N
-        c = kn_modified_counts(tables, k, bos, B) if modified else tables[k].counts
+        c = kn_modified_counts(tables, k, nonevent, B) if modified else tables[k].counts
         used[k] = c
         ev = ~nonevent[tables[k].words] & (c > 0)
         try:
             d = estimate_discount(sp.method, k, c[ev], gtmin=sp.gtmin, gtmax=sp.gtmax,
-                                  interpolate=sp.interpolate, modified=modified)
+                                  interpolate=sp.interpolate, modified=modified, constant=sp.constant, vocab_size=V)
         except EstimationError as e:
             logbuf.extend(getattr(e, "log", ()))
             raise
@@ -609,8 +669,8 @@ def estimate(
         ki = vi[kept]
         logp[k][ki] = p2lp(p[kept])
         has[k][ki] = True
-        if k == 1:
-            ne = np.flatnonzero(nonevent[w] & (t.counts > 0))
+        if k == 1:  # non-event unigrams get log 0 (SRILM), except <unk>, dropped from a closed model
+            ne = np.flatnonzero(nonevent[w] & (t.counts > 0) & (w != unk_id))
             logp[1][ne] = NEG_INF32
             has[1][ne] = True
         if n_disc_ctx:

@@ -1,0 +1,330 @@
+"""Relative-entropy pruning of a backoff n-gram model, exactly as SRILM 1.7.3's ``-prune``.
+
+The criterion is Stolcke's (1998, "Entropy-based pruning of backoff language models"): an explicit
+n-gram probability p(w|h) is dropped when replacing it by its backoff estimate BOW'(h) p(w|h')
+changes the model's (training-set) perplexity by less than the threshold, relative:
+
+    BOW(h)  = num(h) / den(h),  num(h) = 1 - sum_x p(x|h),  den(h) = 1 - sum_x p_BO(x|h')
+    BOW'(h) = (num(h) + p(w|h)) / (den(h) + p(w|h'))          (the weight once w is removed)
+    dH      = -P(h) * ( p(w|h) * [log p(w|h') + log BOW'(h) - log p(w|h)]
+                        + num(h) * [log BOW'(h) - log BOW(h)] )
+    prune  <=>  10**dH - 1 < threshold                         (all logs base 10)
+
+where h' is h without its oldest word, the sums run over the words with an explicit probability
+in context h, and P(h) is the marginal probability of the context under the model itself
+(SRILM's ``LM::contextProb``: the chain p(h1) p(h2|h1) ... with ``</s>`` standing in for a leading
+``<s>`` and zero-probability non-events skipped).  Every n-gram is judged against the *unpruned*
+model (the numerator and denominator of a context are computed once, before any of its n-grams is
+removed), so the decisions do not depend on the order the n-grams are visited in.
+
+What SRILM's ``Ngram::pruneProbs(threshold, minorder)`` does, step by step, and this module with it:
+
+1. Orders are visited from the highest down to ``minorder`` (contexts of length N-1 down to
+   max(1, minorder-1)); unigrams are never pruned.  ``minorder`` 0 prunes nothing at all (SRILM
+   stores it unsigned, so ``minorder - 1`` wraps round), but the weights are still recomputed (5).
+2. A context whose BOW numerator is negative is skipped; one whose denominator is ~0 first has its
+   probabilities rescaled to sum to 1 (``computeBOW``).
+3. An n-gram that is itself a context node (a prefix of a surviving longer n-gram, or a suffix
+   path of one) is never removed, so the ARPA invariant "every prefix of an n-gram is an n-gram"
+   holds without ``fixupProbs``.
+4. A context node all of whose n-grams were removed, and which is no longer on the suffix path of
+   a longer context, is deleted: its n-gram stays, but without a backoff weight.
+5. Finally every backoff weight is recomputed (``recomputeBOWs``: the leftover unigram mass is
+   spread as in estimation, then the weights of orders 1..N-1 in increasing order).
+
+Arithmetic follows SRILM's types: log probabilities (``LogP``) are float32, probabilities and the
+entropy change double, in the same order of operations.  Nothing else happens before SRILM writes
+the model (``ngram-count -prune`` writes the pruned model directly; ``ngram -prune -write-lm``
+likewise), so the result written with ``write_arpa`` is SRILM's file.
+"""
+
+from __future__ import annotations
+
+import math
+from numbers import Integral, Real
+
+import numpy as np
+
+from motionlm.errors import ConfigError
+from motionlm.lm.ngram.model import NgramLM, _find
+
+__all__ = ["prune"]
+
+F32 = np.float32
+NEG_INF32 = np.float32(-np.inf)
+LN10 = math.log(10.0)  # == M_LN10 in double
+PROB_EPSILON = 3e-6  # SRILM's Prob_Epsilon
+PAUSE = "-pau-"  # SRILM's pause word: always a non-event
+
+
+def _lp2p(logp) -> np.ndarray:
+    """LogPtoProb: exp(logp * ln 10) in double (log 0 -> 0)."""
+    return np.exp(np.asarray(logp, dtype=np.float64) * LN10)
+
+
+def _p2lp(p) -> np.ndarray:
+    """float32(log10 p) (log10 0 = -inf)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.log10(np.asarray(p, dtype=np.float64)).astype(F32)
+
+
+class _Model:
+    """Mutable copies of an NgramLM's arrays (keys/suffix shared: pruning never changes them)."""
+
+    def __init__(self, lm: NgramLM) -> None:
+        self.N = lm.order
+        self.B = lm.base
+        self.vocab = lm.vocab
+        self.keys = list(lm._keys)  # noqa: SLF001 (the engine's storage, see model.py)
+        self.suffix = list(lm._suffix)  # noqa: SLF001
+        self.logp = [a.copy() for a in lm._logp]  # noqa: SLF001
+        self.has = [a.copy() for a in lm._has]  # noqa: SLF001
+        self.bow = [a.copy() for a in lm._bow]  # noqa: SLF001
+        self.node = [a.copy() for a in lm._node]  # noqa: SLF001
+        nonevent = np.zeros(self.B, dtype=bool)
+        nonevent[self.vocab.bos_id] = True
+        if not lm.open_vocabulary:
+            nonevent[self.vocab.unk_id] = True
+        pau = self.vocab.get(PAUSE)
+        if pau is not None:
+            nonevent[pau] = True
+        self.nonevent = nonevent
+
+    # ------------------------------------------------------------ lookups
+    def parent(self, k: int, rows: np.ndarray) -> np.ndarray:
+        return self.keys[k][rows] // self.B if k > 1 else np.zeros(len(rows), dtype=np.int64)
+
+    def backoff(self, ctx_rows: np.ndarray, L: int, words: np.ndarray) -> np.ndarray:
+        """wordProbBO(word | context) for contexts given as rows of order L (L = 0: no context),
+        float32: the probability of the longest suffix with an explicit p, plus the weights of
+        the longer context nodes, accumulated in SRILM's order."""
+        words = np.asarray(words, dtype=np.int64)
+        lp = np.where(self.has[1][words], self.logp[1][words], NEG_INF32).astype(F32)
+        acc = np.zeros(len(words), dtype=F32)
+        if L == 0 or len(words) == 0:
+            return (lp + acc).astype(F32)
+        chain = [None] * (L + 1)
+        chain[L] = np.asarray(ctx_rows, dtype=np.int64)
+        for j in range(L, 1, -1):
+            chain[j - 1] = self.suffix[j][chain[j]]
+        for j in range(1, L + 1):
+            r = chain[j]
+            acc = (acc + self.bow[j][r]).astype(F32)
+            pos, ok = _find(self.keys[j + 1], r * self.B + words)
+            ok &= self.has[j + 1][pos]
+            lp = np.where(ok, self.logp[j + 1][pos], lp).astype(F32)
+            acc = np.where(ok, F32(0), acc).astype(F32)
+        return (lp + acc).astype(F32)
+
+    def context_probs(self, upto: int) -> list:
+        """SRILM's contextProb(h) (float32 log10 P(h)) for every row of orders 1..upto: the chain
+        P(h1) P(h2|h1) ... accumulated oldest word first, a leading <s> scored as </s>, a
+        non-event with probability 0 skipped."""
+        B, bos, eos = self.B, self.vocab.bos_id, self.vocab.eos_id
+        cp: list = [np.zeros(1, F32)]
+        if upto < 1:
+            return cp
+        w = np.arange(B, dtype=np.int64)
+        w = np.where(w == bos, eos, w)
+        wp = self.backoff(np.zeros(0, np.int64), 0, w)
+        skip = (wp == NEG_INF32) & self.nonevent[w]
+        cp.append((F32(0) + np.where(skip, F32(0), wp)).astype(F32))
+        for k in range(2, upto + 1):
+            par = self.keys[k] // B
+            w = self.keys[k] % B
+            wp = self.backoff(par, k - 1, w)
+            skip = (wp == NEG_INF32) & self.nonevent[w]
+            cp.append((cp[k - 1][par] + np.where(skip, F32(0), wp)).astype(F32))
+        return cp
+
+    def ids(self, k: int, row: int) -> list[int]:
+        out = []
+        for j in range(k, 0, -1):
+            key = int(self.keys[j][row]) if j > 1 else row
+            out.append(key % self.B if j > 1 else key)
+            row = key // self.B if j > 1 else 0
+        return out[::-1]
+
+    def ctx_text(self, k: int, row: int) -> str:
+        """A context as SRILM prints it: most recent word first."""
+        return " ".join(self.vocab.token(t) for t in self.ids(k, row)[::-1])
+
+    # ------------------------------------------------------------ computeBOW
+    def bow_terms(self, i: int, log: list):
+        """computeBOW for every context node of order i >= 1: the numerator and denominator per
+        row of order i (rescaling, in place, the probabilities of a context whose denominator is
+        ~0), a failure mask (negative numerator), and the order-(i+1) n-grams it iterated over:
+        (rows, parent rows, words, backoff probabilities)."""
+        hi = i + 1
+        n_ctx = len(self.keys[i])
+        isnode = self.node[i]
+        rows = np.flatnonzero(self.has[hi])
+        par = self.keys[hi][rows] // self.B if hi > 1 else np.zeros(len(rows), np.int64)
+        w = self.keys[hi][rows] % self.B
+        bo = self.backoff(self.suffix[i][par] if i > 1 else np.zeros(len(rows), np.int64), i - 1, w)
+        num = 1.0 - np.bincount(par, weights=_lp2p(self.logp[hi][rows]), minlength=n_ctx)
+        den = 1.0 - np.bincount(par, weights=_lp2p(bo), minlength=n_ctx)
+        num = np.where(np.abs(num) < PROB_EPSILON, 0.0, num)
+        den = np.where(np.abs(den) < PROB_EPSILON, 0.0, den)
+        rescale = isnode & (den < PROB_EPSILON) & (num > PROB_EPSILON)
+        if rescale.any():
+            scale = np.zeros(n_ctx, dtype=F32)
+            with np.errstate(divide="ignore"):
+                scale[rescale] = (-np.log10(1.0 - num[rescale])).astype(F32)
+            sel = rescale[par]
+            self.logp[hi][rows[sel]] = (self.logp[hi][rows[sel]] + scale[par[sel]]).astype(F32)
+            for ci in np.flatnonzero(rescale):
+                log.append(f"BOW denominator for context \"{self.ctx_text(i, int(ci))}\" is zero; "
+                           "scaling probabilities to sum to 1")
+            num = np.where(rescale, 0.0, num)
+            den = np.where(rescale, 0.0, den)
+        fail = isnode & ~rescale & (num < 0)
+        for ci in np.flatnonzero(fail):
+            log.append(f"BOW numerator for context \"{self.ctx_text(i, int(ci))}\" is {num[ci]:g} < 0")
+        zero = isnode & ~rescale & ~fail & (den <= 0)
+        num = np.where(zero, 0.0, num)
+        den = np.where(zero, 0.0, den)
+        return num, den, fail, rows, par, w, bo
+
+    # ------------------------------------------------------------ recomputeBOWs
+    def distribute_unigram_mass(self, log: list) -> None:
+        """computeBOWs(0): the unigram leftover mass goes to the zero-probability words, or is
+        added evenly to every word (SRILM's distributeProb)."""
+        has, logp = self.has[1], self.logp[1]
+        num = 1.0 - float(_lp2p(logp[has]).sum())
+        if abs(num) < PROB_EPSILON:
+            num = 0.0
+        if num < 0:
+            log.append(f"BOW numerator for context \"\" is {num:g} < 0")
+            return
+        if num < PROB_EPSILON:
+            num = 0.0
+        event = ~self.nonevent
+        zeroton = event & ~(has & (logp != NEG_INF32))
+        nz = int(zeroton.sum())
+        if nz:
+            if num > 0:
+                log.append(f"warning: distributing {num:g} left-over probability mass over {nz} zeroton words")
+            logp[zeroton] = _p2lp(num / nz) if num > 0 else NEG_INF32
+            has[event] = True
+        else:
+            n_words = int(event.sum())
+            if num > 0:
+                log.append(f"warning: distributing {num:g} left-over probability mass over all {n_words} words")
+            idx = np.flatnonzero(event)
+            logp[idx] = _p2lp(_lp2p(logp[idx]) + num / n_words)
+
+    def recompute_bows(self, log: list) -> None:
+        self.distribute_unigram_mass(log)
+        for i in range(1, self.N):
+            num, den, fail, *_ = self.bow_terms(i, log)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                b = (np.log10(num) - np.log10(den)).astype(F32)
+            b = np.where((num < PROB_EPSILON) & (den < PROB_EPSILON), F32(0), b)
+            b = np.where(fail, NEG_INF32, b)
+            self.bow[i] = np.where(self.node[i], b, F32(0)).astype(F32)
+
+    # ------------------------------------------------------------ pruneProbs
+    def prune_order(self, i: int, threshold: float, cp: np.ndarray, log: list) -> int:
+        """One pass of pruneProbs: the (i+1)-grams of every order-i context node."""
+        hi = i + 1
+        num, den, fail, rows, par, w, bo = self.bow_terms(i, log)
+        ok = self.node[i] & ~fail
+        p = self.logp[hi][rows]
+        bow_h = self.bow[i][par]
+        numr, denr = num[par], den[par]
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            new_bow = (np.log10(numr + _lp2p(p)) - np.log10(denr + _lp2p(bo))).astype(F32)
+            delta_prob = ((bo + new_bow).astype(F32) - p).astype(F32)
+            delta_h = -_lp2p(cp[par]) * (_lp2p(p) * delta_prob.astype(np.float64)
+                                          + numr * (new_bow - bow_h).astype(F32).astype(np.float64))
+            perp_change = _lp2p(delta_h) - 1.0
+            pruned = ok[par] & (perp_change < threshold)
+        if hi < self.N:
+            pruned &= ~self.node[hi][rows]  # an n-gram that is a context node stays
+        self.has[hi][rows[pruned]] = False
+        n_pruned = int(pruned.sum())
+        # a context left without n-grams, and on no longer context's suffix path, is removed
+        n_ctx = len(self.keys[i])
+        left = np.bincount(par[~pruned], minlength=n_ctx) > 0
+        if hi < self.N:
+            left[self.suffix[hi][self.node[hi]]] = True
+        gone = ok & ~left
+        self.node[i][gone] = False
+        self.bow[i][gone] = F32(0)
+        if n_pruned:
+            log.append(f"pruned {n_pruned} {hi}-grams")
+        return n_pruned
+
+
+def _compact(m: _Model):
+    """Drop the rows that are neither n-grams of the model nor context nodes (renumbering rows)."""
+    B, N = m.B, m.N
+    keys, logp, has, bow, node, suffix = ([m.keys[0]], [m.logp[0]], [m.has[0]], [m.bow[0]],
+                                          [m.node[0]], [m.suffix[0]])
+    remap_prev = np.zeros(1, dtype=np.int64)
+    for k in range(1, N + 1):
+        keep = np.ones(len(m.keys[1]), bool) if k == 1 else (m.has[k] | m.node[k])
+        remap = np.full(len(m.keys[k]), -1, dtype=np.int64)
+        remap[keep] = np.arange(int(keep.sum()), dtype=np.int64)
+        if k == 1:
+            keys.append(m.keys[1])
+            suffix.append(m.suffix[1])
+        else:
+            kk = m.keys[k][keep]
+            keys.append(remap_prev[kk // B] * B + kk % B)
+            sfx = m.suffix[k][keep]
+            suffix.append(np.where(sfx >= 0, remap_prev[np.maximum(sfx, 0)], -1))
+        logp.append(m.logp[k][keep])
+        has.append(m.has[k][keep])
+        bow.append(m.bow[k][keep])
+        node.append(m.node[k][keep])
+        remap_prev = remap
+    return keys, logp, has, bow, node, suffix
+
+
+def _check_args(lm, threshold, min_order) -> tuple[float, int]:
+    if not isinstance(lm, NgramLM):
+        raise ConfigError(f"prune(lm=...): expected an NgramLM (from estimate() or NgramLM.read_arpa), got {type(lm).__name__}")
+    if isinstance(threshold, bool) or not isinstance(threshold, Real):
+        raise ConfigError(f"prune: threshold={threshold!r} must be a number: the largest relative perplexity "
+                          "increase an n-gram may cause and still be pruned (SRILM's -prune, e.g. 1e-8 .. 1e-4)")
+    threshold = float(threshold)
+    if not math.isfinite(threshold) or threshold < 0:
+        raise ConfigError(f"prune: threshold={threshold!r} must be finite and >= 0 (0 prunes nothing; "
+                          "typical values are 1e-8 .. 1e-4)")
+    if isinstance(min_order, bool) or not isinstance(min_order, Integral) or int(min_order) < 0:
+        raise ConfigError(f"prune: min_order={min_order!r} must be an integer >= 0: the shortest n-grams that may be "
+                          "pruned (SRILM's -minprune, default 2; unigrams are never pruned)")
+    return threshold, int(min_order)
+
+
+def prune(lm: NgramLM, threshold: float, *, min_order: int = 2, log: list | None = None) -> NgramLM:
+    """A new model: ``lm`` pruned as SRILM's ``-prune threshold -minprune min_order`` does.
+
+    threshold: an n-gram is removed when doing so raises the model's perplexity by a relative
+    amount below it (Stolcke 1998; see the module doc). 0 returns an unchanged copy (SRILM does
+    not prune at all then). min_order: n-grams shorter than this are kept (default 2, SRILM's;
+    unigrams are never pruned; 0 prunes nothing but still renormalises, as SRILM does).
+    log: a list that receives SRILM's ``-debug 1`` lines (``pruned 123 3-grams``) and warnings.
+
+    Good: prune(estimate(sents, order=3, smoothing="kn"), 1e-5)
+    Bad:  prune(lm, -1e-5)   # ConfigError: the threshold must be >= 0
+    """
+    threshold, min_order = _check_args(lm, threshold, min_order)
+    logbuf: list = log if log is not None else []
+    m = _Model(lm)
+    if threshold == 0:  # SRILM only calls pruneProbs for a non-zero threshold
+        return NgramLM(lm.vocab, lm.order, m.keys, m.logp, m.has, m.bow, m.node, m.suffix,
+                       unk=lm.open_vocabulary, estimation_log=lm.estimation_log, discounts=lm.discounts,
+                       file_counts=lm.file_counts)
+    N = m.N
+    lowest = max(1, min_order - 1) if min_order >= 1 else N  # minorder 0: (unsigned) 0 - 1 wraps: no pass
+    if lowest <= N - 1:
+        cp = m.context_probs(N - 1)  # all passes see the unpruned lower orders: compute P(h) once
+        for i in range(N - 1, lowest - 1, -1):
+            m.prune_order(i, threshold, cp[i], logbuf)
+    m.recompute_bows(logbuf)
+    keys, logp, has, bow, node, suffix = _compact(m)
+    return NgramLM(lm.vocab, N, keys, logp, has, bow, node, suffix, unk=lm.open_vocabulary,
+                   estimation_log=lm.estimation_log, discounts=lm.discounts)
