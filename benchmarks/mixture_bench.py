@@ -9,6 +9,8 @@ Per fold (``corpus.folds(5)``, the reference rule: motion i in fold i % 5):
    TRAINING motions (every 5th one), with both models retrained on the other training motions
    only, so no weight ever sees the test fold nor text its models were trained on;
 3. the mixture of the step-1 models with those weights scores the test motions.
+Steps 1-3 are ``fit_scorer`` of a ``kind: mixture`` configuration (conf/model/mixture.yaml), the
+same code a ``model=mixture`` sweep job runs.
 All three use the fold's training vocabulary, so they count the same OOVs and their perplexities
 share one denominator. Prints a Markdown table (pooled perplexity 10^(-sum L / sum denominators),
 mean and sd over folds, each fold, the n-gram's weight); ``--figure`` draws it as bars with the
@@ -29,7 +31,6 @@ from pathlib import Path
 import yaml
 
 from motionlm.lm.factory import fit_scorer
-from motionlm.lm.mixture import MixtureScorer, fit_mixture_weights
 from motionlm.lm.scoring import perplexity
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -54,14 +55,17 @@ def run(n_folds: int, ngram_cfg: dict, lstm_cfg: dict, corpus_seed: int, heldout
         t0 = time.perf_counter()
         train = [sentences[i] for i in fold.train]
         test = [sentences[i] for i in fold.test]
-        inner = [s for j, s in enumerate(train) if j % heldout_every != heldout_every - 1]
-        held = [s for j, s in enumerate(train) if j % heldout_every == heldout_every - 1]
         seed = fold.index
-        # weights: components trained without the held-out motions, EM on them
-        fit = fit_mixture_weights([fit_scorer(ngram_cfg, inner, seed=seed), fit_scorer(lstm_cfg, inner, seed=seed)], held)
-        ngram = fit_scorer(ngram_cfg, train, seed=seed)
-        lstm = fit_scorer(lstm_cfg, train, seed=seed)
-        mix = MixtureScorer([ngram, lstm], fit.weights)
+        # the app's own mixture (model=mixture): weights by EM on every heldout_every-th training
+        # motion, scored by the components refitted without those motions; then the components
+        # fitted on all training motions -- exactly what a sweep job of conf/model/mixture.yaml does
+        mix = fit_scorer({"kind": "mixture", "components": {"ngram": ngram_cfg, "lstm": lstm_cfg}, "weights": "em",
+                          "heldout_every": heldout_every}, train, seed=seed)
+        ngram, lstm = mix.components
+        info = mix.fit_summary
+        fit = argparse.Namespace(weights=(info["mixture_weights"]["ngram"], info["mixture_weights"]["lstm"]),
+                                 iterations=info["em_iterations"], ppl=[info["em_heldout_ppl"]])
+        held = [s for j, s in enumerate(train) if j % heldout_every == heldout_every - 1]
         res = {name: perplexity(m, test) for name, m in zip(MODELS, (ngram, lstm, mix))}
         folds.append({
             "fold": fold.index, "n_train": len(train), "n_heldout": len(held), "n_test": len(test),
@@ -96,8 +100,8 @@ def markdown(out: dict, labels: dict) -> str:
     wins = sum(f["results"]["mixture"].ppl < min(f["results"]["ngram"].ppl, f["results"]["lstm"].ppl)
                for f in out["folds"])
     lines.append("")
-    lines.append(f"Mixture vs the better component: {gain:+.2f} % pooled perplexity "
-                 f"({'lower' if gain > 0 else 'higher'}); the mixture beats both components on {wins} of "
+    lines.append(f"Mixture vs the better component: pooled perplexity {abs(gain):.2f} % "
+                 f"{'lower' if gain > 0 else 'higher'}; the mixture beats both components on {wins} of "
                  f"{len(out['folds'])} folds.")
     return "\n".join(lines)
 

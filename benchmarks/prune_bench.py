@@ -117,8 +117,21 @@ def figure(results: dict, path: str) -> None:
         xs = [r["total"] for r in res["rows"]]
         ys = [r["ppl"] for r in res["rows"]]
         ax.plot(xs, ys, "o-")
+        # label each threshold; points closer than ~4% in x (nearly nothing pruned) share one label,
+        # and labels close together in x are stacked upwards
+        groups: list[tuple[list[str], float, float]] = []
         for r, x, y in zip(res["rows"], xs, ys):
-            ax.annotate(f"{r['threshold']:g}", (x, y), textcoords="offset points", xytext=(4, 4), fontsize=8)
+            if groups and abs(x - groups[-1][1]) / max(x, groups[-1][1]) < 0.04:
+                groups[-1][0].append(f"{r['threshold']:g}")
+            else:
+                groups.append(([f"{r['threshold']:g}"], x, y))
+        lift, prev_x = 0, None
+        for names, gx, gy in reversed(groups):  # left-aligned labels run into their right neighbour's
+            lift = lift + 12 if prev_x is not None and abs(gx - prev_x) / max(gx, prev_x) < 0.45 else 0
+            ax.annotate("T = " + ", ".join(names), (gx, gy), textcoords="offset points", xytext=(6, 6 + lift),
+                        fontsize=8, ha="left")
+            prev_x = gx
+        ax.margins(x=0.08, y=0.12)
         ax.set_xscale("log")
         ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.set_xlabel("n-grams in the model (all orders)")
