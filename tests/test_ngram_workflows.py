@@ -245,3 +245,29 @@ def test_lm_dash_writes_the_model_to_stdout_and_nothing_else(tmp_path, monkeypat
     assert rc == 0 and not (tmp_path / "-").exists()
     run_cli(ngram_count_main, ["-text", str(text), "-lm", "f.arpa"])
     assert out == (tmp_path / "f.arpa").read_text()
+
+
+def test_text_and_ppl_read_standard_input(tmp_path, monkeypatch):
+    import io
+    import sys
+
+    text = "\n".join(" ".join(s) for s in TINY) + "\n"
+    monkeypatch.setattr(sys, "stdin", io.StringIO(text))
+    rc, _, _ = run_cli(ngram_count_main, ["-wbdiscount", "-text", "-", "-lm", str(tmp_path / "a.arpa")])
+    assert rc == 0
+    run_cli(ngram_count_main, ["-wbdiscount", "-text", str(_write(tmp_path / "t.txt", TINY)), "-lm", str(tmp_path / "b.arpa")])
+    assert (tmp_path / "a.arpa").read_bytes() == (tmp_path / "b.arpa").read_bytes()
+    monkeypatch.setattr(sys, "stdin", io.StringIO("a b c\n"))
+    rc, out, _ = run_cli(ngram_main, ["-lm", str(tmp_path / "a.arpa"), "-ppl", "-"])
+    assert rc == 0 and out.startswith("file -: 1 sentences, 3 words, 0 OOVs")
+    rc, _, err = run_cli(ngram_main, ["-lm", "-", "-ppl", "-"])
+    assert rc == 2 and "can be read only once" in err
+
+
+def test_compare_labels_name_the_constant_of_absolute_and_additive_smoothing():
+    from motionlm.study.compare import _pretty, column_label
+
+    assert column_label("cdiscount", True, "default", 0.3) == "cdiscount(0.3)+int"
+    assert _pretty("cdiscount(0.3)+int") == "absolute discounting (D=0.3, interp.)"
+    assert _pretty("addsmooth(1)/nocut") == "additive smoothing (δ=1, nocut)"
+    assert column_label("wb", False, "default", 0.5) == "wb"
