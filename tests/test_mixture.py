@@ -8,6 +8,8 @@ import re
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from conftest import shared_path
 from motionlm.errors import ConfigError
@@ -372,3 +374,26 @@ def test_mixture_of_an_ngram_and_an_lstm_scores_and_plans(pose_setup):
     assert np.array_equal(first.logprobs([st]), lstm.logprobs([st[0]]))
     plan = beam(Problem(task, mix, tm), heuristic="penalty")
     assert validate(plan, task, translation=tm, scorer=mix) == []
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.data())
+def test_static_merge_of_any_small_models_is_normalised(data):
+    """Random corpora, orders 1-4, empty higher orders (cutoffs) included: the merge never fails
+    and every context's distribution sums to 1. (Witten-Bell and absolute discounting: SRILM's
+    Good-Turing itself leaves some contexts of such tiny corpora unnormalised, a -99 bow where the
+    numerator is negative, and the merge keeps what its components say.)"""
+    vocab = [f"w{i}" for i in range(data.draw(st.integers(2, 6)))]
+    sents = data.draw(st.lists(st.lists(st.sampled_from(vocab), min_size=1, max_size=6), min_size=1, max_size=8))
+    lms = []
+    for _ in range(data.draw(st.integers(2, 3))):
+        order = data.draw(st.integers(1, 4))
+        lms.append(estimate(sents, order=order, smoothing=data.draw(st.sampled_from(["wb", "cdiscount"])),
+                            cutoffs=data.draw(st.sampled_from(["default", "none"]))))
+    merged = merge_static(lms, [1.0 / len(lms)] * len(lms))
+    st_ = merged.initial_state()
+    for w in [merged.vocab.eos_id] + [merged.vocab.id(v) for v in vocab if v in merged.vocab][:2]:
+        row = 10 ** merged.logprobs([st_])[0]
+        assert abs(row.sum() - 1.0) < 1e-4
+        if w != merged.vocab.eos_id:
+            st_ = merged.advance(st_, w)

@@ -19,6 +19,7 @@ import numpy as np
 from motionlm._io import input_name, open_input, write_output
 from motionlm.errors import ArpaFormatError
 from motionlm.lm.ngram.counts import MAX_ORDER
+from motionlm.lm.ngram.model import NgramLM, lex_order, row_sort_keys
 from motionlm.lm.scoring import UNK, Vocabulary
 
 F32 = np.float32
@@ -376,8 +377,6 @@ def read_arpa(path: str | os.PathLike, order: int | None = None, *, unk: bool | 
     layout and counted, their numbers not parsed, as ``ngram -order`` skips them). ``unk``: open
     vocabulary; None = open when the file gives <unk> a probability.
     """
-    from motionlm.lm.ngram.model import NgramLM
-
     name = input_name(path)
     if order is not None and (isinstance(order, bool) or not isinstance(order, (int, np.integer)) or not 1 <= int(order) <= MAX_ORDER):
         raise ArpaFormatError(f"{name}: order={order!r}: expected an integer from 1 to {MAX_ORDER}")
@@ -385,49 +384,15 @@ def read_arpa(path: str | os.PathLike, order: int | None = None, *, unk: bool | 
     with _gc_paused():
         use_n, sections = _parse(text, name, order)
         del text
-        return _build(NgramLM, sections, use_n, name, unk)
-
-
-def _row_keys(a: np.ndarray, B: int) -> list[np.ndarray]:
-    """Integer sort keys of the rows of ``a`` (ids < B): columns packed base B, as many per int64 as fit."""
-    k = a.shape[1]
-    per = 1
-    while per < k and B ** (per + 1) < 2 ** 62:
-        per += 1
-    out = []
-    for s in range(0, k, per):
-        key = a[:, s].astype(np.int64)
-        for c in range(s + 1, min(s + per, k)):
-            key = key * B + a[:, c]
-        out.append(key)
-    return out
-
-
-def _lex_order(keys: list[np.ndarray]) -> np.ndarray:
-    """The stable permutation sorting rows by ``keys`` (most significant first)."""
-    return np.argsort(keys[0], kind="stable") if len(keys) == 1 else np.lexsort(keys[::-1])
-
-
-def _unique_rows(a: np.ndarray, B: int) -> np.ndarray:
-    """``np.unique(a, axis=0)`` (sorted distinct rows) for ids < B, 2-3x faster."""
-    if len(a) < 2:
-        return a.copy()
-    keys = _row_keys(a, B)
-    o = _lex_order(keys)
-    new = np.zeros(len(a), bool)
-    new[0] = True
-    for key in keys:
-        ks = key[o]
-        new[1:] |= ks[1:] != ks[:-1]
-    return a[o[new]]
+        return _build(sections, use_n, name, unk)
 
 
 def _first_repeat(a: np.ndarray, B: int) -> int | None:
     """The smallest index i whose row equals an earlier row, or None."""
     if len(a) < 2:
         return None
-    keys = _row_keys(a, B)
-    o = _lex_order(keys)
+    keys = row_sort_keys(a, B)
+    o = lex_order(keys)
     same = np.ones(len(a) - 1, bool)
     for key in keys:
         ks = key[o]
@@ -437,7 +402,7 @@ def _first_repeat(a: np.ndarray, B: int) -> int | None:
     return int(o[1:][same].min())  # stable order: the later of two equal rows comes second
 
 
-def _build(NgramLM, sections: dict[int, _Section], use_n: int, path: str, unk: bool | None):
+def _build(sections: dict[int, _Section], use_n: int, path: str, unk: bool | None):
     """The NgramLM of the validated sections (orders 1..use_n)."""
     # ---- vocabulary
     words: set[str] = set()
@@ -449,10 +414,8 @@ def _build(NgramLM, sections: dict[int, _Section], use_n: int, path: str, unk: b
     index = vocab._index  # noqa: SLF001
     lookup = index.__getitem__
     unk_open = False
-    # ---- per-order id arrays, values
-    listed_ids: list = [None]
-    listed_lp: list = [None]
-    listed_bw: list = [None]
+    # ---- per-order id arrays and values (the top order's backoff weights are ignored)
+    explicit: dict[int, tuple] = {}
     for k in range(1, use_n + 1):
         sec = sections[k]
         m = sec.n
@@ -461,11 +424,8 @@ def _build(NgramLM, sections: dict[int, _Section], use_n: int, path: str, unk: b
             ids[:, c] = np.fromiter(map(lookup, sec.words[c]), np.int64, count=m)
         lp = sec.lp
         lp32 = np.where(lp <= -99, -np.inf, lp).astype(F32)
-        bw = sec.bw if k < use_n else np.full(m, np.nan)
-        bw32 = np.where(bw <= -99, -np.inf, bw).astype(F32)
-        listed_ids.append(ids)
-        listed_lp.append(lp32)
-        listed_bw.append(bw32)
+        bw32 = np.where(sec.bw <= -99, -np.inf, sec.bw).astype(F32) if k < use_n else None
+        explicit[k] = (ids, lp32, bw32)
         if k == 1 and UNK in index:
             j = np.flatnonzero(ids[:, 0] == index[UNK])
             unk_open = bool(len(j) and np.isfinite(lp32[j[0]]))
@@ -473,68 +433,6 @@ def _build(NgramLM, sections: dict[int, _Section], use_n: int, path: str, unk: b
         if later is not None:
             gram = " ".join(sec.words[c][later] for c in range(k))
             raise _err(path, sec.line_of(later), f"duplicate {k}-gram {gram!r}")
-    # ---- closed (prefix and suffix) row sets per order
-    sets: list = [None] * (use_n + 2)
-    sets[use_n + 1] = np.zeros((0, use_n + 1), dtype=np.int64)
-    for k in range(use_n, 1, -1):
-        hi = sets[k + 1]
-        parts = [listed_ids[k], hi[:, :-1], hi[:, 1:]]
-        sets[k] = _unique_rows(np.concatenate(parts, axis=0), B)
-    keys = [np.zeros(1, np.int64), np.arange(B, dtype=np.int64)]
-
-    def rows_of(ids: np.ndarray, k: int) -> np.ndarray:
-        r = ids[:, 0].astype(np.int64)
-        for j in range(2, k + 1):
-            key = r * B + ids[:, j - 1]
-            pos = np.searchsorted(keys[j], key)
-            r = pos
-        return r
-
-    for k in range(2, use_n + 1):
-        ids = sets[k]
-        par = rows_of(ids[:, :-1], k - 1) if len(ids) else np.zeros(0, np.int64)
-        kk = par * B + ids[:, -1]
-        keys.append(np.sort(kk))
-    logp = [np.zeros(1, F32)]
-    has = [np.ones(1, bool)]
-    bow = [np.zeros(1, F32)]
-    hasbow = [np.zeros(1, bool)]
-    suffix = [np.zeros(1, np.int64), np.zeros(B, np.int64)]
-    for k in range(1, use_n + 1):
-        nrow = len(keys[k])
-        lpk = np.full(nrow, -np.inf, dtype=F32)
-        hk = np.zeros(nrow, dtype=bool)
-        bk = np.zeros(nrow, dtype=F32)
-        hb = np.zeros(nrow, dtype=bool)
-        ids = listed_ids[k]
-        r = rows_of(ids, k) if len(ids) else np.zeros(0, np.int64)
-        lpk[r] = listed_lp[k]
-        hk[r] = True
-        bw = listed_bw[k]
-        okb = ~np.isnan(bw)
-        bk[r[okb]] = bw[okb]
-        hb[r[okb]] = True
-        logp.append(lpk)
-        has.append(hk)
-        bow.append(bk)
-        hasbow.append(hb)
-        if k >= 2:
-            sids = sets[k]
-            # rows of sets[k] are in key order: recompute the ids of every row in key order
-            par = rows_of(sids[:, :-1], k - 1)
-            order_ = np.argsort(par * B + sids[:, -1], kind="stable")
-            sids = sids[order_]
-            suffix.append(rows_of(sids[:, 1:], k - 1))
-    # ---- context nodes (for the bows the file carries on rewrite)
-    node = [np.ones(1, bool)] + [np.zeros(len(keys[k]), bool) for k in range(1, use_n + 1)]
-    for k in range(use_n - 1, 0, -1):
-        nd = hasbow[k].copy()
-        hk = keys[k + 1]
-        nd[hk[has[k + 1]] // B if k + 1 > 1 else hk[has[k + 1]]] = True
-        nd[suffix[k + 1][node[k + 1]]] = True
-        node[k] = nd
-    if use_n >= 1:
-        node[use_n] = np.zeros(len(keys[use_n]), bool)
     file_counts = {k: sections[k].n for k in range(1, use_n + 1)}
-    return NgramLM(vocab, use_n, keys, logp, has, bow, node, suffix, unk=unk_open if unk is None else bool(unk),
-                   file_counts=file_counts)
+    return NgramLM.from_ngrams(vocab, use_n, explicit, unk=unk_open if unk is None else bool(unk),
+                               file_counts=file_counts)

@@ -37,9 +37,8 @@ import numpy as np
 
 from motionlm.errors import ConfigError
 from motionlm.lm.mixture import MixtureScorer, check_weights
-from motionlm.lm.ngram.counts import PAUSE, ngram_ids
-from motionlm.lm.ngram.discount import PROB_EPSILON
-from motionlm.lm.ngram.model import F32, NEG_INF32, NgramLM, _bo_lookup, _find, lp2p, p2lp
+from motionlm.lm.ngram.counts import ngram_ids
+from motionlm.lm.ngram.model import F32, NEG_INF32, NgramLM, find_keys, lp2p, nonevent_mask, p2lp, unique_rows
 from motionlm.lm.scoring import BOS, EOS, UNK, Vocabulary
 
 #: SRILM's MAX_MIX_LMS: -lm plus -mix-lm, -mix-lm2 .. -mix-lm9
@@ -104,7 +103,7 @@ class _Component:
         ok = r >= 0
         for t in range(1, ids.shape[1]):
             w = ids[:, t]
-            pos, found = _find(lm._keys[t + 1], np.where(ok, r, 0) * B + np.maximum(w, 0))  # noqa: SLF001
+            pos, found = find_keys(lm._keys[t + 1], np.where(ok, r, 0) * B + np.maximum(w, 0))  # noqa: SLF001
             ok &= found & (w >= 0)
             r = pos
         return np.where(ok, r, -1)
@@ -127,151 +126,20 @@ class _Component:
         c = self.to_lm[ctx[:, ctx.shape[1] - L:]] if L else np.zeros((len(w), 0), np.int64)
         alive = np.ones(len(w), dtype=bool)
         for j in range(1, L + 1):
+            if len(lm._keys[j]) == 0:  # noqa: SLF001 - no context of this length (nor longer)
+                break
             r = self._rows(c[:, L - j:])  # the node of the j most recent context words
             alive &= r >= 0
             rr = np.where(alive, r, 0)
             bow = np.where(alive, (bow + lm._bow[j][rr]).astype(F32), bow)  # noqa: SLF001
-            pos, fnd = _find(lm._keys[j + 1], rr * B + wk)  # noqa: SLF001
+            if len(lm._keys[j + 1]) == 0:  # noqa: SLF001 - no n-gram of length j + 1 to find
+                continue
+            pos, fnd = find_keys(lm._keys[j + 1], rr * B + wk)  # noqa: SLF001
             hit = alive & known & fnd & lm._has[j + 1][pos]  # noqa: SLF001
             lp = np.where(hit, lm._logp[j + 1][pos], lp).astype(F32)  # noqa: SLF001
             bow = np.where(hit, F32(0), bow).astype(F32)
             found = np.where(hit, j + 1, found)
         return (lp + bow).astype(F32), found
-
-
-# ==================================================================== building a model from n-gram lists
-def _unique_rows(a: np.ndarray) -> np.ndarray:
-    return np.unique(a, axis=0) if len(a) else a
-
-
-def _rows_exact(keys: list, ids: np.ndarray, B: int) -> np.ndarray:
-    """Rows of n-grams known to be in ``keys`` (prefix-closed tables)."""
-    r = ids[:, 0].astype(np.int64)
-    for t in range(1, ids.shape[1]):
-        r = np.searchsorted(keys[t + 1], r * B + ids[:, t])
-    return r
-
-
-def _assemble(B: int, N: int, explicit: dict, nodes: dict):
-    """NgramLM arrays for the given explicit n-grams {k: (ids, float32 logp)} and context nodes
-    {k: ids}: nodes closed under SRILM's trie path (every suffix of a node is a node), rows closed
-    under prefixes and suffixes (the table layout), bows zero."""
-    nodeset: dict[int, np.ndarray] = {}
-    for k in range(N - 1, 0, -1):
-        parts = [nodes.get(k, np.zeros((0, k), np.int64))]
-        if k + 1 <= N - 1:
-            parts.append(nodeset[k + 1][:, 1:])
-        nodeset[k] = _unique_rows(np.concatenate(parts, axis=0))
-    rowsets: dict[int, np.ndarray] = {}
-    for k in range(N, 1, -1):
-        parts = [explicit[k][0]]
-        if k <= N - 1:
-            parts.append(nodeset[k])
-        if k + 1 <= N:
-            parts += [rowsets[k + 1][:, :-1], rowsets[k + 1][:, 1:]]
-        rowsets[k] = _unique_rows(np.concatenate(parts, axis=0))
-    keys = [np.zeros(1, np.int64), np.arange(B, dtype=np.int64)]
-    suffix = [np.zeros(1, np.int64), np.zeros(B, np.int64)]
-    for k in range(2, N + 1):
-        ids = rowsets[k]
-        par = _rows_exact(keys, ids[:, :-1], B) if len(ids) else np.zeros(0, np.int64)
-        kk = par * B + ids[:, -1]
-        perm = np.argsort(kk, kind="stable")
-        keys.append(kk[perm])
-        rowsets[k] = ids[perm]
-    for k in range(2, N + 1):
-        ids = rowsets[k]
-        suffix.append(_rows_exact(keys, ids[:, 1:], B) if len(ids) else np.zeros(0, np.int64))
-    logp, has, bow, node = [np.zeros(1, F32)], [np.ones(1, bool)], [np.zeros(1, F32)], [np.ones(1, bool)]
-    for k in range(1, N + 1):
-        n = len(keys[k])
-        lpk = np.full(n, NEG_INF32, dtype=F32)
-        hk = np.zeros(n, dtype=bool)
-        ids, vals = explicit[k]
-        if len(ids):
-            r = _rows_exact(keys, ids, B)
-            lpk[r] = vals
-            hk[r] = True
-        nd = np.zeros(n, dtype=bool)
-        if k < N and len(nodeset[k]):
-            nd[_rows_exact(keys, nodeset[k], B)] = True
-        logp.append(lpk)
-        has.append(hk)
-        bow.append(np.zeros(n, dtype=F32))
-        node.append(nd)
-    return keys, logp, has, bow, node, suffix
-
-
-def _ctx_text(vocab: Vocabulary, keys, k: int, row: int, B: int) -> str:
-    """A context as SRILM prints it: most recent word first."""
-    ids = ngram_ids(keys, k, [row], B)[0]
-    return " ".join(vocab.token(int(t)) for t in ids[::-1])
-
-
-def _recompute_bows(vocab: Vocabulary, N: int, keys, logp, has, bow, node, suffix, events: np.ndarray,
-                    log: list[str]) -> None:
-    """SRILM's recomputeBOWs (computeBOWs for context lengths 0 .. N-1, shortest first), in place:
-    for every context node, bow = (1 - sum p(w|h)) / (1 - sum p_BO(w|h')) over its explicit words,
-    h' = h without its oldest word; at length 0, distributeProb of the left-over unigram mass."""
-    B = len(vocab)
-    # ---- length 0: the unigrams' left-over mass
-    num = 1.0 - float(np.sum(lp2p(logp[1][has[1]])))
-    if abs(num) < PROB_EPSILON:
-        num = 0.0
-    if num < 0:
-        log.append(f"BOW numerator for context \"\" is {num:g} < 0")
-    else:
-        zero = events & ~(has[1] & (logp[1] != NEG_INF32))
-        nz = int(zero.sum())
-        if nz:
-            if num > 0:
-                log.append(f"warning: distributing {num:g} left-over probability mass over {nz} zeroton words")
-            logp[1][zero] = p2lp(num / nz)
-            has[1][zero] = True
-        else:
-            n_words = int(events.sum())
-            if num > 0:
-                log.append(f"warning: distributing {num:g} left-over probability mass over all {n_words} words")
-            idx = np.flatnonzero(events)
-            logp[1][idx] = p2lp(lp2p(logp[1][idx]) + num / n_words)
-    # ---- contexts of length 1 .. N-1
-    for k in range(1, N):
-        rows = np.flatnonzero(has[k + 1])
-        par = keys[k + 1][rows] // B
-        w = keys[k + 1][rows] % B
-        n_ctx = len(keys[k])
-        nu = 1.0 - np.bincount(par, weights=lp2p(logp[k + 1][rows]), minlength=n_ctx)
-        lower = _bo_lookup(keys, suffix, logp, has, bow, B, suffix[k][par], k - 1, w)
-        de = 1.0 - np.bincount(par, weights=lp2p(lower), minlength=n_ctx)
-        ctxs = np.flatnonzero(node[k])
-        nu, de = nu[ctxs], de[ctxs]
-        nu = np.where(np.abs(nu) < PROB_EPSILON, 0.0, nu)
-        de = np.where(np.abs(de) < PROB_EPSILON, 0.0, de)
-        rescale = (de < PROB_EPSILON) & (nu > PROB_EPSILON)
-        neg = ~rescale & (nu < 0)
-        bad_den = ~rescale & ~neg & (de <= 0) & (nu > PROB_EPSILON)
-        zero_both = ~rescale & ~neg & ~bad_den & ((de <= 0) | ((nu < PROB_EPSILON) & (de < PROB_EPSILON)))
-        normal = ~(rescale | neg | bad_den | zero_both)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            b = (np.log10(nu) - np.log10(de)).astype(F32)
-        out = np.where(normal, b, F32(0)).astype(F32)
-        out = np.where(neg | bad_den, NEG_INF32, out).astype(F32)
-        bow[k][ctxs] = out
-        for ci, n_ in zip(ctxs[neg], nu[neg]):
-            log.append(f"BOW numerator for context \"{_ctx_text(vocab, keys, k, int(ci), B)}\" is {n_:g} < 0")
-        for ci, n_, d_ in zip(ctxs[bad_den], nu[bad_den], de[bad_den]):
-            log.append(f"BOW denominator for context \"{_ctx_text(vocab, keys, k, int(ci), B)}\" is {d_:g} <= 0,"
-                       f"numerator is {n_:g}")
-        if rescale.any():
-            scale = np.zeros(n_ctx, dtype=F32)
-            scale[ctxs[rescale]] = (-p2lp(1.0 - nu[rescale])).astype(F32)
-            flag = np.zeros(n_ctx, dtype=bool)
-            flag[ctxs[rescale]] = True
-            sel = flag[par]
-            logp[k + 1][rows[sel]] = (logp[k + 1][rows[sel]] + scale[par[sel]]).astype(F32)
-            for ci in ctxs[rescale]:
-                log.append(f"BOW denominator for context \"{_ctx_text(vocab, keys, k, int(ci), B)}\" is zero; "
-                           "scaling probabilities to sum to 1")
 
 
 def _merge_pair(cur: _Component, new: _Component, lam: float, vocab: Vocabulary, N: int, events: np.ndarray,
@@ -282,15 +150,13 @@ def _merge_pair(cur: _Component, new: _Component, lam: float, vocab: Vocabulary,
     for k in range(1, N + 1):
         a_ids, _ = cur.explicit(k)
         b_ids, _ = new.explicit(k)
-        ids = _unique_rows(np.concatenate([a_ids, b_ids], axis=0))
+        ids = unique_rows(np.concatenate([a_ids, b_ids], axis=0), len(vocab))
         ctx, w = ids[:, :-1], ids[:, -1]
         pa, _ = cur.word_prob_bo(ctx, w)
         pb, _ = new.word_prob_bo(ctx, w)
-        explicit[k] = (ids, p2lp(lam * lp2p(pa) + (1.0 - lam) * lp2p(pb)))
-    nodes = {k: np.concatenate([cur.nodes(k), explicit[k + 1][0][:, :-1]], axis=0) for k in range(1, N)}
-    keys, logp, has, bow, node, suffix = _assemble(len(vocab), N, explicit, nodes)
-    _recompute_bows(vocab, N, keys, logp, has, bow, node, suffix, events, log)
-    return NgramLM(vocab, N, keys, logp, has, bow, node, suffix, unk=unk, estimation_log=log)
+        explicit[k] = (ids, p2lp(lam * lp2p(pa) + (1.0 - lam) * lp2p(pb)), None)
+    nodes = {k: cur.nodes(k) for k in range(1, N)}  # and the contexts of the explicit n-grams
+    return NgramLM.from_ngrams(vocab, N, explicit, nodes, unk=unk, renormalize=events, log=log)
 
 
 def _check_lms(lms, what: str) -> list[NgramLM]:
@@ -330,12 +196,7 @@ def merge_static(lms: Sequence[NgramLM], lambdas: Sequence[float], *, order: int
     open_vocab = any(lm.open_vocabulary for lm in lms) if unk is None else bool(unk)
     vocab = Vocabulary.build(t for lm in lms for t in lm.vocab.tokens)
     comps = [_Component(lm, vocab, N) for lm in lms]
-    nonevent = np.zeros(len(vocab), dtype=bool)
-    nonevent[vocab.bos_id] = True
-    if PAUSE in vocab:
-        nonevent[vocab.id(PAUSE)] = True
-    if not open_vocab:
-        nonevent[vocab.unk_id] = True
+    nonevent = nonevent_mask(vocab, open_vocab)
     known = np.zeros(len(vocab), dtype=bool)  # SRILM's vocabulary grows as each model is read
     for t in (BOS, EOS, UNK):
         known[vocab.id(t)] = True

@@ -6,6 +6,12 @@ float32 log10 probabilities (``-inf`` = log 0, written ``-99``), float32 backoff
 (``has_prob``: the n-gram is in the model; ``node``: it is a context node in SRILM's trie, so the
 ARPA file carries its bow). All arithmetic that SRILM does in float32 (``LogP``) is done in float32
 here, in the same order; probabilities are double (``Prob``). See shared/docs/srilm-compat.md.
+
+The routines every model maker shares live here, once: the table layout (:func:`ngram_tables`,
+:meth:`NgramLM.from_ngrams`: the ARPA reader and the static mixture; :func:`compact_tables`),
+wordProbBO (:func:`bo_lookup`) and SRILM's backoff weights (:func:`bow_terms` = computeBOW,
+:func:`compute_bows` = computeBOWs(k), :func:`distribute_unigram_mass` = computeBOWs(0) with
+distributeProb, :func:`recompute_bows` = recomputeBOWs), used by estimation, ``mix.py`` and ``prune.py``.
 """
 
 from __future__ import annotations
@@ -118,7 +124,7 @@ def resolve_specs(order: int, smoothing, interpolate, cutoffs, gtmax, cdiscount=
 class NgramLM:
     """A backoff n-gram model with SRILM's semantics; implements motionlm.lm.scoring.Scorer.
 
-    Build with :func:`estimate` or :meth:`read_arpa`. ``order`` is the order it scores with.
+    Build with :func:`estimate`, :meth:`read_arpa` or :meth:`from_ngrams`. ``order`` is the order it scores with.
     States are tuples of token ids: the longest suffix of the history that still matters.
     """
 
@@ -139,6 +145,26 @@ class NgramLM:
         self.discounts = tuple(discounts)
         self._finish()
         self.file_counts = dict(file_counts) if file_counts is not None else self.ngram_counts()
+
+    @classmethod
+    def from_ngrams(cls, vocab: Vocabulary, order: int, explicit: Mapping, nodes: Mapping | None = None, *,
+                    unk: bool, renormalize: np.ndarray | None = None, log: list | None = None,
+                    file_counts: Mapping[int, int] | None = None) -> "NgramLM":
+        """The model of explicit n-grams: ``explicit[k] = (ids (n, k) int64, float32 log10 p, float32
+        bow with NaN where the n-gram carries none, or None)`` for k = 1..order, distinct n-grams in
+        ``vocab`` ids; ``nodes[k]``: ids of further context nodes (see :func:`ngram_tables`).
+
+        unk: open vocabulary. renormalize: an event-word mask; when given, every backoff weight is
+        recomputed first, as SRILM's recomputeBOWs does after a static mixture (:func:`recompute_bows`:
+        distributeProb over those words, then computeBOW for every context node), its warnings
+        going to ``log`` (kept as ``estimation_log``). file_counts: the ARPA header's counts, when
+        read from a file."""
+        tables = ngram_tables(len(vocab), order, explicit, nodes)
+        logbuf = log if log is not None else []
+        if renormalize is not None:
+            keys, logp, has, bow, node, suffix = tables
+            recompute_bows(vocab, order, keys, suffix, logp, has, bow, node, renormalize, logbuf)
+        return cls(vocab, order, *tables, unk=unk, estimation_log=logbuf, file_counts=file_counts)
 
     # ---------------------------------------------------------------- internals
     def _finish(self) -> None:
@@ -447,7 +473,8 @@ class NgramLM:
         write_arpa(self, path)
 
 
-def _find(keys: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+# ==================================================================== the tables: lookups and building
+def find_keys(keys: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(positions clipped to the array, found mask) of the needles ``q`` in the sorted ``keys``
     (needles are sorted first: numpy's binary search is several times faster on sorted needles)."""
     if len(keys) == 0:
@@ -462,9 +489,26 @@ def _find(keys: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return pos, keys[pos] == q
 
 
-# ==================================================================== estimation
-def _bo_lookup(keys, suffix, logp, has, bow, base: int, ctx_rows: np.ndarray, L: int, words: np.ndarray) -> np.ndarray:
-    """Vectorised wordProbBO(word | context) for contexts given as rows of order L (float32)."""
+def rows_of(keys, ids: np.ndarray, base: int) -> np.ndarray:
+    """Rows of the n-grams ``ids`` ((n, k) word ids, oldest first), all known to be in the tables
+    (which are closed under prefixes), in their order's key table ``keys[k]``. Unsorted needles are
+    sorted first (several times faster, as in :func:`find_keys`)."""
+    r = ids[:, 0].astype(np.int64)
+    for j in range(1, ids.shape[1]):
+        q = r * base + ids[:, j]
+        if len(q) > 256 and not (q[1:] >= q[:-1]).all():
+            o = np.argsort(q)
+            r = np.empty(len(q), dtype=np.int64)
+            r[o] = np.searchsorted(keys[j + 1], q[o])
+        else:
+            r = np.searchsorted(keys[j + 1], q)
+    return r
+
+
+def bo_lookup(keys, suffix, logp, has, bow, base: int, ctx_rows: np.ndarray, L: int, words: np.ndarray) -> np.ndarray:
+    """SRILM's wordProbBO(word | context), vectorised, for contexts given as rows of order L (L = 0:
+    no context), float32: the probability of the longest suffix with an explicit p, plus the
+    weights of the longer context nodes, accumulated in SRILM's order."""
     words = np.asarray(words, dtype=np.int64)
     lp = np.where(has[1][words], logp[1][words], NEG_INF32).astype(F32)
     acc = np.zeros(len(words), dtype=F32)
@@ -477,18 +521,256 @@ def _bo_lookup(keys, suffix, logp, has, bow, base: int, ctx_rows: np.ndarray, L:
     for j in range(1, L + 1):
         r = chain[j]
         acc = (acc + bow[j][r]).astype(F32)
-        pos_c, ok = _find(keys[j + 1], r * base + words)
+        pos_c, ok = find_keys(keys[j + 1], r * base + words)
         ok &= has[j + 1][pos_c]
         lp = np.where(ok, logp[j + 1][pos_c], lp)
         acc = np.where(ok, F32(0), acc).astype(F32)
     return (lp + acc).astype(F32)
 
 
-def _ctx_text(vocab: Vocabulary, ids_oldest_first: np.ndarray) -> str:
-    """SRILM prints a context most recent word first."""
-    return " ".join(vocab.token(int(t)) for t in ids_oldest_first[::-1])
+def row_sort_keys(a: np.ndarray, base: int) -> list[np.ndarray]:
+    """Integer sort keys of the rows of ``a`` (ids < base): columns packed base ``base``, as many
+    per int64 as fit, most significant first."""
+    k = a.shape[1]
+    per = 1
+    while per < k and base ** (per + 1) < 2 ** 62:
+        per += 1
+    out = []
+    for s in range(0, k, per):
+        key = a[:, s].astype(np.int64)
+        for c in range(s + 1, min(s + per, k)):
+            key = key * base + a[:, c]
+        out.append(key)
+    return out
 
 
+def lex_order(keys: list[np.ndarray]) -> np.ndarray:
+    """The stable permutation sorting rows by ``keys`` (most significant first)."""
+    return np.argsort(keys[0], kind="stable") if len(keys) == 1 else np.lexsort(keys[::-1])
+
+
+def unique_rows(a: np.ndarray, base: int) -> np.ndarray:
+    """``np.unique(a, axis=0)`` (the distinct rows, lexicographically sorted) for ids < base, 2-3x faster."""
+    if len(a) < 2:
+        return a.copy()
+    keys = row_sort_keys(a, base)
+    o = lex_order(keys)
+    new = np.zeros(len(a), bool)
+    new[0] = True
+    for key in keys:
+        ks = key[o]
+        new[1:] |= ks[1:] != ks[:-1]
+    return a[o[new]]
+
+
+def ngram_tables(base: int, order: int, explicit: Mapping, nodes: Mapping | None = None):
+    """The model arrays ``(keys, logp, has, bow, node, suffix)`` (see the module doc) of the
+    explicit n-grams ``explicit[k] = (ids (n, k), float32 log10 p, float32 bow with NaN where an
+    n-gram carries none, or None: no bows)`` for k = 1..order (a missing order has none), the n-grams
+    distinct; ``nodes[k]``: ids (n, k) of further context nodes (k < order).
+
+    Rows: every word (order 1), then per order the explicit n-grams and nodes closed under prefixes
+    and suffixes (the table layout). Context nodes (SRILM's trie nodes, whose bows the ARPA file
+    carries): the given ones, the n-grams with a bow (below the top order), the contexts of explicit
+    n-grams, closed under suffixes (the trie path); the top order has none."""
+    B = base
+    empty = (np.zeros((0, 0), np.int64), np.zeros(0, F32), None)
+    expl = [None] + [explicit.get(k, empty) for k in range(1, order + 1)]
+    extra = {k: v for k, v in (nodes or {}).items() if 1 <= k < order and len(v)}
+    # ---- closed (prefix and suffix) row sets per order, each in key (= lexicographic id) order
+    sets: list = [None] * (order + 2)
+    sets[order + 1] = np.zeros((0, order + 1), dtype=np.int64)
+    for k in range(order, 1, -1):
+        hi = sets[k + 1]
+        parts = [expl[k][0].reshape(-1, k), hi[:, :-1], hi[:, 1:]]
+        if k in extra:
+            parts.append(extra[k])
+        sets[k] = unique_rows(np.concatenate(parts, axis=0), B)
+    keys = [np.zeros(1, np.int64), np.arange(B, dtype=np.int64)]
+    suffix = [np.zeros(1, np.int64), np.zeros(B, np.int64)]
+    for k in range(2, order + 1):
+        ids = sets[k]  # lexicographic order: the parents' rows ascend, so the keys come out sorted
+        keys.append(rows_of(keys, ids[:, :-1], B) * B + ids[:, -1])
+        suffix.append(rows_of(keys, ids[:, 1:], B))
+    # ---- values and node flags
+    logp, has, bow, node = [np.zeros(1, F32)], [np.ones(1, bool)], [np.zeros(1, F32)], [np.ones(1, bool)]
+    for k in range(1, order + 1):
+        n = len(keys[k])
+        lpk = np.full(n, NEG_INF32, dtype=F32)
+        hk = np.zeros(n, dtype=bool)
+        bk = np.zeros(n, dtype=F32)
+        nd = np.zeros(n, dtype=bool)
+        ids, lp, bw = expl[k]
+        if len(ids):
+            r = rows_of(keys, ids, B)
+            lpk[r] = lp
+            hk[r] = True
+            if bw is not None and k < order:
+                okb = ~np.isnan(bw)
+                bk[r[okb]] = bw[okb]
+                nd[r[okb]] = True
+        if k in extra:
+            nd[rows_of(keys, extra[k], B)] = True
+        logp.append(lpk)
+        has.append(hk)
+        bow.append(bk)
+        node.append(nd)
+    for k in range(order - 1, 0, -1):
+        nd = node[k]
+        nd[keys[k + 1][has[k + 1]] // B] = True
+        nd[suffix[k + 1][node[k + 1]]] = True
+    return keys, logp, has, bow, node, suffix
+
+
+def compact_tables(keys, logp, has, bow, node, suffix, base: int, order: int):
+    """Drop the rows (above order 1) that are neither n-grams of the model nor context nodes,
+    renumbering the rows that stay."""
+    B = base
+    nk, nl, nh, nb, nn, ns = [keys[0]], [logp[0]], [has[0]], [bow[0]], [node[0]], [suffix[0]]
+    remap_prev = np.zeros(1, dtype=np.int64)
+    for k in range(1, order + 1):
+        keep = np.ones(len(keys[1]), dtype=bool) if k == 1 else has[k] | node[k]
+        remap = np.full(len(keys[k]), -1, dtype=np.int64)
+        remap[keep] = np.arange(int(keep.sum()), dtype=np.int64)
+        if k == 1:
+            nk.append(keys[1])
+            ns.append(np.zeros(len(keys[1]), np.int64))
+        else:
+            kk = keys[k][keep]
+            nk.append(remap_prev[kk // B] * B + kk % B)
+            sfx = suffix[k][keep]
+            ns.append(np.where(sfx >= 0, remap_prev[np.maximum(sfx, 0)], -1))
+        nl.append(logp[k][keep])
+        nh.append(has[k][keep])
+        nb.append(bow[k][keep])
+        nn.append(node[k][keep])
+        remap_prev = remap
+    return nk, nl, nh, nb, nn, ns
+
+
+# ==================================================================== SRILM's computeBOW(s), distributeProb
+def nonevent_mask(vocab: Vocabulary, open_vocabulary: bool) -> np.ndarray:
+    """SRILM's non-events over the word ids: ``<s>``, ``-pau-`` and, in a closed vocabulary, ``<unk>``."""
+    nonevent = np.zeros(len(vocab), dtype=bool)
+    nonevent[vocab.bos_id] = True
+    pau = vocab.get(PAUSE)
+    if pau is not None:
+        nonevent[pau] = True
+    if not open_vocabulary:
+        nonevent[vocab.unk_id] = True
+    return nonevent
+
+
+def context_text(vocab: Vocabulary, keys, k: int, row: int, base: int) -> str:
+    """The order-k context at ``row`` as SRILM prints it: most recent word first."""
+    ids = ngram_ids(keys, k, [row], base)[0]
+    return " ".join(vocab.token(int(t)) for t in ids[::-1])
+
+
+def bow_terms(k: int, keys, suffix, logp, has, bow, vocab: Vocabulary, log: list, contexts=None):
+    """SRILM's computeBOW for the order-k contexts (k >= 1; ``contexts``: a mask over the order-k
+    rows, None = all of them), vectorised: per row, the numerator ``1 - sum p(w|h)`` and denominator
+    ``1 - sum p_BO(w|h')`` over the explicit words w of context h (h' = h without its oldest word),
+    each clipped to 0 within Prob_Epsilon of it.
+
+    - denominator < Prob_Epsilon with a numerator > Prob_Epsilon: the backoff distribution has no
+      mass left, so the context's probabilities are rescaled (in ``logp``, in place) to sum to 1;
+      numerator and denominator become 0 (bow 0);
+    - else a negative numerator: ``fail`` (an improper context; computeBOWs gives it bow -99);
+    - else a denominator <= 0: numerator and denominator 0 (bow 0). (SRILM's "denominator <= 0 with
+      a numerator > Prob_Epsilon" failure cannot happen after the rescaling case.)
+
+    Warnings go to ``log`` as SRILM prints them: the negative numerators, then the rescaled contexts,
+    each in row order. Returns ``(num, den, fail, rows, par, words, lower)``: per order-k row the
+    numerator, denominator and failure flag; per explicit (k+1)-gram its row, context row, word and
+    float32 backoff probability p_BO(w|h')."""
+    B = len(vocab)
+    hi = k + 1
+    n_ctx = len(keys[k])
+    rows = np.flatnonzero(has[hi])
+    key = keys[hi][rows]
+    par = key // B
+    w = key % B
+    lower = bo_lookup(keys, suffix, logp, has, bow, B, suffix[k][par], k - 1, w)
+    num = 1.0 - np.bincount(par, weights=lp2p(logp[hi][rows]), minlength=n_ctx)
+    den = 1.0 - np.bincount(par, weights=lp2p(lower), minlength=n_ctx)
+    num = np.where(np.abs(num) < PROB_EPSILON, 0.0, num)
+    den = np.where(np.abs(den) < PROB_EPSILON, 0.0, den)
+    ctx = np.ones(n_ctx, dtype=bool) if contexts is None else contexts
+    rescale = ctx & (den < PROB_EPSILON) & (num > PROB_EPSILON)
+    fail = ctx & ~rescale & (num < 0)
+    zero = ctx & ~rescale & ~fail & (den <= 0)
+    for ci in np.flatnonzero(fail):
+        log.append(f"BOW numerator for context \"{context_text(vocab, keys, k, int(ci), B)}\" is {num[ci]:g} < 0")
+    if rescale.any():
+        scale = np.zeros(n_ctx, dtype=F32)
+        scale[rescale] = -p2lp(1.0 - num[rescale])
+        sel = rescale[par]
+        logp[hi][rows[sel]] = (logp[hi][rows[sel]] + scale[par[sel]]).astype(F32)
+        for ci in np.flatnonzero(rescale):
+            log.append(f"BOW denominator for context \"{context_text(vocab, keys, k, int(ci), B)}\" is zero; "
+                       "scaling probabilities to sum to 1")
+    num = np.where(rescale | zero, 0.0, num)
+    den = np.where(rescale | zero, 0.0, den)
+    return num, den, fail, rows, par, w, lower
+
+
+def compute_bows(k: int, keys, suffix, logp, has, bow, vocab: Vocabulary, log: list, contexts=None) -> None:
+    """SRILM's computeBOWs(k) for k >= 1: :func:`bow_terms`, then ``bow[k]`` (in place) =
+    log10 numerator - log10 denominator, 0 where both are below Prob_Epsilon, -inf (-99) for a failed
+    context; 0 for the rows outside ``contexts``."""
+    num, den, fail, *_ = bow_terms(k, keys, suffix, logp, has, bow, vocab, log, contexts)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        b = (np.log10(num) - np.log10(den)).astype(F32)
+    b[(num < PROB_EPSILON) & (den < PROB_EPSILON)] = 0
+    b[fail] = NEG_INF32
+    if contexts is not None:
+        b[~contexts] = 0
+    bow[k][...] = b
+
+
+def distribute_unigram_mass(logp, has, events, log: list, *, sequential_sum: bool = False) -> None:
+    """SRILM's computeBOWs(0): the unigrams' leftover mass ``1 - sum p(w)`` (0 within Prob_Epsilon)
+    is distributeProb'ed, in place (``logp``/``has``: the order-1 arrays): split evenly over the event
+    words (``events``) without a probability (zerotons; with no mass they get log 0), or, when there
+    are none, added evenly to every event word. A negative mass is only reported.
+
+    sequential_sum: add the probabilities up strictly left to right (estimation does, as for every
+    context's numerator) rather than with numpy's pairwise sum (mixing and pruning); the two may
+    differ in the last bit of the mass, so each caller keeps its own."""
+    p = lp2p(logp[has])
+    total = float(np.bincount(np.zeros(len(p), np.intp), weights=p, minlength=1)[0]) if sequential_sum else float(np.sum(p))
+    mass = 1.0 - total
+    if abs(mass) < PROB_EPSILON:
+        mass = 0.0
+    if mass < 0:
+        log.append(f"BOW numerator for context \"\" is {mass:g} < 0")
+        return
+    zeroton = events & ~(has & (logp != NEG_INF32))
+    nz = int(zeroton.sum())
+    if nz:
+        if mass > 0:
+            log.append(f"warning: distributing {mass:g} left-over probability mass over {nz} zeroton words")
+        logp[zeroton] = p2lp(mass / nz)
+        has[zeroton] = True
+    else:
+        n_words = int(events.sum())
+        if mass > 0:
+            log.append(f"warning: distributing {mass:g} left-over probability mass over all {n_words} words")
+        idx = np.flatnonzero(events)
+        logp[idx] = p2lp(lp2p(logp[idx]) + mass / n_words)
+
+
+def recompute_bows(vocab: Vocabulary, order: int, keys, suffix, logp, has, bow, node, events, log: list) -> None:
+    """SRILM's recomputeBOWs, in place: :func:`distribute_unigram_mass` over ``events``, then
+    :func:`compute_bows` for the context nodes of orders 1 .. order-1, shortest first (the longer
+    contexts' denominators use the shorter ones' new weights)."""
+    distribute_unigram_mass(logp[1], has[1], events, log)
+    for k in range(1, order):
+        compute_bows(k, keys, suffix, logp, has, bow, vocab, log, node[k])
+
+
+# ==================================================================== estimation
 def estimate(
     sentences,
     *,
@@ -573,12 +855,7 @@ def _estimate(counts: NgramCounts, specs: list[OrderSpec], *, unk: bool, log: li
     tables = counts.tables
     B = len(voc)
     bos, eos, unk_id = voc.bos_id, voc.eos_id, voc.unk_id
-    nonevent = np.zeros(B, dtype=bool)
-    nonevent[bos] = True
-    if PAUSE in voc:
-        nonevent[voc.id(PAUSE)] = True
-    if not unk:
-        nonevent[unk_id] = True
+    nonevent = nonevent_mask(voc, unk)
     V = int(B - nonevent.sum())
 
     # ---- counts used per order (KN-modified below the top order) and the discounts
@@ -637,7 +914,7 @@ def _estimate(counts: NgramCounts, specs: list[OrderSpec], *, unk: bool, log: li
             if k == 1:
                 lower = np.full(len(vi), float(lp2p(uniform_lp)))
             else:
-                lower = lp2p(_bo_lookup(keys, suffix, logp, has, bow, B, suffix[k - 1][vpar], k - 2, w[vi]))
+                lower = lp2p(bo_lookup(keys, suffix, logp, has, bow, B, suffix[k - 1][vpar], k - 2, w[vi]))
         else:
             lower = None
         extra = np.zeros(n_ctx)
@@ -659,9 +936,9 @@ def _estimate(counts: NgramCounts, specs: list[OrderSpec], *, unk: bool, log: li
             if not retry.any():
                 break
             for ci in np.flatnonzero(retry):
-                ctx_ids = _ctx_ids(tables, k - 1, int(ci), B)
                 what = "disabling interpolation" if interp_ctx[ci] else "incrementing denominator"
-                warned.setdefault(int(ci), []).append(f"warning: {1.0 - tp[ci]:g} backoff probability mass left for \"{_ctx_text(voc, ctx_ids)}\" -- {what}")
+                warned.setdefault(int(ci), []).append(f"warning: {1.0 - tp[ci]:g} backoff probability mass left for "
+                                                      f"\"{context_text(voc, keys, k - 1, int(ci), B)}\" -- {what}")
             extra = np.where(retry & ~interp_ctx, extra + 1, extra)
             interp_ctx = np.where(retry, False, interp_ctx)
         for ci in sorted(warned):  # SRILM retries one context at a time
@@ -678,7 +955,10 @@ def _estimate(counts: NgramCounts, specs: list[OrderSpec], *, unk: bool, log: li
         n_zero = int(np.sum(~kept))
         if n_zero:
             logbuf.append(f"discarded {n_zero} {k}-gram probs discounted to zero")
-        _compute_bows(k - 1, tables, keys, suffix, logp, has, bow, B, voc, nonevent, V, logbuf)
+        if k == 1:  # SRILM's computeBOWs(k - 1)
+            distribute_unigram_mass(logp[1], has[1], ~nonevent, logbuf, sequential_sum=True)
+        else:
+            compute_bows(k - 1, keys, suffix, logp, has, bow, voc, logbuf)
 
     # ---- fixup: every context node gets a probability (its backoff estimate)
     node = [np.ones(1, bool)] + [np.zeros(len(t), dtype=bool) for t in tables[1:]]
@@ -691,104 +971,12 @@ def _estimate(counts: NgramCounts, specs: list[OrderSpec], *, unk: bool, log: li
         node[k] = nd
         missing = np.flatnonzero(nd & ~has[k])
         if len(missing):
-            vals = _bo_lookup(keys, suffix, logp, has, bow, B, tables[k].parent[missing], k - 1, tables[k].words[missing])
+            vals = bo_lookup(keys, suffix, logp, has, bow, B, tables[k].parent[missing], k - 1, tables[k].words[missing])
             logp[k][missing] = vals
             has[k][missing] = True
             inserted[k] = len(missing)
     for k in sorted(inserted):
         logbuf.append(f"inserted {inserted[k]} redundant {k}-gram probs")
     # ---- compact: keep the n-grams in the model and the context nodes
-    keys, logp, has, bow, node, suffix = _compact(keys, logp, has, bow, node, suffix, B, N)
+    keys, logp, has, bow, node, suffix = compact_tables(keys, logp, has, bow, node, suffix, B, N)
     return NgramLM(voc, N, keys, logp, has, bow, node, suffix, unk=unk, estimation_log=logbuf, discounts=discounts)
-
-
-def _ctx_ids(tables, k: int, row: int, B: int) -> np.ndarray:
-    """The word ids (oldest first) of row ``row`` of the order-k count table."""
-    return ngram_ids([t.keys for t in tables], k, [row], B)[0]
-
-
-def _compute_bows(k: int, tables, keys, suffix, logp, has, bow, B, voc, nonevent, V, logbuf) -> None:
-    """SRILM's computeBOWs(k): backoff weights of the order-k contexts (k = 0: leftover unigram mass)."""
-    hi = k + 1
-    rows = np.flatnonzero(has[hi])
-    par = keys[hi][rows] // B if hi > 1 else np.zeros(len(rows), np.int64)
-    w = keys[hi][rows] % B
-    n_ctx = len(tables[k])
-    num = 1.0 - np.bincount(par, weights=lp2p(logp[hi][rows]), minlength=n_ctx)
-    num = np.where(np.abs(num) < PROB_EPSILON, 0.0, num)
-    if k == 0:
-        m = float(num[0])
-        if m < 0:
-            logbuf.append(f"BOW numerator for context \"\" is {m:g} < 0")
-            return
-        event = ~nonevent
-        zeroton = event & ~(has[1] & np.isfinite(logp[1]))
-        nz = int(zeroton.sum())
-        if nz:
-            if m > 0:
-                logbuf.append(f"warning: distributing {m:g} left-over probability mass over {nz} zeroton words")
-            logp[1][zeroton] = p2lp(m / nz) if m > 0 else NEG_INF32
-            has[1][zeroton] = True
-        elif m > 0:
-            logbuf.append(f"warning: distributing {m:g} left-over probability mass over all {V} words")
-            add = m / V
-            idx = np.flatnonzero(event & has[1])
-            logp[1][idx] = p2lp(lp2p(logp[1][idx]) + add)
-        return
-    lower = _bo_lookup(keys, suffix, logp, has, bow, B, suffix[k][par], k - 1, w)
-    den = 1.0 - np.bincount(par, weights=lp2p(lower), minlength=n_ctx)
-    den = np.where(den < PROB_EPSILON, 0.0, den)  # SRILM 1.7.3: a non-positive denominator counts as zero
-    ctxs = np.unique(par)
-    nu, de = num[ctxs], den[ctxs]
-    rescale = (de == 0) & (nu > PROB_EPSILON)
-    neg = ~rescale & (nu < 0)
-    bad_den = ~rescale & ~neg & (de < 0) & (nu > PROB_EPSILON)
-    zero_both = ~rescale & ~neg & ~bad_den & (de <= 0)
-    normal = ~(rescale | neg | bad_den | zero_both)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        b = (np.log10(nu) - np.log10(de)).astype(F32)
-    out = np.where(normal, b, F32(0)).astype(F32)
-    out = np.where(neg | bad_den, NEG_INF32, out).astype(F32)
-    bow[k][ctxs] = out
-    for ci, n_, d_ in zip(ctxs[neg], nu[neg], de[neg]):
-        logbuf.append(f"BOW numerator for context \"{_ctx_text(voc, _ctx_ids(tables, k, int(ci), B))}\" is {n_:g} < 0")
-    for ci, n_, d_ in zip(ctxs[bad_den], nu[bad_den], de[bad_den]):
-        logbuf.append(f"BOW denominator for context \"{_ctx_text(voc, _ctx_ids(tables, k, int(ci), B))}\" is {d_:g} <= 0,numerator is {n_:g}")
-    if rescale.any():
-        sc = np.zeros(n_ctx, dtype=F32)
-        scale_ctx = ctxs[rescale]
-        sc[scale_ctx] = (-p2lp(1.0 - nu[rescale])).astype(F32)
-        flag = np.zeros(n_ctx, dtype=bool)
-        flag[scale_ctx] = True
-        sel = rows[flag[par]]
-        logp[hi][sel] = (logp[hi][sel] + sc[par[flag[par]]]).astype(F32)
-        for ci in scale_ctx:
-            logbuf.append(f"BOW denominator for context \"{_ctx_text(voc, _ctx_ids(tables, k, int(ci), B))}\" is zero; scaling probabilities to sum to 1")
-
-
-def _compact(keys, logp, has, bow, node, suffix, B: int, N: int):
-    """Drop the count-table rows that are neither in the model nor context nodes."""
-    nk, nl, nh, nb, nn, ns = [keys[0]], [logp[0]], [has[0]], [bow[0]], [node[0]], [suffix[0]]
-    remap_prev = np.zeros(1, dtype=np.int64)
-    for k in range(1, N + 1):
-        if k == 1:
-            keep = np.ones(len(keys[1]), dtype=bool)
-        else:
-            keep = has[k] | node[k]
-        remap = np.full(len(keys[k]), -1, dtype=np.int64)
-        remap[keep] = np.arange(int(keep.sum()), dtype=np.int64)
-        if k == 1:
-            nk.append(keys[1])
-            ns.append(np.zeros(len(keys[1]), np.int64))
-        else:
-            kk = keys[k][keep]
-            newpar = remap_prev[kk // B]
-            nk.append(newpar * B + kk % B)
-            sfx = suffix[k][keep]
-            ns.append(np.where(sfx >= 0, remap_prev[sfx], -1))
-        nl.append(logp[k][keep])
-        nh.append(has[k][keep])
-        nb.append(bow[k][keep])
-        nn.append(node[k][keep])
-        remap_prev = remap
-    return nk, nl, nh, nb, nn, ns

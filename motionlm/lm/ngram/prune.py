@@ -46,26 +46,11 @@ from numbers import Integral, Real
 import numpy as np
 
 from motionlm.errors import ConfigError
-from motionlm.lm.ngram.model import NgramLM, _find
+from motionlm.lm.ngram.model import (
+    F32, NEG_INF32, NgramLM, bo_lookup, bow_terms, compact_tables, lp2p, nonevent_mask, recompute_bows,
+)
 
 __all__ = ["prune"]
-
-F32 = np.float32
-NEG_INF32 = np.float32(-np.inf)
-LN10 = math.log(10.0)  # == M_LN10 in double
-PROB_EPSILON = 3e-6  # SRILM's Prob_Epsilon
-PAUSE = "-pau-"  # SRILM's pause word: always a non-event
-
-
-def _lp2p(logp) -> np.ndarray:
-    """LogPtoProb: exp(logp * ln 10) in double (log 0 -> 0)."""
-    return np.exp(np.asarray(logp, dtype=np.float64) * LN10)
-
-
-def _p2lp(p) -> np.ndarray:
-    """float32(log10 p) (log10 0 = -inf)."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.log10(np.asarray(p, dtype=np.float64)).astype(F32)
 
 
 class _Model:
@@ -81,40 +66,11 @@ class _Model:
         self.has = [a.copy() for a in lm._has]  # noqa: SLF001
         self.bow = [a.copy() for a in lm._bow]  # noqa: SLF001
         self.node = [a.copy() for a in lm._node]  # noqa: SLF001
-        nonevent = np.zeros(self.B, dtype=bool)
-        nonevent[self.vocab.bos_id] = True
-        if not lm.open_vocabulary:
-            nonevent[self.vocab.unk_id] = True
-        pau = self.vocab.get(PAUSE)
-        if pau is not None:
-            nonevent[pau] = True
-        self.nonevent = nonevent
-
-    # ------------------------------------------------------------ lookups
-    def parent(self, k: int, rows: np.ndarray) -> np.ndarray:
-        return self.keys[k][rows] // self.B if k > 1 else np.zeros(len(rows), dtype=np.int64)
+        self.nonevent = nonevent_mask(self.vocab, lm.open_vocabulary)
 
     def backoff(self, ctx_rows: np.ndarray, L: int, words: np.ndarray) -> np.ndarray:
-        """wordProbBO(word | context) for contexts given as rows of order L (L = 0: no context),
-        float32: the probability of the longest suffix with an explicit p, plus the weights of
-        the longer context nodes, accumulated in SRILM's order."""
-        words = np.asarray(words, dtype=np.int64)
-        lp = np.where(self.has[1][words], self.logp[1][words], NEG_INF32).astype(F32)
-        acc = np.zeros(len(words), dtype=F32)
-        if L == 0 or len(words) == 0:
-            return (lp + acc).astype(F32)
-        chain = [None] * (L + 1)
-        chain[L] = np.asarray(ctx_rows, dtype=np.int64)
-        for j in range(L, 1, -1):
-            chain[j - 1] = self.suffix[j][chain[j]]
-        for j in range(1, L + 1):
-            r = chain[j]
-            acc = (acc + self.bow[j][r]).astype(F32)
-            pos, ok = _find(self.keys[j + 1], r * self.B + words)
-            ok &= self.has[j + 1][pos]
-            lp = np.where(ok, self.logp[j + 1][pos], lp).astype(F32)
-            acc = np.where(ok, F32(0), acc).astype(F32)
-        return (lp + acc).astype(F32)
+        """wordProbBO(word | context) for contexts given as rows of order L (float32)."""
+        return bo_lookup(self.keys, self.suffix, self.logp, self.has, self.bow, self.B, ctx_rows, L, words)
 
     def context_probs(self, upto: int) -> list:
         """SRILM's contextProb(h) (float32 log10 P(h)) for every row of orders 1..upto: the chain
@@ -137,92 +93,14 @@ class _Model:
             cp.append((cp[k - 1][par] + np.where(skip, F32(0), wp)).astype(F32))
         return cp
 
-    def ids(self, k: int, row: int) -> list[int]:
-        out = []
-        for j in range(k, 0, -1):
-            key = int(self.keys[j][row]) if j > 1 else row
-            out.append(key % self.B if j > 1 else key)
-            row = key // self.B if j > 1 else 0
-        return out[::-1]
-
-    def ctx_text(self, k: int, row: int) -> str:
-        """A context as SRILM prints it: most recent word first."""
-        return " ".join(self.vocab.token(t) for t in self.ids(k, row)[::-1])
-
-    # ------------------------------------------------------------ computeBOW
     def bow_terms(self, i: int, log: list):
-        """computeBOW for every context node of order i >= 1: the numerator and denominator per
-        row of order i (rescaling, in place, the probabilities of a context whose denominator is
-        ~0), a failure mask (negative numerator), and the order-(i+1) n-grams it iterated over:
-        (rows, parent rows, words, backoff probabilities)."""
-        hi = i + 1
-        n_ctx = len(self.keys[i])
-        isnode = self.node[i]
-        rows = np.flatnonzero(self.has[hi])
-        par = self.keys[hi][rows] // self.B if hi > 1 else np.zeros(len(rows), np.int64)
-        w = self.keys[hi][rows] % self.B
-        bo = self.backoff(self.suffix[i][par] if i > 1 else np.zeros(len(rows), np.int64), i - 1, w)
-        num = 1.0 - np.bincount(par, weights=_lp2p(self.logp[hi][rows]), minlength=n_ctx)
-        den = 1.0 - np.bincount(par, weights=_lp2p(bo), minlength=n_ctx)
-        num = np.where(np.abs(num) < PROB_EPSILON, 0.0, num)
-        den = np.where(np.abs(den) < PROB_EPSILON, 0.0, den)
-        rescale = isnode & (den < PROB_EPSILON) & (num > PROB_EPSILON)
-        if rescale.any():
-            scale = np.zeros(n_ctx, dtype=F32)
-            with np.errstate(divide="ignore"):
-                scale[rescale] = (-np.log10(1.0 - num[rescale])).astype(F32)
-            sel = rescale[par]
-            self.logp[hi][rows[sel]] = (self.logp[hi][rows[sel]] + scale[par[sel]]).astype(F32)
-            for ci in np.flatnonzero(rescale):
-                log.append(f"BOW denominator for context \"{self.ctx_text(i, int(ci))}\" is zero; "
-                           "scaling probabilities to sum to 1")
-            num = np.where(rescale, 0.0, num)
-            den = np.where(rescale, 0.0, den)
-        fail = isnode & ~rescale & (num < 0)
-        for ci in np.flatnonzero(fail):
-            log.append(f"BOW numerator for context \"{self.ctx_text(i, int(ci))}\" is {num[ci]:g} < 0")
-        zero = isnode & ~rescale & ~fail & (den <= 0)
-        num = np.where(zero, 0.0, num)
-        den = np.where(zero, 0.0, den)
-        return num, den, fail, rows, par, w, bo
-
-    # ------------------------------------------------------------ recomputeBOWs
-    def distribute_unigram_mass(self, log: list) -> None:
-        """computeBOWs(0): the unigram leftover mass goes to the zero-probability words, or is
-        added evenly to every word (SRILM's distributeProb)."""
-        has, logp = self.has[1], self.logp[1]
-        num = 1.0 - float(_lp2p(logp[has]).sum())
-        if abs(num) < PROB_EPSILON:
-            num = 0.0
-        if num < 0:
-            log.append(f"BOW numerator for context \"\" is {num:g} < 0")
-            return
-        if num < PROB_EPSILON:
-            num = 0.0
-        event = ~self.nonevent
-        zeroton = event & ~(has & (logp != NEG_INF32))
-        nz = int(zeroton.sum())
-        if nz:
-            if num > 0:
-                log.append(f"warning: distributing {num:g} left-over probability mass over {nz} zeroton words")
-            logp[zeroton] = _p2lp(num / nz) if num > 0 else NEG_INF32
-            has[event] = True
-        else:
-            n_words = int(event.sum())
-            if num > 0:
-                log.append(f"warning: distributing {num:g} left-over probability mass over all {n_words} words")
-            idx = np.flatnonzero(event)
-            logp[idx] = _p2lp(_lp2p(logp[idx]) + num / n_words)
+        """computeBOW for every context node of order i >= 1 (model.bow_terms)."""
+        return bow_terms(i, self.keys, self.suffix, self.logp, self.has, self.bow, self.vocab, log, self.node[i])
 
     def recompute_bows(self, log: list) -> None:
-        self.distribute_unigram_mass(log)
-        for i in range(1, self.N):
-            num, den, fail, *_ = self.bow_terms(i, log)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                b = (np.log10(num) - np.log10(den)).astype(F32)
-            b = np.where((num < PROB_EPSILON) & (den < PROB_EPSILON), F32(0), b)
-            b = np.where(fail, NEG_INF32, b)
-            self.bow[i] = np.where(self.node[i], b, F32(0)).astype(F32)
+        """recomputeBOWs (model.recompute_bows): the leftover unigram mass, then every context's weight."""
+        recompute_bows(self.vocab, self.N, self.keys, self.suffix, self.logp, self.has, self.bow, self.node,
+                       ~self.nonevent, log)
 
     # ------------------------------------------------------------ pruneProbs
     def prune_order(self, i: int, threshold: float, cp: np.ndarray, log: list) -> int:
@@ -234,11 +112,11 @@ class _Model:
         bow_h = self.bow[i][par]
         numr, denr = num[par], den[par]
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            new_bow = (np.log10(numr + _lp2p(p)) - np.log10(denr + _lp2p(bo))).astype(F32)
+            new_bow = (np.log10(numr + lp2p(p)) - np.log10(denr + lp2p(bo))).astype(F32)
             delta_prob = ((bo + new_bow).astype(F32) - p).astype(F32)
-            delta_h = -_lp2p(cp[par]) * (_lp2p(p) * delta_prob.astype(np.float64)
-                                          + numr * (new_bow - bow_h).astype(F32).astype(np.float64))
-            perp_change = _lp2p(delta_h) - 1.0
+            delta_h = -lp2p(cp[par]) * (lp2p(p) * delta_prob.astype(np.float64)
+                                         + numr * (new_bow - bow_h).astype(F32).astype(np.float64))
+            perp_change = lp2p(delta_h) - 1.0
             pruned = ok[par] & (perp_change < threshold)
         if hi < self.N:
             pruned &= ~self.node[hi][rows]  # an n-gram that is a context node stays
@@ -255,32 +133,6 @@ class _Model:
         if n_pruned:
             log.append(f"pruned {n_pruned} {hi}-grams")
         return n_pruned
-
-
-def _compact(m: _Model):
-    """Drop the rows that are neither n-grams of the model nor context nodes (renumbering rows)."""
-    B, N = m.B, m.N
-    keys, logp, has, bow, node, suffix = ([m.keys[0]], [m.logp[0]], [m.has[0]], [m.bow[0]],
-                                          [m.node[0]], [m.suffix[0]])
-    remap_prev = np.zeros(1, dtype=np.int64)
-    for k in range(1, N + 1):
-        keep = np.ones(len(m.keys[1]), bool) if k == 1 else (m.has[k] | m.node[k])
-        remap = np.full(len(m.keys[k]), -1, dtype=np.int64)
-        remap[keep] = np.arange(int(keep.sum()), dtype=np.int64)
-        if k == 1:
-            keys.append(m.keys[1])
-            suffix.append(m.suffix[1])
-        else:
-            kk = m.keys[k][keep]
-            keys.append(remap_prev[kk // B] * B + kk % B)
-            sfx = m.suffix[k][keep]
-            suffix.append(np.where(sfx >= 0, remap_prev[np.maximum(sfx, 0)], -1))
-        logp.append(m.logp[k][keep])
-        has.append(m.has[k][keep])
-        bow.append(m.bow[k][keep])
-        node.append(m.node[k][keep])
-        remap_prev = remap
-    return keys, logp, has, bow, node, suffix
 
 
 def _check_args(lm, threshold, min_order) -> tuple[float, int]:
@@ -325,6 +177,6 @@ def prune(lm: NgramLM, threshold: float, *, min_order: int = 2, log: list | None
         for i in range(N - 1, lowest - 1, -1):
             m.prune_order(i, threshold, cp[i], logbuf)
     m.recompute_bows(logbuf)
-    keys, logp, has, bow, node, suffix = _compact(m)
+    keys, logp, has, bow, node, suffix = compact_tables(m.keys, m.logp, m.has, m.bow, m.node, m.suffix, m.B, N)
     return NgramLM(lm.vocab, N, keys, logp, has, bow, node, suffix, unk=lm.open_vocabulary,
                    estimation_log=lm.estimation_log, discounts=lm.discounts)
