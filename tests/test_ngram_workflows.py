@@ -271,3 +271,14 @@ def test_compare_labels_name_the_constant_of_absolute_and_additive_smoothing():
     assert _pretty("cdiscount(0.3)+int") == "absolute discounting (D=0.3, interp.)"
     assert _pretty("addsmooth(1)/nocut") == "additive smoothing (δ=1, nocut)"
     assert column_label("wb", False, "default", 0.5) == "wb"
+
+
+def test_estimate_does_not_double_explicit_sentence_tags():
+    tagged = [["<s>", *s, "</s>"] for s in TINY]
+    a, b = estimate(TINY, order=3, smoothing="wb"), estimate(tagged, order=3, smoothing="wb")
+    assert a.ngram_counts() == b.ngram_counts()
+    from motionlm.lm.ngram.arpa import arpa_text
+
+    assert arpa_text(a) == arpa_text(b)
+    mid = estimate([["a", "<s>", "b"]] + TINY, order=2, smoothing="wb")  # in mid-sentence an ordinary token
+    assert any(int(r[1]) == mid.vocab.bos_id for r in mid.ngrams(2)[0]) is False  # <s> is never predicted

@@ -32,7 +32,7 @@ from motionlm.lm.ngram.discount import (
     estimate_discount,
 )
 from motionlm.lm.ngram.index import KeyIndex
-from motionlm.lm.scoring import Vocabulary
+from motionlm.lm.scoring import BOS, EOS, Vocabulary
 
 LN10 = math.log(10.0)
 F32 = np.float32
@@ -787,7 +787,7 @@ def estimate(
 ) -> NgramLM:
     """Estimate a backoff n-gram model exactly as SRILM 1.7.3's ``ngram-count`` does.
 
-    sentences: list of token lists (no <s>/</s>). smoothing: 'gt' | 'wb' | 'kn' | 'ukn' |
+    sentences: list of token lists (an explicit ``<s>`` first / ``</s>`` last is not doubled, as in SRILM). smoothing: 'gt' | 'wb' | 'kn' | 'ukn' |
     'cdiscount' | 'addsmooth', or a mapping {order: method} (other orders Good-Turing), like
     -wbdiscount3. interpolate: bool or {order: bool}. cutoffs: 'default' (SRILM's gtNmin: 1, 1, 2,
     2, ...), 'none' (all 1) or {order: gtNmin} over the defaults. gtmax: None (SRILM's gtNmax: 1,
@@ -813,11 +813,22 @@ def estimate(
     if any(not isinstance(w, str) or not w for s in sents[:1000] for w in s):
         sents = [[str(w) for w in s if str(w)] for s in sents]
         sents = [s for s in sents if s]
+    # SRILM adds <s> and </s> only where a sentence lacks them: explicit ones are not doubled
+    if any(s[0] == BOS or s[-1] == EOS for s in sents):
+        sents = [t for t in map(_strip_tags, sents) if t]
     specs = resolve_specs(order, smoothing, interpolate, cutoffs, gtmax, cdiscount, addsmooth)
     if not sents:
         raise EstimationError("no training sentences: every sentence is empty; give at least one non-empty sentence")
     counts = count_sentences(sents, len(specs), None if vocab is None else [str(w) for w in vocab])
     return _estimate(counts, specs, unk=unk, log=log)
+
+
+def _strip_tags(s: list) -> list:
+    if s and s[0] == BOS:
+        s = s[1:]
+    if s and s[-1] == EOS:
+        s = s[:-1]
+    return s
 
 
 def estimate_counts(
