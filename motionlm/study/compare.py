@@ -89,7 +89,8 @@ def _component_labels(cfg: Mapping) -> list[str]:
                                                                  sub.get(str(sub.get("smoothing")))))
         else:
             out.append(str(sub.get("kind", n)))
-    return out
+    # metrics.json sorts its keys, so the configured order is lost: name the n-grams first
+    return sorted(out, key=lambda label: "-gram " not in label)
 
 
 def read_metrics_row(path: Path) -> dict | None:
