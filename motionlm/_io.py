@@ -57,6 +57,46 @@ _TMP_RE = re.compile(r"\.(.+)\.([0-9]+)\.([A-Za-z0-9]+)\.tmp\Z", re.DOTALL)
 
 
 # ------------------------------------------------------------------ atomic writes
+# ------------------------------------------------------------------ SRILM text
+#: SRILM's word separators (Vocab.h ``wordSeparators``): space, tab, carriage return, newline. Other
+#: Unicode spaces (NBSP, U+3000, ...) are part of a word, in every reader of the project alike
+#: (SRILM text, vocabulary, counts and ARPA files, the pose corpus).
+WORD_SEPARATORS = " \t\r\n"
+_SEP_TABLE = str.maketrans({"\t": " ", "\r": " "})
+BOM = "\ufeff"
+
+
+def split_words(line: str) -> list[str]:
+    """The words of one line as SRILM's strtok(line, " \\t\\r\\n") finds them."""
+    return [w for w in line.translate(_SEP_TABLE).split(" ") if w]
+
+
+def text_lines(text: str) -> list[str]:
+    """The lines of a text file: split on "\\n" only (a CR is a word separator, so CRLF files read
+    as LF files), a final newline ends the last line, a UTF-8 BOM at the very start is dropped."""
+    if text.startswith(BOM):
+        text = text[1:]
+    lines = text.split("\n")
+    if lines and lines[-1] == "":
+        lines.pop()
+    return lines
+
+
+def srilm_sentences(text: str) -> list[tuple[int, list[str]]]:
+    """(line number, words) of every non-empty line of SRILM text, an explicit ``<s>`` first or
+    ``</s>`` last dropped (SRILM adds them only where they are missing; in mid-line they stay)."""
+    out = []
+    for i, ln in enumerate(text_lines(text), start=1):
+        ws = split_words(ln)
+        if ws and ws[0] == "<s>":
+            ws = ws[1:]
+        if ws and ws[-1] == "</s>":
+            ws = ws[:-1]
+        if ws:
+            out.append((i, ws))
+    return out
+
+
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
     """Write ``data`` to ``path`` atomically; returns ``Path(path)``.
 

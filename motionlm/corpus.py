@@ -62,9 +62,10 @@ class PoseSentence:
         object.__setattr__(self, "start_s", start)
         object.__setattr__(self, "end_s", end)
         object.__setattr__(self, "meta", dict(self.meta))
-        for t in toks:
-            if not t or any(c.isspace() for c in t):
-                raise InvalidRecordError(f"PoseSentence: token {t!r} is empty or holds whitespace")
+        for t in toks:  # SRILM's separators only: another Unicode space (NBSP) is part of a word
+            if not t or any(c in " \t\r\n" for c in t):
+                raise InvalidRecordError(f"PoseSentence: token {t!r} is empty or holds a space, tab, CR or newline "
+                                         "(SRILM's word separators)")
 
     @classmethod
     def from_tokens(cls, tokens: Sequence[str], meta: Mapping[str, object] | None = None) -> "PoseSentence":
@@ -242,20 +243,24 @@ class PoseCorpus:
 
     @classmethod
     def from_srilm_text(cls, path: str | Path) -> "PoseCorpus":
-        """Read SRILM text (empty lines skipped, as SRILM does). CoM positions are unknown (NaN)."""
+        """Read SRILM text with SRILM's rules, as ``motionlm-ngram-count -text`` reads it (words split
+        on spaces, tabs and CRs only, empty lines skipped, a leading BOM and explicit ``<s>``/``</s>``
+        at the ends of a line dropped, gzip read transparently). CoM positions are unknown (NaN)."""
+        from motionlm._io import open_input, srilm_sentences
+
         path = Path(path)
         try:
-            raw = path.read_bytes()
+            raw = open_input(path)
         except OSError as exc:
-            raise CorpusFormatError(f"{path}: cannot read corpus: {exc.strerror}") from exc
+            raise CorpusFormatError(f"{path}: cannot read corpus: {exc.strerror or exc}") from exc
         try:
             text = raw.decode("utf-8")
         except UnicodeDecodeError as exc:
             raise CorpusFormatError(f"{path}: not UTF-8 text (byte {exc.start}); expected one sentence per line") from exc
         if "\x00" in text:
             raise CorpusFormatError(f"{path}: holds NUL bytes; expected a text file with one sentence per line")
-        sents = [PoseSentence.from_tokens(line.split(), {"source": str(path), "line": i + 1})
-                 for i, line in enumerate(text.splitlines()) if line.split()]
+        sents = [PoseSentence.from_tokens(words, {"source": str(path), "line": i})
+                 for i, words in srilm_sentences(text)]
         if not sents:
             raise CorpusFormatError(f"{path}: no sentences (the file is empty or holds only blank lines)")
         return cls(sents, meta={"source": str(path)})

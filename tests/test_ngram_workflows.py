@@ -282,3 +282,13 @@ def test_estimate_does_not_double_explicit_sentence_tags():
     assert arpa_text(a) == arpa_text(b)
     mid = estimate([["a", "<s>", "b"]] + TINY, order=2, smoothing="wb")  # in mid-sentence an ordinary token
     assert any(int(r[1]) == mid.vocab.bos_id for r in mid.ngrams(2)[0]) is False  # <s> is never predicted
+
+
+def test_the_pose_corpus_reads_srilm_text_as_the_ngram_tools_do(tmp_path):
+    from motionlm.corpus import PoseCorpus
+
+    p = tmp_path / "c.txt"
+    p.write_bytes("\ufeffLF_1 LFRF_1\u00a0x\r\n<s> RF_2 LF_1 </s>\n\n".encode("utf-8"))
+    corpus = PoseCorpus.from_srilm_text(p)
+    assert corpus.token_lists() == read_text(p)[0] == [["LF_1", "LFRF_1\u00a0x"], ["RF_2", "LF_1"]]
+    assert [s.meta["line"] for s in corpus.sentences] == [1, 2]

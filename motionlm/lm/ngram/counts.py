@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from motionlm._io import WORD_SEPARATORS, split_words, srilm_sentences, text_lines
 from motionlm.errors import CorpusFormatError
 from motionlm.lm.scoring import BOS, EOS, UNK, Vocabulary
 
@@ -139,17 +140,7 @@ def ngram_ids(keys, k: int, rows, base: int) -> np.ndarray:
     return out
 
 
-#: SRILM's word separators (Vocab.h ``wordSeparators``): space, tab, carriage return, newline. Other
-#: Unicode spaces (NBSP, U+3000, ...) are part of a word, in every reader and writer alike.
-WORD_SEPARATORS = " \t\r\n"
-_SEP_TABLE = str.maketrans({"\t": " ", "\r": " "})
 PAUSE = "-pau-"  # SRILM's pause word: a non-event, counted as context, skipped in -ppl
-BOM = "\ufeff"
-
-
-def split_words(line: str) -> list[str]:
-    """The words of one line as SRILM's strtok(line, " \\t\\r\\n") finds them."""
-    return [w for w in line.translate(_SEP_TABLE).split(" ") if w]
 
 
 def _input_text(path, what: str) -> str:
@@ -175,14 +166,7 @@ def _input_text(path, what: str) -> str:
     except UnicodeDecodeError as e:
         line = data[: e.start].count(b"\n") + 1
         raise CorpusFormatError(f"{path}:{line}: not UTF-8 text ({e.reason} at byte {e.start}); expected {what}") from None
-    return text[1:] if text.startswith(BOM) else text
-
-
-def _lines(text: str) -> list[str]:
-    lines = text.split("\n")
-    if lines and lines[-1] == "":
-        lines.pop()
-    return lines
+    return text
 
 
 def read_text(path: str | os.PathLike) -> tuple[list[list[str]], int]:
@@ -195,24 +179,15 @@ def read_text(path: str | os.PathLike) -> tuple[list[list[str]], int]:
     Returns (sentences, number of lines). Raises CorpusFormatError naming the file and line for a
     missing, binary or undecodable file.
     """
-    lines = _lines(_input_text(path, "SRILM text: one sentence per line"))
-    sentences = []
-    for ln in lines:
-        ws = split_words(ln)
-        if ws and ws[0] == BOS:
-            ws = ws[1:]
-        if ws and ws[-1] == EOS:
-            ws = ws[:-1]
-        if ws:
-            sentences.append(ws)
-    return sentences, len(lines)
+    text = _input_text(path, "SRILM text: one sentence per line")
+    return [ws for _, ws in srilm_sentences(text)], len(text_lines(text))
 
 
 def read_vocab(path: str | os.PathLike) -> list[str]:
     """SRILM ``-vocab``: the first word of every non-empty line (further fields, such as a count
     column, are ignored, as Vocab::read ignores them)."""
     out = []
-    for ln in _lines(_input_text(path, "vocabulary file: one word per line")):
+    for ln in text_lines(_input_text(path, "vocabulary file: one word per line")):
         ws = split_words(ln)
         if ws:
             out.append(ws[0])
@@ -254,7 +229,7 @@ def read_counts(path: str | os.PathLike, order: int, *, vocab_words: list[str] |
     if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or not 1 <= int(order) <= MAX_ORDER:
         raise CorpusFormatError(f"{path}: order={order!r}: expected an integer from 1 to {MAX_ORDER}")
     grams: dict[int, dict[tuple[str, ...], int]] = {k: {} for k in range(1, order + 1)}
-    for ln_no, ln in enumerate(_lines(_input_text(path, "SRILM counts file: 'w1 ... wk<TAB>count' per line")), start=1):
+    for ln_no, ln in enumerate(text_lines(_input_text(path, "SRILM counts file: 'w1 ... wk<TAB>count' per line")), start=1):
         f = split_words(ln)
         if not f:
             continue
