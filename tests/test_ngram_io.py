@@ -22,8 +22,10 @@ import pytest
 from motionlm import _io
 from motionlm._io import atomic_write_bytes, atomic_write_json, atomic_write_text, open_input, write_output
 from motionlm.errors import ArpaFormatError
-from motionlm.lm.ngram import estimate
-from motionlm.lm.ngram.arpa import arpa_text, read_arpa, write_arpa
+from motionlm.lm.ngram import NgramLM, estimate
+from motionlm.lm.ngram.arpa import arpa_text, write_arpa
+
+read_arpa = NgramLM.read_arpa
 
 TINY = [s.split() for s in ["a b c a b", "a c b", "b a c c", "a b c", "c a b a", "b b a c", "a b", "c c a b c"]]
 ROOT = Path(__file__).resolve().parents[1]
@@ -103,7 +105,7 @@ def test_accepted_log10_probability_spellings(tmp_path, tok, value):
     a = lm.vocab.id("a")
     got = lm.lookup([], a)[0] if value > -np.inf else None
     if value == -np.inf:
-        assert not np.isfinite(lm._logp[1][a])  # noqa: SLF001 - log 0
+        assert not np.isfinite(lm.tables[1].logp[a])  # log 0
     else:
         assert got == pytest.approx(value)
 

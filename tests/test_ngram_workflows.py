@@ -17,7 +17,7 @@ from motionlm.lm.ngram.cli import ngram_count_main, ngram_main
 from motionlm.lm.ngram.counts import (
     PAUSE, count_sentences, read_counts, read_text, read_vocab, split_words, write_counts,
 )
-from motionlm.lm.ngram.model import estimate_counts
+from motionlm.lm.ngram.estimation import estimate_counts
 from motionlm.lm.scoring import perplexity
 from test_ngram import TINY, run_cli
 

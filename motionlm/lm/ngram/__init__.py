@@ -7,6 +7,7 @@ SRILM-style command line (``motionlm-ngram-count``, ``motionlm-ngram``).
     lm.write_arpa("lm.arpa"); lm2 = NgramLM.read_arpa("lm.arpa", order=3)
 """
 
-from motionlm.lm.ngram.model import NgramLM, estimate
+from motionlm.lm.ngram.estimation import estimate
+from motionlm.lm.ngram.model import NgramLM
 
 __all__ = ["NgramLM", "estimate"]

@@ -2,7 +2,12 @@
 ``-99`` for log 0) and a strict reader for SRILM's and KenLM's files (``-99`` or ``0`` for ``<s>``,
 missing backoff weights, ``<unk>`` present or not; plain, gzip-compressed or standard input).
 Malformed files raise ArpaFormatError with ``file:line`` (the rules are listed above
-:func:`read_arpa`).
+:func:`read_ngrams`).
+
+This module knows the file format only: the writer takes any model with ``vocab``, ``order``,
+``ngram_counts()`` and ``ngrams(k)``, the reader gives the file's n-grams (:class:`ArpaNgrams`).
+``NgramLM.read_arpa`` / ``NgramLM.write_arpa`` (model.py, which imports this module) turn them
+into a model and back.
 """
 
 from __future__ import annotations
@@ -12,6 +17,7 @@ import gc
 import gzip
 import os
 import re
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +25,7 @@ import numpy as np
 from motionlm._io import input_name, open_input, write_output
 from motionlm.errors import ArpaFormatError
 from motionlm.lm.ngram.counts import MAX_ORDER
-from motionlm.lm.ngram.model import NgramLM, lex_order, row_sort_keys
+from motionlm.lm.ngram.rows import first_repeat
 from motionlm.lm.scoring import UNK, Vocabulary
 
 F32 = np.float32
@@ -73,7 +79,7 @@ def write_arpa(lm, path: str | os.PathLike) -> Path | None:
 
 # ------------------------------------------------------------------ reader
 #
-# What read_arpa accepts -- files that SRILM 1.7 (Ngram::read) and KenLM (lm/read_arpa.cc) both
+# What read_ngrams accepts -- files that SRILM 1.7 (Ngram::read) and KenLM (lm/read_arpa.cc) both
 # read without complaint:
 #   * anything before the ``\data\`` line (SRILM skips it); ``ngram N=count`` lines for N = 1..max;
 #     ``\N-grams:`` sections, each at most once, holding exactly the header's count of entries;
@@ -369,13 +375,24 @@ def _parse(text: str, name: str, order: int | None) -> tuple[int, dict[int, _Sec
     return use_n, sections
 
 
-def read_arpa(path: str | os.PathLike, order: int | None = None, *, unk: bool | None = None):
-    """Read an ARPA file into an NgramLM (see the module doc and the rules above).
+@dataclass(frozen=True)
+class ArpaNgrams:
+    """The n-grams of an ARPA file (orders 1..order), as :func:`read_ngrams` reads them."""
+
+    vocab: Vocabulary  # the file's words (Vocabulary.build: the specials first)
+    order: int  # the order read: the file's, or less where read_ngrams was given one
+    explicit: dict  # {k: (ids (n, k) int64, float32 log10 p, float32 bow, NaN where none; None at the top order)}
+    unk_has_prob: bool  # the file gives <unk> a probability (SRILM then reads it as an open vocabulary)
+    counts: dict  # {k: n}: the header's ``ngram k=n`` for k = 1..order
+
+
+def read_ngrams(path: str | os.PathLike, order: int | None = None) -> ArpaNgrams:
+    """Read and check an ARPA file (see the module doc and the rules above); ``NgramLM.read_arpa``
+    builds the model of what it returns.
 
     ``path``: a file (plain or gzip-compressed, found by its magic bytes) or ``"-"`` for standard
     input. ``order``: read n-grams up to this order only (the higher sections are checked for
-    layout and counted, their numbers not parsed, as ``ngram -order`` skips them). ``unk``: open
-    vocabulary; None = open when the file gives <unk> a probability.
+    layout and counted, their numbers not parsed, as ``ngram -order`` skips them).
     """
     name = input_name(path)
     if order is not None and (isinstance(order, bool) or not isinstance(order, (int, np.integer)) or not 1 <= int(order) <= MAX_ORDER):
@@ -384,26 +401,11 @@ def read_arpa(path: str | os.PathLike, order: int | None = None, *, unk: bool | 
     with _gc_paused():
         use_n, sections = _parse(text, name, order)
         del text
-        return _build(sections, use_n, name, unk)
+        return _build(sections, use_n, name)
 
 
-def _first_repeat(a: np.ndarray, B: int) -> int | None:
-    """The smallest index i whose row equals an earlier row, or None."""
-    if len(a) < 2:
-        return None
-    keys = row_sort_keys(a, B)
-    o = lex_order(keys)
-    same = np.ones(len(a) - 1, bool)
-    for key in keys:
-        ks = key[o]
-        same &= ks[1:] == ks[:-1]
-    if not same.any():
-        return None
-    return int(o[1:][same].min())  # stable order: the later of two equal rows comes second
-
-
-def _build(sections: dict[int, _Section], use_n: int, path: str, unk: bool | None):
-    """The NgramLM of the validated sections (orders 1..use_n)."""
+def _build(sections: dict[int, _Section], use_n: int, path: str) -> ArpaNgrams:
+    """The n-grams of the validated sections (orders 1..use_n)."""
     # ---- vocabulary
     words: set[str] = set()
     for k in range(1, use_n + 1):
@@ -429,10 +431,8 @@ def _build(sections: dict[int, _Section], use_n: int, path: str, unk: bool | Non
         if k == 1 and UNK in index:
             j = np.flatnonzero(ids[:, 0] == index[UNK])
             unk_open = bool(len(j) and np.isfinite(lp32[j[0]]))
-        later = _first_repeat(ids, B)
+        later = first_repeat(ids, B)
         if later is not None:
             gram = " ".join(sec.words[c][later] for c in range(k))
             raise _err(path, sec.line_of(later), f"duplicate {k}-gram {gram!r}")
-    file_counts = {k: sections[k].n for k in range(1, use_n + 1)}
-    return NgramLM.from_ngrams(vocab, use_n, explicit, unk=unk_open if unk is None else bool(unk),
-                               file_counts=file_counts)
+    return ArpaNgrams(vocab, use_n, explicit, unk_open, {k: sections[k].n for k in range(1, use_n + 1)})

@@ -227,7 +227,7 @@ def ngram_count_main(argv: list[str] | None = None) -> int:
         print(f"motionlm-ngram-count: -order {o['order']}: order={o['order']} is outside 1..{MAX_ORDER} (SRILM's maximum)", file=err)
         return 1
     from motionlm.lm.ngram.counts import count_sentences, read_counts, read_text, read_vocab, write_counts, write_vocab
-    from motionlm.lm.ngram.model import estimate_counts
+    from motionlm.lm.ngram.estimation import estimate_counts
 
     try:
         vocab = read_vocab(o["vocab"]) if o["vocab"] else None
@@ -378,17 +378,17 @@ def ngram_main(argv: list[str] | None = None) -> int:
         print(f"motionlm-ngram: {e}", file=err)
         print(PPL_USAGE, file=err, end="")
         return 2
-    from motionlm.lm.ngram.arpa import read_arpa
     from motionlm.lm.ngram.counts import PAUSE, read_text
+    from motionlm.lm.ngram.model import NgramLM
 
     try:
-        lm = read_arpa(o["lm"], order=o["order"], unk=o["unk"])
+        lm = NgramLM.read_arpa(o["lm"], order=o["order"], unk=o["unk"])
         if o["debug"] >= 1:
             for k, c in lm.file_counts.items():
                 print(f"reading {c} {k}-grams", file=err)
         components = [lm]
         for n in sorted(o["mix"]):
-            components.append(read_arpa(o["mix"][n], order=o["order"], unk=o["unk"]))
+            components.append(NgramLM.read_arpa(o["mix"][n], order=o["order"], unk=o["unk"]))
         if len(components) > 1:
             if o["bayes"] is None:
                 from motionlm.lm.ngram.mix import merge_static

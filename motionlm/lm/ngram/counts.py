@@ -126,13 +126,13 @@ def first_words(tables: list[CountTable], k: int, base: int) -> np.ndarray:
     return rows  # order-1 rows are word ids
 
 
-def ngram_ids(keys, k: int, rows, base: int) -> np.ndarray:
-    """(len(rows), k) int64 word ids, oldest first, of the order-k ``rows``; ``keys[j]`` is the sorted
-    key array of order j (a CountTable's or a model's: order-1 rows are word ids)."""
+def ngram_ids(tables, k: int, rows, base: int) -> np.ndarray:
+    """(len(rows), k) int64 word ids, oldest first, of the order-k ``rows``; ``tables[j].keys`` is the
+    sorted key array of order j (CountTables or a model's OrderTables: order-1 rows are word ids)."""
     r = np.asarray(rows, dtype=np.int64)
     out = np.empty((len(r), k), dtype=np.int64)
     for j in range(k, 1, -1):
-        key = keys[j][r]
+        key = tables[j].keys[r]
         out[:, j - 1] = key % base
         r = key // base
     if k:
@@ -292,8 +292,6 @@ def tables_from_ngrams(ids_by_order: list, counts_by_order: list, base: int) -> 
     c1 = np.bincount(ids_by_order[1][:, 0], weights=counts_by_order[1], minlength=base).astype(np.int64) if order else None
     tables.append(CountTable(1, np.arange(base, dtype=np.int64), c1, np.zeros(base, np.int64), base))
     for k in range(2, order + 1):
-        prev = tables[k - 1].keys
-
         def rows_of(ids: np.ndarray, j: int) -> np.ndarray:
             r = ids[:, 0].astype(np.int64)
             for m in range(2, j + 1):
@@ -311,7 +309,6 @@ def tables_from_ngrams(ids_by_order: list, counts_by_order: list, base: int) -> 
         if len(ids):
             kk = rows_of(ids[:, :-1], k - 1) * base + ids[:, -1]
             np.add.at(counts, np.searchsorted(keys, kk), counts_by_order[k])
-        del prev
         tables.append(CountTable(k, keys, counts, suffix, base))
     return tables
 
@@ -325,12 +322,11 @@ def write_counts(counts: NgramCounts, path: str | os.PathLike) -> Path:
     voc, tables = counts.vocab, counts.tables
     B = len(voc)
     toks = voc.tokens
-    keys = [t.keys for t in tables]
     rows: list[tuple[tuple[bytes, ...], str]] = []
     for k in range(1, counts.order + 1):
         t = tables[k]
         nz = np.flatnonzero(t.counts > 0)
-        ids = ngram_ids(keys, k, nz, B)
+        ids = ngram_ids(tables, k, nz, B)
         for row, c in zip(ids.tolist(), t.counts[nz].tolist()):
             words = tuple(toks[x] for x in row)
             rows.append((tuple(w.encode("utf-8") for w in words), f"{' '.join(words)}\t{c}"))

@@ -37,8 +37,10 @@ import numpy as np
 
 from motionlm.errors import ConfigError
 from motionlm.lm.mixture import MixtureScorer, check_weights
+from motionlm.lm.ngram.backoff import lp2p, nonevent_mask, p2lp, recompute_bows
 from motionlm.lm.ngram.counts import ngram_ids
-from motionlm.lm.ngram.model import F32, NEG_INF32, NgramLM, find_keys, lp2p, nonevent_mask, p2lp, unique_rows
+from motionlm.lm.ngram.model import F32, NEG_INF32, NgramLM, find_keys, ngram_tables
+from motionlm.lm.ngram.rows import unique_rows
 from motionlm.lm.scoring import BOS, EOS, UNK, Vocabulary
 
 #: SRILM's MAX_MIX_LMS: -lm plus -mix-lm, -mix-lm2 .. -mix-lm9
@@ -72,8 +74,6 @@ class _Component:
     SRILM's wordProbBO, all in merged-vocabulary ids, at most ``order`` long."""
 
     def __init__(self, lm: NgramLM, vocab: Vocabulary, order: int) -> None:
-        if len(lm._keys[1]) != lm.base:  # noqa: SLF001 - order-1 rows are word ids
-            raise ConfigError("merge_static: the component's unigram table is not dense (not an NgramLM?)")
         self.lm = lm
         self.n = min(lm.order, order)
         self.to_lm = np.array([lm.vocab.get(t, -1) for t in vocab.tokens], dtype=np.int64)
@@ -91,8 +91,8 @@ class _Component:
         if k >= self.n:
             return np.zeros((0, k), np.int64)
         lm = self.lm
-        rows = np.flatnonzero(lm._node[k])  # noqa: SLF001
-        return self.to_u[ngram_ids(lm._keys, k, rows, lm.base)]  # noqa: SLF001
+        rows = np.flatnonzero(lm.tables[k].node)
+        return self.to_u[ngram_ids(lm.tables, k, rows, lm.base)]
 
     def _rows(self, ids: np.ndarray) -> np.ndarray:
         """Rows of the n-grams ``ids`` (component ids, -1 = a word the component lacks) in the
@@ -103,7 +103,7 @@ class _Component:
         ok = r >= 0
         for t in range(1, ids.shape[1]):
             w = ids[:, t]
-            pos, found = find_keys(lm._keys[t + 1], np.where(ok, r, 0) * B + np.maximum(w, 0))  # noqa: SLF001
+            pos, found = find_keys(lm.tables[t + 1].keys, np.where(ok, r, 0) * B + np.maximum(w, 0))
             ok &= found & (w >= 0)
             r = pos
         return np.where(ok, r, -1)
@@ -114,29 +114,31 @@ class _Component:
         used. Walks the context nodes most recent word first, stops at the first missing one, adds
         the backoff weights of the nodes past the longest n-gram found (float32)."""
         lm = self.lm
+        T = lm.tables
         B = lm.base
         w = self.to_lm[words]
         known = w >= 0
         wk = np.maximum(w, 0)
-        has1 = known & lm._has[1][wk]  # noqa: SLF001
-        lp = np.where(has1, lm._logp[1][wk], NEG_INF32).astype(F32)  # noqa: SLF001
+        has1 = known & T[1].has[wk]
+        lp = np.where(has1, T[1].logp[wk], NEG_INF32).astype(F32)
         found = has1.astype(np.int64)
         bow = np.zeros(len(w), dtype=F32)
         L = min(ctx.shape[1], self.n - 1)
         c = self.to_lm[ctx[:, ctx.shape[1] - L:]] if L else np.zeros((len(w), 0), np.int64)
         alive = np.ones(len(w), dtype=bool)
         for j in range(1, L + 1):
-            if len(lm._keys[j]) == 0:  # noqa: SLF001 - no context of this length (nor longer)
+            if len(T[j].keys) == 0:  # no context of this length (nor longer)
                 break
             r = self._rows(c[:, L - j:])  # the node of the j most recent context words
             alive &= r >= 0
             rr = np.where(alive, r, 0)
-            bow = np.where(alive, (bow + lm._bow[j][rr]).astype(F32), bow)  # noqa: SLF001
-            if len(lm._keys[j + 1]) == 0:  # noqa: SLF001 - no n-gram of length j + 1 to find
+            bow = np.where(alive, (bow + T[j].bow[rr]).astype(F32), bow)
+            hi = T[j + 1]
+            if len(hi.keys) == 0:  # no n-gram of length j + 1 to find
                 continue
-            pos, fnd = find_keys(lm._keys[j + 1], rr * B + wk)  # noqa: SLF001
-            hit = alive & known & fnd & lm._has[j + 1][pos]  # noqa: SLF001
-            lp = np.where(hit, lm._logp[j + 1][pos], lp).astype(F32)  # noqa: SLF001
+            pos, fnd = find_keys(hi.keys, rr * B + wk)
+            hit = alive & known & fnd & hi.has[pos]
+            lp = np.where(hit, hi.logp[pos], lp).astype(F32)
             bow = np.where(hit, F32(0), bow).astype(F32)
             found = np.where(hit, j + 1, found)
         return (lp + bow).astype(F32), found
@@ -156,7 +158,9 @@ def _merge_pair(cur: _Component, new: _Component, lam: float, vocab: Vocabulary,
         pb, _ = new.word_prob_bo(ctx, w)
         explicit[k] = (ids, p2lp(lam * lp2p(pa) + (1.0 - lam) * lp2p(pb)), None)
     nodes = {k: cur.nodes(k) for k in range(1, N)}  # and the contexts of the explicit n-grams
-    return NgramLM.from_ngrams(vocab, N, explicit, nodes, unk=unk, renormalize=events, log=log)
+    tables = ngram_tables(len(vocab), N, explicit, nodes)
+    recompute_bows(vocab, tables, events, log)  # SRILM's recomputeBOWs after mixProbs
+    return NgramLM(vocab, N, tables, unk=unk, estimation_log=log)
 
 
 def _check_lms(lms, what: str) -> list[NgramLM]:

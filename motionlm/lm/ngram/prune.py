@@ -46,70 +46,62 @@ from numbers import Integral, Real
 import numpy as np
 
 from motionlm.errors import ConfigError
-from motionlm.lm.ngram.model import (
-    F32, NEG_INF32, NgramLM, bo_lookup, bow_terms, compact_tables, lp2p, nonevent_mask, recompute_bows,
-)
+from motionlm.lm.ngram.backoff import bo_lookup, bow_terms, lp2p, nonevent_mask, recompute_bows
+from motionlm.lm.ngram.model import F32, NEG_INF32, NgramLM, compact_tables
 
 __all__ = ["prune"]
 
 
 class _Model:
-    """Mutable copies of an NgramLM's arrays (keys/suffix shared: pruning never changes them)."""
+    """An NgramLM's tables with copied values (keys/suffix shared: pruning never changes them)."""
 
     def __init__(self, lm: NgramLM) -> None:
         self.N = lm.order
         self.B = lm.base
         self.vocab = lm.vocab
-        self.keys = list(lm._keys)  # noqa: SLF001 (the engine's storage, see model.py)
-        self.suffix = list(lm._suffix)  # noqa: SLF001
-        self.logp = [a.copy() for a in lm._logp]  # noqa: SLF001
-        self.has = [a.copy() for a in lm._has]  # noqa: SLF001
-        self.bow = [a.copy() for a in lm._bow]  # noqa: SLF001
-        self.node = [a.copy() for a in lm._node]  # noqa: SLF001
+        self.tables = [t.copy_values() for t in lm.tables]
         self.nonevent = nonevent_mask(self.vocab, lm.open_vocabulary)
 
     def backoff(self, ctx_rows: np.ndarray, L: int, words: np.ndarray) -> np.ndarray:
         """wordProbBO(word | context) for contexts given as rows of order L (float32)."""
-        return bo_lookup(self.keys, self.suffix, self.logp, self.has, self.bow, self.B, ctx_rows, L, words)
+        return bo_lookup(self.tables, self.B, ctx_rows, L, words)
 
     def context_probs(self, upto: int) -> list:
         """SRILM's contextProb(h) (float32 log10 P(h)) for every row of orders 1..upto: the chain
         P(h1) P(h2|h1) ... accumulated oldest word first, a leading <s> scored as </s>, a
-        non-event with probability 0 skipped."""
+        non-event with probability 0 skipped (upto >= 1)."""
         B, bos, eos = self.B, self.vocab.bos_id, self.vocab.eos_id
         cp: list = [np.zeros(1, F32)]
-        if upto < 1:
-            return cp
         w = np.arange(B, dtype=np.int64)
         w = np.where(w == bos, eos, w)
         wp = self.backoff(np.zeros(0, np.int64), 0, w)
         skip = (wp == NEG_INF32) & self.nonevent[w]
         cp.append((F32(0) + np.where(skip, F32(0), wp)).astype(F32))
         for k in range(2, upto + 1):
-            par = self.keys[k] // B
-            w = self.keys[k] % B
+            par = self.tables[k].keys // B
+            w = self.tables[k].keys % B
             wp = self.backoff(par, k - 1, w)
             skip = (wp == NEG_INF32) & self.nonevent[w]
             cp.append((cp[k - 1][par] + np.where(skip, F32(0), wp)).astype(F32))
         return cp
 
     def bow_terms(self, i: int, log: list):
-        """computeBOW for every context node of order i >= 1 (model.bow_terms)."""
-        return bow_terms(i, self.keys, self.suffix, self.logp, self.has, self.bow, self.vocab, log, self.node[i])
+        """computeBOW for every context node of order i >= 1 (backoff.bow_terms)."""
+        return bow_terms(i, self.tables, self.vocab, log, self.tables[i].node)
 
     def recompute_bows(self, log: list) -> None:
-        """recomputeBOWs (model.recompute_bows): the leftover unigram mass, then every context's weight."""
-        recompute_bows(self.vocab, self.N, self.keys, self.suffix, self.logp, self.has, self.bow, self.node,
-                       ~self.nonevent, log)
+        """recomputeBOWs (backoff.recompute_bows): the leftover unigram mass, then every context's weight."""
+        recompute_bows(self.vocab, self.tables, ~self.nonevent, log)
 
     # ------------------------------------------------------------ pruneProbs
     def prune_order(self, i: int, threshold: float, cp: np.ndarray, log: list) -> int:
         """One pass of pruneProbs: the (i+1)-grams of every order-i context node."""
         hi = i + 1
+        ctx, nxt = self.tables[i], self.tables[hi]
         num, den, fail, rows, par, w, bo = self.bow_terms(i, log)
-        ok = self.node[i] & ~fail
-        p = self.logp[hi][rows]
-        bow_h = self.bow[i][par]
+        ok = ctx.node & ~fail
+        p = nxt.logp[rows]
+        bow_h = ctx.bow[par]
         numr, denr = num[par], den[par]
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             new_bow = (np.log10(numr + lp2p(p)) - np.log10(denr + lp2p(bo))).astype(F32)
@@ -119,17 +111,17 @@ class _Model:
             perp_change = lp2p(delta_h) - 1.0
             pruned = ok[par] & (perp_change < threshold)
         if hi < self.N:
-            pruned &= ~self.node[hi][rows]  # an n-gram that is a context node stays
-        self.has[hi][rows[pruned]] = False
+            pruned &= ~nxt.node[rows]  # an n-gram that is a context node stays
+        nxt.has[rows[pruned]] = False
         n_pruned = int(pruned.sum())
         # a context left without n-grams, and on no longer context's suffix path, is removed
-        n_ctx = len(self.keys[i])
+        n_ctx = len(ctx.keys)
         left = np.bincount(par[~pruned], minlength=n_ctx) > 0
         if hi < self.N:
-            left[self.suffix[hi][self.node[hi]]] = True
+            left[nxt.suffix[nxt.node]] = True
         gone = ok & ~left
-        self.node[i][gone] = False
-        self.bow[i][gone] = F32(0)
+        ctx.node[gone] = False
+        ctx.bow[gone] = F32(0)
         if n_pruned:
             log.append(f"pruned {n_pruned} {hi}-grams")
         return n_pruned
@@ -167,9 +159,8 @@ def prune(lm: NgramLM, threshold: float, *, min_order: int = 2, log: list | None
     logbuf: list = log if log is not None else []
     m = _Model(lm)
     if threshold == 0:  # SRILM only calls pruneProbs for a non-zero threshold
-        return NgramLM(lm.vocab, lm.order, m.keys, m.logp, m.has, m.bow, m.node, m.suffix,
-                       unk=lm.open_vocabulary, estimation_log=lm.estimation_log, discounts=lm.discounts,
-                       file_counts=lm.file_counts)
+        return NgramLM(lm.vocab, lm.order, m.tables, unk=lm.open_vocabulary, estimation_log=lm.estimation_log,
+                       discounts=lm.discounts, file_counts=lm.file_counts)
     N = m.N
     lowest = max(1, min_order - 1) if min_order >= 1 else N  # minorder 0: (unsigned) 0 - 1 wraps: no pass
     if lowest <= N - 1:
@@ -177,6 +168,5 @@ def prune(lm: NgramLM, threshold: float, *, min_order: int = 2, log: list | None
         for i in range(N - 1, lowest - 1, -1):
             m.prune_order(i, threshold, cp[i], logbuf)
     m.recompute_bows(logbuf)
-    keys, logp, has, bow, node, suffix = compact_tables(m.keys, m.logp, m.has, m.bow, m.node, m.suffix, m.B, N)
-    return NgramLM(lm.vocab, N, keys, logp, has, bow, node, suffix, unk=lm.open_vocabulary,
+    return NgramLM(lm.vocab, N, compact_tables(m.tables, m.B), unk=lm.open_vocabulary,
                    estimation_log=lm.estimation_log, discounts=lm.discounts)
