@@ -5,8 +5,8 @@
 Model: the 5-gram Witten-Bell n-gram (conf/model/ngram.yaml) of the default corpus
 (motionlm.prepare.default_corpus). Prints, per task: best_first (Algorithm 1, pruned) and astar
 iterations and times with their ratios, the exhaustive optimum's score beside astar's, astar plans
-per second (heuristic cached: computed once per model and task) and the cold time (heuristic
-included); A* under the context-1, 2 and 4 bounds must give the same optimum. Then beam with the n-gram against beam with an LSTM scorer (same width, same heuristic).
+per second (heuristic cached: computed once per Problem, kept in its ``heuristics``) and the cold
+time (heuristic included: a fresh Problem); A* under the context-1, 2 and 4 bounds must give the same optimum. Then beam with the n-gram against beam with an LSTM scorer (same width, same heuristic).
 """
 
 from __future__ import annotations
@@ -37,7 +37,6 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
 
     from motionlm.planning import Problem, TranslationModel, astar, beam, best_first, paper_task, validate
-    from motionlm.planning.search import _HEURISTIC_CACHE
 
     try:
         from motionlm.lm.factory import fit_scorer
@@ -68,8 +67,7 @@ def main(argv=None) -> int:
     print("-" * len(hdr))
     ok = True
     for task in tasks:
-        problem = Problem(task, lm, tm)
-        _HEURISTIC_CACHE.clear()
+        problem = Problem(task, lm, tm)  # a fresh problem: no heuristic built yet
         t0 = time.perf_counter()
         a_cold = astar(problem)
         cold = time.perf_counter() - t0

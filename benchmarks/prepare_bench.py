@@ -16,7 +16,7 @@ import tempfile
 import time
 
 from motionlm.motion.synthetic import SyntheticConfig, generate_motions
-from motionlm.prepare import SegmentationSettings, build_corpus, corpus_summary, run_prepare, segment_motion
+from motionlm.prepare import SegmentationSettings, build_corpus, corpus_summary, run_prepare, segment_and_sample
 
 BUDGET_S = 60.0
 
@@ -31,7 +31,7 @@ def stage_times(n_motions: int, seed: int) -> dict[str, float]:
     t0 = time.perf_counter()
     motions = [m for _, m in zip(range(n_motions), generate_motions(cfg, seed=seed))]
     t1 = time.perf_counter()
-    segmented = [segment_motion(m, settings)[1] for m in motions]
+    segmented = [segment_and_sample(m, settings)[1] for m in motions]
     t2 = time.perf_counter()
     corpus, _ = build_corpus(segmented, settings.new_catalogue())
     t3 = time.perf_counter()

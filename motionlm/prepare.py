@@ -5,7 +5,8 @@ Library functions (the Hydra app ``experiments/prepare.py`` only composes the co
 
 - :func:`load_motions`: the motions a ``data`` config names (the synthetic generator, or files
   read with :func:`motionlm.motion.readers.read_motions`);
-- :func:`segment_motions`: contacts and support intervals per motion (the segmentation stage);
+- :func:`segment_and_sample` / :func:`segment_motions`: contacts, support intervals and shape
+  samples per motion (:func:`motionlm.segmentation.segment_motion`, then the samples);
 - :func:`build_corpus`: fit the catalogue on the shape samples and tokenise every motion into a
   :class:`~motionlm.corpus.PoseSentence` (tokens, CoM at each interval's middle frame, times, meta);
 - :func:`default_corpus`: the default 140-motion synthetic corpus and its catalogue;
@@ -40,8 +41,7 @@ from motionlm.motion.record import LIMBS, Motion
 from motionlm.motion.synthetic import SyntheticConfig, generate_motions
 from motionlm.segmentation.contacts import ContactConfig, ContactTracks, detect_contacts
 from motionlm.segmentation.shapes import ShapePoseCatalogue, ShapeSample, samples_from_motion
-from motionlm.segmentation.support import SupportInterval
-from motionlm.segmentation.support import segment_motion as detect_and_segment
+from motionlm.segmentation.support import SupportInterval, segment_motion
 from motionlm.segmentation.taxonomy import PAPER_TABLE1, PAPER_TOTALS, TABLE1_GROUPS, mirror_support
 
 #: The catalogue is fitted on the samples of at most this many motions (spread evenly over the
@@ -131,10 +131,12 @@ class SegmentedMotion:
     com_mid_m: np.ndarray  # (n, 3) CoM at each interval's middle frame
 
 
-def segment_motion(motion: Motion, settings: SegmentationSettings) -> tuple[ContactTracks, SegmentedMotion]:
-    """Contacts, support intervals and shape samples of one motion."""
-    tracks, intervals = detect_and_segment(motion, settings.contacts, min_duration_s=settings.min_duration_s,
-                                           unsupported=settings.unsupported)
+def segment_and_sample(motion: Motion, settings: SegmentationSettings) -> tuple[ContactTracks, SegmentedMotion]:
+    """Contacts, support intervals and shape samples of one motion: the segmentation stage's
+    :func:`~motionlm.segmentation.segment_motion` under ``settings``, then a shape sample and the
+    CoM at the middle frame of each interval."""
+    tracks, intervals = segment_motion(motion, settings.contacts, min_duration_s=settings.min_duration_s,
+                                       unsupported=settings.unsupported)
     samples = samples_from_motion(motion, intervals)
     mids = np.array([iv.mid_index for iv in intervals], dtype=np.int64)
     seg = SegmentedMotion(meta=dict(motion.meta), intervals=tuple(intervals), samples=tuple(samples),
@@ -144,13 +146,13 @@ def segment_motion(motion: Motion, settings: SegmentationSettings) -> tuple[Cont
 
 def segment_motions(motions: Iterable[Motion], settings: SegmentationSettings, *,
                     progress: bool = False, total: int | None = None) -> list[SegmentedMotion]:
-    """:func:`segment_motion` for each motion (a tqdm bar with ``progress``)."""
+    """:func:`segment_and_sample` for each motion, its SegmentedMotion (a tqdm bar with ``progress``)."""
     it: Iterable[Motion] = motions
     if progress:
         from tqdm.auto import tqdm
 
         it = tqdm(motions, total=total, desc="segment", unit="motion")
-    return [segment_motion(m, settings)[1] for m in it]
+    return [segment_and_sample(m, settings)[1] for m in it]
 
 
 def build_corpus(segmented: Sequence[SegmentedMotion], catalogue: ShapePoseCatalogue, *,
@@ -388,7 +390,7 @@ def run_prepare(cfg: Mapping[str, Any], out_dir: str | Path | None, *, progress:
             except StopIteration:
                 return
             t1 = time.perf_counter()
-            tracks, seg = segment_motion(motion, settings)
+            tracks, seg = segment_and_sample(motion, settings)
             t2 = time.perf_counter()
             timings["load_s"] += t1 - t0
             timings["segment_s"] += t2 - t1
@@ -515,6 +517,6 @@ def write_gait_outputs(out_dir: str | Path, per_motion: pd.DataFrame, holds_df: 
 
 __all__ = [
     "ACCEPTANCE", "MAX_FIT_MOTIONS", "PrepareResult", "SegmentationSettings", "SegmentedMotion", "build_corpus",
-    "corpus_summary", "default_corpus", "gait_contacts", "measure_references", "write_gait_outputs", "load_motions", "run_prepare", "segment_motion", "segment_motions",
+    "corpus_summary", "default_corpus", "gait_contacts", "measure_references", "write_gait_outputs", "load_motions", "run_prepare", "segment_and_sample", "segment_motions",
     "table1", "table1_markdown", "write_outputs",
 ]

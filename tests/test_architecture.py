@@ -1,4 +1,5 @@
-"""The stages import upstream only (motion -> segmentation -> corpus -> lm -> planning), checked by import-linter."""
+"""The stages import upstream only (motion -> segmentation -> corpus -> viz -> prepare -> lm -> planning ->
+study) and no module imports in a cycle, checked by import-linter (the contracts in pyproject.toml)."""
 
 from __future__ import annotations
 

@@ -246,6 +246,37 @@ class TestSearch:
                 r["stats"].pop("time_s"), r["stats"].pop("heuristic_time_s")
             assert runs[0] == runs[1]
 
+    def test_the_heuristic_is_kept_by_its_problem_and_can_be_passed_on(self, corpus, tm):
+        import gc
+        import weakref
+
+        from motionlm.planning import search
+
+        lm = BigramScorer(corpus.token_lists())
+        problem = Problem(paper_task(1), lm, tm)
+        h = build_heuristic(problem)
+        assert build_heuristic(problem) is h and list(problem.heuristics.values()) == [h]
+        again = Problem(paper_task(1), lm, tm)  # the same task, scorer and translation: h fits
+        assert h.fits(again) and not again.heuristics
+        given = astar(again, heuristic=h)
+        assert not again.heuristics and given.stats.heuristic == h.kind
+        assert given.to_dict()["tokens"] == astar(problem).to_dict()["tokens"]
+        lm.calls = 0
+        p = plan(paper_task(1), lm, tm, strategy="beam", heuristic=h)
+        assert p.complete and lm.calls == p.stats.lm_calls  # the beam's own calls: no state enumeration
+        with pytest.raises(ConfigError, match="built for another problem"):
+            astar(Problem(paper_task(3), lm, tm), heuristic=h)
+        with pytest.raises(ConfigError, match="built for another problem"):
+            beam(Problem(paper_task(1), BigramScorer(corpus.token_lists()), tm), heuristic=h)
+        # no module-level cache: a scorer nothing else holds is freed with its problem
+        assert not any(isinstance(v, dict) and "CACHE" in k for k, v in vars(search).items())
+        scorer = BigramScorer(corpus.token_lists())
+        ref = weakref.ref(scorer)
+        astar(Problem(paper_task(1), scorer, tm))
+        del scorer
+        gc.collect()
+        assert ref() is None
+
     def test_beam_scores_the_frontier_in_one_call_per_step(self, corpus, tm):
         lm = BigramScorer(corpus.token_lists())
         problem = Problem(paper_task(1), lm, tm)

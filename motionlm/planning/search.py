@@ -10,6 +10,10 @@ motionlm.lm.scoring.Scorer):
   ``prune_period=0`` disables pruning: an exhaustive uniform-cost search, hence exact.
 - :func:`astar`: the same search with f = cost + h, h an admissible lower bound on the cost to go
   (:class:`Heuristic`), duplicate search states merged, no pruning: exact.
+
+A heuristic belongs to one :class:`Problem`: :func:`build_heuristic` builds it and keeps it in the
+problem's ``heuristics`` (so repeated searches of one problem build it once); ``astar`` and
+``beam`` take a kind ('auto', ...) or a :class:`Heuristic` already built for the problem.
 - :func:`beam`: width-k search that scores the whole frontier with one batched ``logprobs`` call
   per step and keeps the k best by f = cost + h; for models whose per-call cost is high.
 
@@ -75,7 +79,9 @@ class _AllowedLookup:
 class Problem:
     """A task bound to a scorer and a translation model: ids, successor lists, masks.
 
-    Immutable after construction; every search call keeps its frontier local.
+    Immutable after construction, apart from ``heuristics``: the heuristics
+    :func:`build_heuristic` built for it, by (kind, max_states, cell_m, context), kept as long as
+    the problem is. Every search call keeps its frontier local.
     """
 
     def __init__(self, task: Task, scorer: Scorer, translation: TranslationModel) -> None:
@@ -120,6 +126,7 @@ class Problem:
         self.allowed = _AllowedLookup(task)
         self.max_hold = tuple(task.max_hold_m[limb] for limb in LIMB_ORDER)
         self.weight = task.penalty_per_unused_contact
+        self.heuristics: dict[tuple[str, int, float, int], Heuristic] = {}
 
     def reachable_tokens(self) -> set[int]:
         seen, stack = {self.start_id}, [self.start_id]
@@ -186,12 +193,16 @@ class Heuristic:
     rounded in the planner's favour (up to whole cells), hold limits are ignored: every real
     continuation maps to a path of this relaxation with no larger cost, so h never overestimates,
     and h = inf proves the end cannot be reached.
+
+    The bound holds for the problem it was built for: :meth:`fits` tells whether another problem
+    poses the same one (equal task, the same scorer and translation model).
     """
 
     def __init__(self, problem: Problem, lm_costs: dict[tuple[tuple[int, ...], int], float] | None, *,
                  cell_m: float = 0.025, context: int = 3) -> None:
         if not (isinstance(cell_m, (int, float)) and cell_m > 0):
             raise ConfigError(f"planner.cell_m must be > 0, got {cell_m!r}")
+        self._built_for = (problem.task, problem.scorer, problem.translation)
         self.kind = "lm+penalty" if lm_costs is not None else "penalty"
         self.cell_m = float(cell_m)
         D, V = problem.distance_m, len(problem.vocab)
@@ -287,8 +298,11 @@ class Heuristic:
         j = min(int(r // self.cell_m), self.K - 1)
         return float(self.H[j + 1, i])
 
-
-_HEURISTIC_CACHE: dict[tuple, tuple] = {}
+    def fits(self, problem: Problem) -> bool:
+        """Whether this bound is the one of ``problem``: its task equal to the one the bound was
+        built for, its scorer and translation model the same objects."""
+        task, scorer, translation = self._built_for
+        return problem.scorer is scorer and problem.translation is translation and problem.task == task
 
 
 def build_heuristic(problem: Problem, kind: str = "auto", *, max_states: int = 50_000,
@@ -296,27 +310,26 @@ def build_heuristic(problem: Problem, kind: str = "auto", *, max_states: int = 5
     """kind: 'auto' (the model bound when its states can be enumerated, else penalty-only),
     'lm' (the model bound, ConfigError if it cannot be enumerated), 'penalty', or 'none'.
 
-    Cached per (scorer, translation, task): computed once per model and task."""
+    Kept in ``problem.heuristics``: built once per problem and parameters, however often the
+    problem is searched. Pass the result to ``astar(..., heuristic=h)`` or ``beam`` to reuse it
+    for another Problem of the same task, scorer and translation model."""
     if kind not in ("auto", "lm", "penalty", "none"):
         raise ConfigError(f"planner.heuristic must be auto, lm, penalty or none, got {kind!r}")
     if kind == "none":
         return None
     if not isinstance(context, int) or not 1 <= context <= MAX_CONTEXT:
         raise ConfigError(f"planner.context must be an int in 1..{MAX_CONTEXT}, got {context!r}")
-    key = (id(problem.scorer), id(problem.translation), problem.task, kind, max_states, cell_m, context)
-    hit = _HEURISTIC_CACHE.get(key)
-    if hit is not None and hit[0] is problem.scorer and hit[1] is problem.translation:
-        return hit[2]
+    key = (kind, max_states, cell_m, context)
+    h = problem.heuristics.get(key)
+    if h is not None:
+        return h
     lm_costs = None
     if kind in ("auto", "lm"):
         lm_costs = optimistic_lm_costs(problem, max_states=max_states, context=context)
         if lm_costs is None and kind == "lm":
             raise ConfigError(f"planner.heuristic=lm: the model has more than {max_states} reachable states "
                               "(a neural model?); use heuristic=auto or penalty")
-    h = Heuristic(problem, lm_costs, cell_m=cell_m, context=context)
-    if len(_HEURISTIC_CACHE) > 64:
-        _HEURISTIC_CACHE.clear()
-    _HEURISTIC_CACHE[key] = (problem.scorer, problem.translation, h)
+    h = problem.heuristics[key] = Heuristic(problem, lm_costs, cell_m=cell_m, context=context)
     return h
 
 
@@ -329,15 +342,29 @@ def _start_last(problem: Problem) -> tuple[int, ...]:
 
 
 class _Node:
-    __slots__ = ("cost", "pos", "tok", "state", "holds", "parent", "lp", "pen", "t", "est", "last")
+    """One search path, by its last step (``parent`` links back to the start).
 
-    def __init__(self, cost, pos, tok, state, holds, parent, lp, pen, t, est):
-        self.cost, self.pos, self.tok, self.state, self.holds = cost, pos, tok, state, holds
-        self.parent, self.lp, self.pen, self.t, self.est = parent, lp, pen, t, est
-        self.last = (parent.last[1:] + (tok,)) if parent is not None else None
+    cost: -log10 P(W) + penalty(W) of the path so far (>= 0, no unit); pos_m: the CoM position
+    along the walk (m); token_id: the last pose's vocabulary id; lm_state: the model state after it;
+    hold_start_m: per limb (LIMB_ORDER) the position where its current contact began (m), -1 when
+    the limb is free; log10_prob, penalty, translation_m, estimated: this last step's
+    log10 P(pose | context), unused-contact penalty, CoM translation (m) and whether the
+    translation was geometrically estimated; last_ids: the last MAX_CONTEXT pose ids (-1 = <s>),
+    the heuristic's context.
+    """
+
+    __slots__ = ("cost", "pos_m", "token_id", "lm_state", "hold_start_m", "parent", "log10_prob", "penalty",
+                 "translation_m", "estimated", "last_ids")
+
+    def __init__(self, cost, pos_m, token_id, lm_state, hold_start_m, parent, log10_prob, penalty, translation_m,
+                 estimated):
+        self.cost, self.pos_m, self.token_id, self.lm_state = cost, pos_m, token_id, lm_state
+        self.hold_start_m, self.parent, self.log10_prob, self.penalty = hold_start_m, parent, log10_prob, penalty
+        self.translation_m, self.estimated = translation_m, estimated
+        self.last_ids = (parent.last_ids[1:] + (token_id,)) if parent is not None else None
 
     def key(self) -> tuple:
-        return (self.state, self.tok, round(self.pos, 9), self.holds)
+        return (self.lm_state, self.token_id, round(self.pos_m, 9), self.hold_start_m)
 
 
 class _Search:
@@ -380,18 +407,18 @@ class _Search:
         holds = tuple(0.0 if m & (1 << i) else _NO_HOLD for i in range(4))
         node = _Node(-lp + pen, 0.0, p.start_id, p.scorer.advance(s_init, p.start_id), holds, None, lp, pen, 0.0,
                      False)
-        node.last = _start_last(p)
+        node.last_ids = _start_last(p)
         return node
 
     def children(self, node: _Node, row: np.ndarray) -> list[_Node]:
         p = self.p
         out = []
-        m_a = int(p.mask[node.tok])
-        for b, t, est in p.succ[node.tok]:
+        m_a = int(p.mask[node.token_id])
+        for b, t, est in p.succ[node.token_id]:
             lp = row[b]
             if lp == -INF:
                 continue
-            pos = node.pos + t
+            pos = node.pos_m + t
             allowed = p.allowed(pos)
             m_b = int(p.mask[b])
             if m_b & ~allowed:
@@ -402,7 +429,7 @@ class _Search:
                 bit = 1 << i
                 if m_b & bit:
                     if m_a & bit:
-                        h0 = node.holds[i]
+                        h0 = node.hold_start_m[i]
                         if pos - h0 > p.max_hold[i] + POSITION_TOL_M:
                             ok = False  # constraint 3
                             break
@@ -418,12 +445,12 @@ class _Search:
             out.append(_Node(node.cost - lp + pen, pos, b, None, tuple(holds), node, lp, pen, t, est))
         # advance the model state only for the children kept
         for ch in out:
-            ch.state = p.scorer.advance(node.state, ch.tok)
+            ch.lm_state = p.scorer.advance(node.lm_state, ch.token_id)
         self.expansions += len(out)
         return out
 
     def is_goal(self, node: _Node) -> bool:
-        return node.tok == self.p.end_id and node.pos >= self.p.distance_m - POSITION_TOL_M
+        return node.token_id == self.p.end_id and node.pos_m >= self.p.distance_m - POSITION_TOL_M
 
     def out_of_budget(self) -> str | None:
         if self.iterations >= self.max_iterations:
@@ -447,13 +474,13 @@ class _Search:
             node = node.parent
         chain.reverse()
         vocab = self.p.vocab
-        steps = tuple(PlanStep(index=i, origin=vocab.token(a.tok), destination=vocab.token(b.tok),
-                               translation_m=b.t, distance_m=b.pos, log10_prob=b.lp, penalty=b.pen,
-                               estimated=b.est)
+        steps = tuple(PlanStep(index=i, origin=vocab.token(a.token_id), destination=vocab.token(b.token_id),
+                               translation_m=b.translation_m, distance_m=b.pos_m, log10_prob=b.log10_prob,
+                               penalty=b.penalty, estimated=b.estimated)
                       for i, (a, b) in enumerate(zip(chain, chain[1:]), start=1))
-        return Plan(tokens=tuple(vocab.token(n.tok) for n in chain), steps=steps, start_log10_prob=chain[0].lp,
-                    start_penalty=chain[0].pen, stats=self.stats(), task_name=self.p.task.name,
-                    translation_scale=self.p.scale, complete=complete)
+        return Plan(tokens=tuple(vocab.token(n.token_id) for n in chain), steps=steps,
+                    start_log10_prob=chain[0].log10_prob, start_penalty=chain[0].penalty, stats=self.stats(),
+                    task_name=self.p.task.name, translation_scale=self.p.scale, complete=complete)
 
     def fail(self, reason: str, why: str, best: _Node | None) -> NoPlanFound:
         task = self.p.task
@@ -520,14 +547,14 @@ def best_first(problem: Problem, *, prune_period: int = 10, prune_thresh_m: floa
             continue  # a cheaper path to the same state was taken
         s.iterations = i
         if prune_period and i % prune_period == 0:  # lines 6-15
-            prune_dist = best.pos - prune_thresh_m
-            kept = [e for e in heap if e[2].pos >= prune_dist]
+            prune_dist = best.pos_m - prune_thresh_m
+            kept = [e for e in heap if e[2].pos_m >= prune_dist]
             s.pruned += len(heap) - len(kept)
             heap = kept
             heapq.heapify(heap)
         if s.is_goal(best):  # lines 16-17
             return s.plan(best)
-        row = s.rows([best.state])[0]
+        row = s.rows([best.lm_state])[0]
         for ch in s.children(best, row):  # lines 19-23
             if merge_states:
                 k = ch.key()
@@ -539,29 +566,40 @@ def best_first(problem: Problem, *, prune_period: int = 10, prune_thresh_m: floa
         i += 1
 
 
-def _informed_search(problem: Problem, strategy: str, *, heuristic: str, max_iterations: int, time_limit_s: float,
-                     max_heuristic_states: int, cell_m: float, context: int) -> tuple[_Search, Callable]:
-    """The heuristic built (its time recorded), the task diagnosed, the search set up: what A* and the
-    beam share. Returns the search and h (0 everywhere with heuristic='none')."""
+def _informed_search(problem: Problem, strategy: str, *, heuristic: str | Heuristic, max_iterations: int,
+                     time_limit_s: float, max_heuristic_states: int, cell_m: float, context: int
+                     ) -> tuple[_Search, Callable]:
+    """The heuristic built (its time recorded) or the one given checked, the task diagnosed, the
+    search set up: what A* and the beam share. Returns the search and h (0 everywhere with
+    heuristic='none')."""
     t0 = time.perf_counter()
-    h = build_heuristic(problem, heuristic, max_states=max_heuristic_states, cell_m=cell_m, context=context)
+    if isinstance(heuristic, Heuristic):
+        if not heuristic.fits(problem):
+            raise ConfigError(f"{strategy}: the heuristic given was built for another problem (another task, "
+                              "scorer or translation model); build it with build_heuristic(problem)")
+        h: Heuristic | None = heuristic
+    else:
+        h = build_heuristic(problem, heuristic, max_states=max_heuristic_states, cell_m=cell_m, context=context)
     diagnose(problem, h)
     s = _Search(problem, strategy, max_iterations=max_iterations, time_limit_s=time_limit_s, heuristic=h)
     s.heuristic_time_s = s.t0 - t0
     return s, (h if h is not None else (lambda last, pos: 0.0))
 
 
-def astar(problem: Problem, *, heuristic: str = "auto", max_iterations: int = 200_000,
+def astar(problem: Problem, *, heuristic: str | Heuristic = "auto", max_iterations: int = 200_000,
           time_limit_s: float = 60.0, max_heuristic_states: int = 50_000, cell_m: float = 0.01,
           context: int = 3) -> Plan:
-    """Exact A*: f = cost + h with an admissible h, duplicate states merged, no pruning."""
+    """Exact A*: f = cost + h with an admissible h, duplicate states merged, no pruning.
+
+    heuristic: a kind for :func:`build_heuristic` (with ``max_heuristic_states``, ``cell_m``,
+    ``context``), or a :class:`Heuristic` built for this problem (those three are then unused)."""
     s, hf = _informed_search(problem, "astar", heuristic=heuristic, max_iterations=max_iterations,
                              time_limit_s=time_limit_s, max_heuristic_states=max_heuristic_states, cell_m=cell_m,
                              context=context)
     start = s.start()
     counter = 0
     # ties in f go to the path further along (then insertion order): fewer iterations, same optimum
-    heap = [(start.cost + hf(start.last, start.pos), -start.pos, counter, start)]
+    heap = [(start.cost + hf(start.last_ids, start.pos_m), -start.pos_m, counter, start)]
     best_cost = {start.key(): start.cost}
     best = None
     while True:
@@ -577,9 +615,9 @@ def astar(problem: Problem, *, heuristic: str = "auto", max_iterations: int = 20
         s.iterations += 1
         if s.is_goal(node):
             return s.plan(node)
-        row = s.rows([node.state])[0]
+        row = s.rows([node.lm_state])[0]
         for ch in s.children(node, row):
-            hv = hf(ch.last, ch.pos)
+            hv = hf(ch.last_ids, ch.pos_m)
             if hv == INF:
                 continue
             k = ch.key()
@@ -587,16 +625,16 @@ def astar(problem: Problem, *, heuristic: str = "auto", max_iterations: int = 20
                 continue
             best_cost[k] = ch.cost
             counter += 1
-            heapq.heappush(heap, (ch.cost + hv, -ch.pos, counter, ch))
+            heapq.heappush(heap, (ch.cost + hv, -ch.pos_m, counter, ch))
 
 
-def beam(problem: Problem, *, width: int = 16, heuristic: str = "auto", max_iterations: int = 1_000,
+def beam(problem: Problem, *, width: int = 16, heuristic: str | Heuristic = "auto", max_iterations: int = 1_000,
          time_limit_s: float = 60.0, max_heuristic_states: int = 50_000, cell_m: float = 0.01,
          context: int = 3) -> Plan:
     """Width-``width`` beam: per step one batched ``logprobs`` over the frontier, keep the best by f.
 
     Stops when no frontier path can beat the best complete plan (f >= its cost) or the frontier
-    is empty. Not exact: the beam may drop the optimum.
+    is empty. Not exact: the beam may drop the optimum. heuristic: as for :func:`astar`.
     """
     if not isinstance(width, int) or width < 1:
         raise ConfigError(f"planner.width must be an int >= 1, got {width!r}")
@@ -617,14 +655,14 @@ def beam(problem: Problem, *, width: int = 16, heuristic: str = "auto", max_iter
                 return s.plan(done)
             raise s.fail("budget", why, best)
         s.iterations += 1
-        rows = s.rows([n.state for n in frontier])  # one batched call for the whole frontier
+        rows = s.rows([n.lm_state for n in frontier])  # one batched call for the whole frontier
         cands: dict[tuple, tuple[float, int, _Node]] = {}
         order = 0
         for n, row in zip(frontier, rows):
             for ch in s.children(n, row):
                 if s.is_goal(ch) and (done is None or ch.cost < done.cost):
                     done = ch
-                f = ch.cost + hf(ch.last, ch.pos)
+                f = ch.cost + hf(ch.last_ids, ch.pos_m)
                 if f == INF:
                     continue
                 k = ch.key()

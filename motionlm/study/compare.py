@@ -203,6 +203,11 @@ class Table2:
         return tuple(stacked.idxmin())  # type: ignore[return-value]
 
     @property
+    def column_labels(self) -> list[str]:
+        """The columns as the tables and the heat map head them ('wb+int' -> 'Witten-Bell (interp.)')."""
+        return [_pretty(c) for c in self.values.columns]
+
+    @property
     def n_failed(self) -> int:
         return int((self.status == "failed").sum().sum())
 
@@ -217,7 +222,7 @@ class Table2:
         return text + (f" ± {sd:.2f}" if not math.isnan(sd) else "")
 
     def _header(self) -> list[str]:
-        return ["Order"] + [_pretty(c) for c in self.values.columns]
+        return ["Order"] + self.column_labels
 
     def to_markdown(self, *, paper: Mapping[tuple[int, str], float] | None = None) -> str:
         """Markdown table; with ``paper``, each cell also shows the paper's value as '(paper x)'."""

@@ -5,12 +5,15 @@ grey; the catalogue's full skeleton where it has one); the task's hand-support w
 shaded (blue: right hand only, green: left hand only, orange: both, as in the paper). A pose is
 the catalogue's 12-D representative (LF, RF, LH, RH relative to the pelvis in the body frame,
 x forward, z up); without representatives a schematic pose per support is drawn.
+
+viz imports no planning module: a plan and its task reach :func:`plan_figure` as
+:class:`PlanLike` / :class:`TaskLike` (a ``motionlm.planning.Plan`` and ``Task`` are both).
 """
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Mapping
+from typing import Mapping, Protocol, Sequence
 
 import matplotlib
 
@@ -18,10 +21,43 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from motionlm.planning.plan import Plan  # noqa: E402
-from motionlm.planning.task import LIMB_ORDER, Task  # noqa: E402
+from motionlm.motion.record import LIMBS  # noqa: E402
 from motionlm.segmentation.taxonomy import support_limbs, token_support  # noqa: E402
 from motionlm.viz.skeleton import draw_pose  # noqa: E402
+
+class WindowLike(Protocol):
+    """A hand or foot support window along the walk (``motionlm.planning.ContactWindow``)."""
+
+    @property
+    def limb(self) -> str: ...
+    @property
+    def start_m(self) -> float: ...
+    @property
+    def end_m(self) -> float: ...
+
+
+class TaskLike(Protocol):
+    """What the figures read of a task (``motionlm.planning.Task``)."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def distance_m(self) -> float: ...
+    @property
+    def windows(self) -> Sequence[WindowLike]: ...
+
+
+class PlanLike(Protocol):
+    """What the figures read of a plan (``motionlm.planning.Plan``)."""
+
+    @property
+    def tokens(self) -> Sequence[str]: ...
+    @property
+    def distance_m(self) -> float: ...
+    @property
+    def score(self) -> float: ...
+    def positions_m(self) -> Sequence[float]: ...
+
 
 # the schematic end-effectors (body frame, m) of a limb in contact and of a free one
 _SCHEMATIC = {"LF": (0.10, 0.0, -0.95), "RF": (-0.10, 0.0, -0.95), "LH": (0.35, 0.2, 0.05), "RH": (0.35, -0.2, 0.05)}
@@ -33,10 +69,10 @@ def _pose(token: str, reps: Mapping[str, np.ndarray] | None, skeletons: Mapping 
     if reps is not None and token in reps:
         return np.asarray(reps[token], dtype=float).reshape(12), (skeletons or {}).get(token)
     limbs = support_limbs(token_support(token))
-    return np.concatenate([_SCHEMATIC[limb] if limb in limbs else _RELAXED[limb] for limb in LIMB_ORDER]), None
+    return np.concatenate([_SCHEMATIC[limb] if limb in limbs else _RELAXED[limb] for limb in LIMBS]), None
 
 
-def _window_spans(task: Task) -> list[tuple[float, float, str]]:
+def _window_spans(task: TaskLike) -> list[tuple[float, float, str]]:
     """(start, end, colour) pieces: blue RH only, green LH only, orange both."""
     pts = sorted({p for w in task.windows if w.limb in ("LH", "RH") for p in (w.start_m, w.end_m)})
     spans = []
@@ -49,7 +85,7 @@ def _window_spans(task: Task) -> list[tuple[float, float, str]]:
     return spans
 
 
-def plan_figure(plan: Plan, task: Task, *, representatives: Mapping[str, np.ndarray] | None = None,
+def plan_figure(plan: PlanLike, task: TaskLike, *, representatives: Mapping[str, np.ndarray] | None = None,
                 skeletons: Mapping[str, tuple | None] | None = None, path: str | Path | None = None,
                 x_stretch: float = 3.0, title: str | None = None):
     """Draw ``plan``; x positions are stretched by ``x_stretch`` so the poses stay apart.

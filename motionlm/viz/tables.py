@@ -1,9 +1,14 @@
-"""Figures of the studies: the Table II heat map and the learning curve (matplotlib, Agg backend)."""
+"""Figures of the studies: the Table II heat map, the learning curve and a plan's contact chart
+(matplotlib, Agg backend).
+
+viz imports no study or planning module: a Table II reaches :func:`table2_heatmap` as a
+:class:`Table2Like` (``motionlm.study.compare.Table2`` is one), which also names its columns.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import Protocol, Sequence
 
 import matplotlib
 
@@ -13,15 +18,23 @@ import matplotlib.ticker  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-if TYPE_CHECKING:  # pragma: no cover
-    from motionlm.study.compare import Table2
+
+class Table2Like(Protocol):
+    """What the heat map reads of a Table II (``motionlm.study.compare.Table2``)."""
+
+    @property
+    def values(self) -> pd.DataFrame: ...  # orders x columns, the perplexities
+    @property
+    def status(self) -> pd.DataFrame: ...  # 'ok' | 'failed' | 'missing' per cell
+    @property
+    def best(self) -> tuple[int, str] | None: ...
+    @property
+    def column_labels(self) -> Sequence[str]: ...  # the columns' readable names, in order
 
 
-def table2_heatmap(table: "Table2", path: str | Path, *, title: str = "cross-validated perplexity (pooled over folds)") -> Path:
+def table2_heatmap(table: Table2Like, path: str | Path, *, title: str = "cross-validated perplexity (pooled over folds)") -> Path:
     """Orders x smoothing heat map of ``table.values``; failed cells hatched and labelled 'failed',
     the best cell framed. Returns the PNG path."""
-    from motionlm.study.compare import _pretty
-
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     vals = table.values.to_numpy(dtype=float)
@@ -45,7 +58,7 @@ def table2_heatmap(table: "Table2", path: str | Path, *, title: str = "cross-val
                 ax.text(j, i, st, ha="center", va="center", fontsize=8, color="#aa0000" if st == "failed" else "#555555")
             if (order, col) == best:
                 ax.add_patch(plt.Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, edgecolor="red", lw=2))
-    ax.set_xticks(range(n_cols), [_pretty(c) for c in table.values.columns], rotation=20, ha="right", fontsize=8)
+    ax.set_xticks(range(n_cols), list(table.column_labels), rotation=20, ha="right", fontsize=8)
     ax.set_yticks(range(n_rows), [str(o) for o in table.values.index])
     ax.set_ylabel("order n")
     ax.set_title(title, fontsize=10)

@@ -1,4 +1,5 @@
-"""Helpers shared by the readers: error wording, rotations, body frames, a segment-mass CoM.
+"""Helpers shared by the readers: error wording, rotations, body frames, the segment-mass CoM
+(:func:`winter_com`, from :mod:`motionlm.motion.com`).
 
 Every reader converts to SI units and the world frame (metres, z up) here, at the edge; nothing
 after the readers knows about millimetres or y-up files.
@@ -8,12 +9,12 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Sequence
 
 import numpy as np
 from numpy.typing import NDArray
 
 from motionlm.errors import MotionFormatError
+from motionlm.motion.com import WINTER_SEGMENTS, winter_com  # noqa: F401 - the readers' CoM, shared with the generator
 
 MM_PER_M = 1000.0
 LENGTH_UNITS_M: dict[str, float] = {"mm": 1e-3, "cm": 1e-2, "dm": 0.1, "m": 1.0, "in": 0.0254}
@@ -126,37 +127,6 @@ def frame_from_left(left_world: NDArray[np.float64]) -> NDArray[np.float64]:
     up = np.array([0.0, 0.0, 1.0])
     forward = np.cross(left_world, up)
     return heading_frame(forward)
-
-
-# Segment masses (fraction of body mass) and CoM positions along each segment (proximal ->
-# distal), after Winter, Biomechanics and Motor Control of Human Movement, Table 4.1.
-WINTER_SEGMENTS: tuple[tuple[str, float, float], ...] = (
-    ("head", 0.081, 1.0),  # head and neck: its CoM is taken at the given point
-    ("trunk", 0.497, 0.5),
-    ("upper_arm", 0.028, 0.436),
-    ("forearm", 0.016, 0.430),
-    ("hand", 0.006, 1.0),
-    ("thigh", 0.100, 0.433),
-    ("shank", 0.0465, 0.433),
-    ("foot", 0.0145, 0.5),
-)
-
-
-def winter_com(segments: Sequence[tuple[str, NDArray[np.float64], NDArray[np.float64]]]) -> NDArray[np.float64]:
-    """Whole-body CoM (T, 3) from (kind, proximal (T,3), distal (T,3)) segments with Winter's masses.
-
-    ``kind`` is a WINTER_SEGMENTS name; bilateral kinds appear twice. Masses are renormalised over
-    the segments given, so a partial body still gives a weighted mean.
-    """
-    table = {name: (mass, frac) for name, mass, frac in WINTER_SEGMENTS}
-    total = 0.0
-    acc = None
-    for kind, prox, dist in segments:
-        mass, frac = table[kind]
-        c = prox + frac * (dist - prox)
-        acc = mass * c if acc is None else acc + mass * c
-        total += mass
-    return acc / total
 
 
 def readonly(arr: NDArray) -> NDArray:

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from motionlm.motion.readers._common import winter_com
+from motionlm.motion.com import winter_com
 from motionlm.motion.synthetic.config import BodyParams
 
 #: Skeleton joints and parents (drawn by motionlm.viz.skeleton, exported as TRC markers).
@@ -38,7 +38,7 @@ SKELETON_NAMES: tuple[str, ...] = (
 SKELETON_PARENTS: tuple[int, ...] = (-1, 0, 1, 2, 3, 0, 5, 6, 7, 0, 9, 9, 11, 12, 13, 9, 15, 16, 17)
 
 #: The skeleton's segments as (Winter segment kind, proximal joint, distal joint); masses and CoM
-#: positions are ``motionlm.motion.readers._common.WINTER_SEGMENTS``.
+#: positions are ``motionlm.motion.com.WINTER_SEGMENTS``.
 SEGMENT_MASS_MODEL: tuple[tuple[str, str, str], ...] = (
     ("thigh", "hip_L", "knee_L"), ("thigh", "hip_R", "knee_R"),
     ("shank", "knee_L", "ankle_L"), ("shank", "knee_R", "ankle_R"),
