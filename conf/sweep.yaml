@@ -4,6 +4,8 @@
 #   python experiments/sweep.py -m experiment=table2 hydra/launcher=joblib (all cores)
 # Each job writes metrics.json (+ TensorBoard under tb/) into
 #   outputs/sweep/<sweep_name>/<overrides>/
+# and rewrites the sweep's HParams summary, outputs/sweep/<sweep_name>/tb/ (the hparams that vary):
+#   tensorboard --logdir outputs/sweep/<sweep_name>
 # so rerunning the same sweep finds the finished jobs and reuses them (no overwrite).
 defaults:
   - _self_
@@ -21,7 +23,7 @@ corpus:
 cv:
   n_folds: 5            # the paper: 5-fold cross-validation
   fold_seed: null       # null = SRILM reference rule (motion i in fold i % k)
-tensorboard: true       # log hparams + final metrics under <run dir>/tb
+tensorboard: true       # the job's HParams row under <run dir>/tb + the sweep's summary under <sweep folder>/tb
 
 hydra:
   run:

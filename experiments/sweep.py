@@ -16,11 +16,16 @@ from omegaconf import DictConfig, OmegaConf
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="sweep")
 def main(cfg: DictConfig) -> float:
-    from motionlm._io import atomic_write_text
-    from motionlm.study.apps import sweep_job
+    from hydra.types import RunMode
 
-    run_dir = Path(HydraConfig.get().runtime.output_dir)
-    outcome = sweep_job(OmegaConf.to_container(cfg, resolve=True), run_dir)
+    from motionlm._io import atomic_write_text
+    from motionlm.study.apps import sweep_job, tensorboard_sweep_dir
+
+    hc = HydraConfig.get()
+    run_dir = Path(hc.runtime.output_dir)
+    # the HParams summary of outputs/sweep/<sweep_name> (tensorboard --logdir that folder) is rewritten after each job
+    sweep_dir = tensorboard_sweep_dir(run_dir, Path(hc.runtime.cwd, hc.sweep.dir), multirun=hc.mode == RunMode.MULTIRUN)
+    outcome = sweep_job(OmegaConf.to_container(cfg, resolve=True), run_dir, sweep_dir=sweep_dir)
     if not outcome.reused:
         atomic_write_text(run_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
     print(f"{run_dir}: {outcome.status} pooled ppl {outcome.pooled_ppl:.4f}{' (reused)' if outcome.reused else ''}")

@@ -19,13 +19,18 @@ from omegaconf import DictConfig, OmegaConf
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="train")
 def main(cfg: DictConfig) -> float:
-    from motionlm._io import atomic_write_text
-    from motionlm.study.apps import train_job
+    from hydra.types import RunMode
 
-    run_dir = Path(HydraConfig.get().runtime.output_dir)
+    from motionlm._io import atomic_write_text
+    from motionlm.study.apps import tensorboard_sweep_dir, train_job
+
+    hc = HydraConfig.get()
+    run_dir = Path(hc.runtime.output_dir)
     atomic_write_text(run_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
     plain = OmegaConf.to_container(cfg, resolve=True)
-    outcome = train_job({k: v for k, v in plain.items() if k != "paths"}, run_dir)
+    # a multirun's folder gets the grid's HParams summary (tensorboard --logdir <that folder>), rewritten after each job
+    sweep_dir = tensorboard_sweep_dir(run_dir, Path(hc.runtime.cwd, hc.sweep.dir), multirun=hc.mode == RunMode.MULTIRUN)
+    outcome = train_job({k: v for k, v in plain.items() if k != "paths"}, run_dir, sweep_dir=sweep_dir)
     print(f"{run_dir}: {outcome.status} pooled ppl {outcome.pooled_ppl:.4f}{' (reused)' if outcome.reused else ''}")
     return outcome.pooled_ppl if outcome.status == "ok" else math.inf  # the sweeper minimises pooled CV perplexity
 

@@ -114,7 +114,7 @@ def test_validation_split_is_carved_from_the_training_sentences_only(sentences):
     assert result.vocab == Vocabulary.build(t for s in sentences for t in s)
 
 
-def test_tensorboard_logs_hold_scalars_hparams_and_the_embedding(tmp_path, sentences):
+def test_tensorboard_logs_hold_scalars_the_settings_and_the_embedding(tmp_path, sentences):
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
     train(sentences, tiny("transformer", epochs=3), seed=0, run_dir=tmp_path)
@@ -123,12 +123,11 @@ def test_tensorboard_logs_hold_scalars_hparams_and_the_embedding(tmp_path, sente
     scalars = set(acc.Tags()["scalars"])
     assert {"train/loss", "train/ppl", "train/lr", "val/loss", "val/ppl", "hparam/best_val_ppl"} <= scalars
     assert [e.step for e in acc.Scalars("val/ppl")] == [1, 2, 3]
-    hparams = acc.PluginTagToContent("hparams")
-    assert {"_hparams_/experiment", "_hparams_/session_start_info"} <= set(hparams)
-    from tensorboard.plugins.hparams import plugin_data_pb2
-
-    start = plugin_data_pb2.HParamsPluginData.FromString(hparams["_hparams_/session_start_info"]).session_start_info
-    assert start.hparams["kind"].string_value == "transformer" and start.hparams["d_model"].number_value == 16
+    # no HParams session per training run: the CV job's run is the HParams row (tests/test_tensorboard_hparams.py)
+    with pytest.raises(KeyError):
+        acc.PluginTagToContent("hparams")
+    text = acc.Tensors("config/text_summary")[0].tensor_proto.string_val[0].decode()
+    assert "kind: transformer" in text and "d_model: 16" in text and "seed: 0" in text
     projector = (tmp_path / "tb" / "projector_config.pbtxt").read_text()
     assert "token_embedding" in projector and "metadata.tsv" in projector
 

@@ -15,7 +15,7 @@ from motionlm.lm.scoring import Scorer
 from motionlm.planning.translation import TranslationModel
 from motionlm.study.compare import CompareOutputs, scan_runs, write_comparison
 from motionlm.study.data import CorpusSpec, load_corpus
-from motionlm.study.jobs import CVSettings, JobOutcome, run_cv_job
+from motionlm.study.jobs import CVSettings, JobOutcome, run_cv_job, write_sweep_hparams
 
 log = logging.getLogger(__name__)
 
@@ -26,19 +26,40 @@ def _require(cfg: Mapping, key: str):
     return cfg[key]
 
 
+def tensorboard_sweep_dir(run_dir: str | Path, sweep_dir: str | Path | None, *, multirun: bool) -> Path | None:
+    """The folder whose HParams summary a Hydra job keeps up to date: Hydra's sweep dir in a
+    multirun, or when the job's run dir lies inside it (experiments/sweep.py's single runs go to
+    ``<sweep dir>/single/``); else None."""
+    if sweep_dir is None:
+        return None
+    sweep = Path(sweep_dir).resolve()
+    if multirun or sweep in Path(run_dir).resolve().parents:
+        return sweep
+    return None
+
+
+def _update_sweep_hparams(cfg: Mapping, sweep_dir: str | Path | None) -> None:
+    if sweep_dir is not None and bool(cfg.get("tensorboard", True)):
+        write_sweep_hparams(sweep_dir)
+
+
 def sweep_job(cfg: Mapping, run_dir: str | Path, *, fit: Callable | None = None,
-              progress: Callable[[str], None] | None = None) -> JobOutcome:
+              progress: Callable[[str], None] | None = None, sweep_dir: str | Path | None = None) -> JobOutcome:
     """One job of experiments/sweep.py: cross-validate ``cfg['model']`` on ``cfg['corpus']``.
 
     Writes ``metrics.json`` (+ TensorBoard); a finished job of the same configuration is reused.
+    With ``sweep_dir`` (the Hydra sweep folder) and ``tensorboard``, the sweep's HParams summary
+    is rewritten afterwards (:func:`motionlm.study.jobs.write_sweep_hparams`).
     """
     spec = CorpusSpec.from_mapping(_require(cfg, "corpus"))
     cv_cfg = dict(_require(cfg, "cv"))
     cv = CVSettings(n_folds=int(cv_cfg.get("n_folds", 5)), fold_seed=cv_cfg.get("fold_seed"),
                     seed=int(_require(cfg, "seed")))
     corpus = load_corpus(spec)
-    return run_cv_job(corpus, dict(_require(cfg, "model")), run_dir=run_dir, cv=cv, corpus_spec=spec.to_dict(),
-                      fit=fit, tensorboard=bool(cfg.get("tensorboard", True)), progress=progress or log.info)
+    outcome = run_cv_job(corpus, dict(_require(cfg, "model")), run_dir=run_dir, cv=cv, corpus_spec=spec.to_dict(),
+                         fit=fit, tensorboard=bool(cfg.get("tensorboard", True)), progress=progress or log.info)
+    _update_sweep_hparams(cfg, sweep_dir)
+    return outcome
 
 
 def train_corpus_spec(corpus: str, *, seed: int = 0) -> CorpusSpec:
@@ -50,13 +71,14 @@ def train_corpus_spec(corpus: str, *, seed: int = 0) -> CorpusSpec:
 
 
 def train_job(cfg: Mapping, run_dir: str | Path, *, fit: Callable | None = None,
-              progress: Callable[[str], None] | None = None) -> JobOutcome:
+              progress: Callable[[str], None] | None = None, sweep_dir: str | Path | None = None) -> JobOutcome:
     """One job of experiments/train.py: cross-validate the neural ``cfg['model']`` (conf/train.yaml).
 
     The same job as :func:`sweep_job` (``run_cv_job`` with ``fit_scorer``: metrics.json, tb/, one
     ``fold<k>/`` per fold holding model.pt, last.pt and the fold's TensorBoard log, so a killed run
     resumes); the configuration reads ``corpus`` (see :func:`train_corpus_spec`), ``corpus_seed``,
     ``n_folds``, ``fold_seed`` and ``seed``, and ``provenance.json`` is written beside metrics.json.
+    With ``sweep_dir`` (a multirun's folder), its HParams summary is rewritten afterwards.
     """
     for key in ("model", "seed", "n_folds"):
         if key not in cfg:
@@ -71,6 +93,7 @@ def train_job(cfg: Mapping, run_dir: str | Path, *, fit: Callable | None = None,
                          fit=fit, tensorboard=bool(cfg.get("tensorboard", True)), progress=progress or log.info)
     if not outcome.reused:
         atomic_write_json(Path(run_dir) / "provenance.json", outcome.metrics["provenance"])
+    _update_sweep_hparams(cfg, sweep_dir)
     return outcome
 
 
@@ -137,4 +160,4 @@ def plan_inputs(cfg: Mapping) -> tuple[Scorer, TranslationModel, object | None, 
     return scorer, translation, catalogue, str(model_cfg["kind"])
 
 
-__all__ = ["sweep_job", "train_job", "train_corpus_spec", "compare_runs", "plan_inputs"]
+__all__ = ["sweep_job", "train_job", "tensorboard_sweep_dir", "train_corpus_spec", "compare_runs", "plan_inputs"]

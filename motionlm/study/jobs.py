@@ -15,19 +15,31 @@ raises :class:`~motionlm.errors.ConfigError`: finished results are never silentl
 Run-directory layout of a job::
 
     <run_dir>/metrics.json      the result (schema of motionlm.lm.crossval)
-    <run_dir>/tb/               TensorBoard: hparams + final metrics, per-fold perplexity
-    <run_dir>/fold<k>/          what fit_scorer keeps per fold (neural checkpoints)
+    <run_dir>/tb/               TensorBoard: the job's HParams session (its hparams, fold/ppl per
+                                fold, cv/pooled_ppl, cv/mean_ppl, ...), one run = one row
+    <run_dir>/fold<k>/          what fit_scorer keeps per fold (neural checkpoints, per-epoch curves)
+
+TensorBoard's HParams dashboard takes its columns from *one* experiment summary per logdir (with
+several it picks one arbitrarily), so a job writes none: :func:`write_sweep_hparams` writes the
+sweep's, at ``<sweep folder>/tb/hparams_<digest>/``, declaring only the hparams whose values vary
+across the folder's jobs and the metrics ``cv/pooled_ppl`` and ``cv/mean_ppl``. It rescans the
+folder's metrics.json files, so every job (any process: Hydra's basic launcher, joblib, SLURM) calls
+it when it finishes and the last one leaves the whole sweep's summary.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import hashlib
 import itertools
 import json
 import logging
 import math
+import os
+import shutil
 import time
+import uuid
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Iterable, Mapping, Sequence
@@ -41,6 +53,15 @@ from motionlm.lm.scoring import Scorer
 log = logging.getLogger(__name__)
 
 METRICS_FILE = "metrics.json"
+TB_DIR = "tb"
+#: the metrics of a sweep's HParams table (tag, display name); the job's run also logs cv/std_ppl, cv/folds_ok
+HPARAMS_METRICS = (("cv/pooled_ppl", "pooled CV perplexity"), ("cv/mean_ppl", "mean fold perplexity"))
+#: the sweep summary's run directory under <sweep folder>/tb/ is this prefix + a digest of its content
+SWEEP_HPARAMS_PREFIX = "hparams_"
+#: numeric per-fold entries of metrics.json logged as fold/<name> (step = fold index)
+_FOLD_SCALARS = ("ppl", "ppl1", "best_epoch", "epochs_run", "best_val_ppl")
+#: TensorBoard's HParams query pane lists a discrete domain as checkboxes below this many values
+_MAX_DISCRETE = 10
 
 #: fit(model_cfg, train_sentences, *, seed, run_dir) -> Scorer; defaults to motionlm.lm.factory.fit_scorer.
 ScorerFitFn = Callable[..., Scorer]
@@ -174,6 +195,8 @@ def run_cv_job(
         _check_same_config(path, _normalise(stored["config"]), config)  # type: ignore[arg-type]
         if resume:
             log.info("%s: finished earlier (%s), reused", run_dir, stored["status"])
+            if tensorboard and _needs_session(run_dir / TB_DIR):
+                log_to_tensorboard(run_dir / TB_DIR, stored)
             if progress:
                 progress(f"{run_dir.name}: reused finished result ({stored['status']})")
             return JobOutcome(run_dir=run_dir, metrics=stored, reused=True)
@@ -210,7 +233,7 @@ def run_cv_job(
     )
     run_dir.mkdir(parents=True, exist_ok=True)
     if tensorboard:
-        log_to_tensorboard(run_dir / "tb", metrics, result)
+        log_to_tensorboard(run_dir / TB_DIR, metrics, result)
     atomic_write_json(path, metrics)  # last: a metrics.json means the job finished
     return JobOutcome(run_dir=run_dir, metrics=metrics, reused=False)
 
@@ -223,19 +246,68 @@ def _hparam_value(value: object) -> object:
     return str(value)
 
 
-def log_to_tensorboard(log_dir: str | Path, metrics: Mapping, result: CVResult | None = None) -> Path:
-    """Log a job's hyperparameters and final metrics (and per-fold ppl) for ``tensorboard --logdir``.
+def _tb_value(value: object) -> str | float | bool:
+    """A configuration value as an HParams value: bool, float (ints too), or str (None -> 'none')."""
+    if value is None:
+        return "none"
+    if isinstance(value, bool):
+        return value
+    if isinstance(value, (int, float)):
+        return float(value)
+    if isinstance(value, str):
+        return value
+    return json.dumps(value, sort_keys=True, default=str)
 
-    The hparams are the job configuration without the corpus fingerprint; the metrics are
-    ``cv/pooled_ppl``, ``cv/mean_ppl``, ``cv/std_ppl``, ``cv/folds_ok`` (NaN when failed).
+
+def job_hparams(metrics: Mapping) -> dict[str, str | float | bool]:
+    """A job's HParams: its flattened configuration (``model.*`` -- every model setting, neural
+    ones included --, ``cv.*``, ``corpus.*``) without fingerprints, values as str / float / bool."""
+    config = metrics.get("config") or {}
+    return {str(k): _tb_value(v) for k, v in sorted(config.items()) if not str(k).endswith("sha256")}
+
+
+def _hparams_summary(tag: str, data):
+    """A Summary holding one HParams plugin message (what tensorboard.plugins.hparams.summary writes)."""
+    from tensorboard.compat.proto import summary_pb2
+    from tensorboard.plugins.hparams import metadata
+
+    return summary_pb2.Summary(value=[summary_pb2.Summary.Value(
+        tag=tag, metadata=metadata.create_summary_metadata(data), tensor=metadata.NULL_TENSOR)])
+
+
+def _event_files(log_dir: Path) -> list[Path]:
+    return sorted(p for p in log_dir.glob("*tfevents*") if p.is_file()) if log_dir.is_dir() else []
+
+
+def _needs_session(log_dir: Path) -> bool:
+    """True when ``log_dir`` holds no HParams session, or one written by the former add_hparams
+    (which also wrote a per-job experiment summary, hiding the sweep's)."""
+    from tensorboard.plugins.hparams import metadata
+
+    files = _event_files(log_dir)
+    if not files:
+        return True
+    raw = b"".join(p.read_bytes() for p in files)
+    return metadata.SESSION_START_INFO_TAG.encode() not in raw or metadata.EXPERIMENT_TAG.encode() in raw
+
+
+def log_to_tensorboard(log_dir: str | Path, metrics: Mapping, result: CVResult | None = None) -> Path:
+    """Write a job's TensorBoard run: one HParams session (a row of the HParams table) in ``log_dir``.
+
+    The run holds the session's hparams (:func:`job_hparams`), the per-fold scalars ``fold/ppl``,
+    ``fold/ppl1`` (and ``fold/best_epoch``, ``fold/epochs_run``, ``fold/best_val_ppl`` for neural
+    models; step = fold index), the final ``cv/pooled_ppl``, ``cv/mean_ppl``, ``cv/std_ppl``,
+    ``cv/folds_ok`` (NaN when failed) and the session's status (success / failure), all from the
+    metrics.json dict ``metrics``; ``result`` is accepted for compatibility and not needed. No
+    experiment summary: the sweep's (:func:`write_sweep_hparams`) names the columns. Event files
+    already in ``log_dir`` are replaced, so logging a job again leaves one session.
     """
+    from tensorboard.plugins.hparams import api_pb2, metadata, plugin_data_pb2
     from torch.utils.tensorboard import SummaryWriter
 
     log_dir = Path(log_dir)
-    config = metrics.get("config", {})
-    hparams = {k: _hparam_value(v) for k, v in config.items() if not k.endswith("sha256")}
-    hparams["kind"] = str(metrics.get("kind"))
-    hparams["status"] = str(metrics.get("status"))
+    for old in _event_files(log_dir):
+        old.unlink()
     pooled = metrics.get("pooled") or {}
     final = {
         "cv/pooled_ppl": float(pooled.get("ppl", math.nan)),
@@ -243,13 +315,169 @@ def log_to_tensorboard(log_dir: str | Path, metrics: Mapping, result: CVResult |
         "cv/std_ppl": float(metrics.get("std_ppl", math.nan)),
         "cv/folds_ok": float(metrics.get("folds_ok", 0)),
     }
+    start = plugin_data_pb2.SessionStartInfo(start_time_secs=time.time())
+    for name, value in job_hparams(metrics).items():
+        if isinstance(value, bool):
+            start.hparams[name].bool_value = value
+        elif isinstance(value, float):
+            start.hparams[name].number_value = value
+        else:
+            start.hparams[name].string_value = value
+    status = api_pb2.STATUS_SUCCESS if metrics.get("status") == "ok" else api_pb2.STATUS_FAILURE
     with SummaryWriter(log_dir=str(log_dir)) as writer:
-        if result is not None:
-            for fr in result.folds:
-                if fr.ok:
-                    writer.add_scalar("fold/ppl", fr.result.ppl, global_step=fr.fold)
-        writer.add_hparams(hparams, final, run_name=".")
+        writer.file_writer.add_summary(_hparams_summary(
+            metadata.SESSION_START_INFO_TAG, plugin_data_pb2.HParamsPluginData(session_start_info=start)))
+        for fold in metrics.get("folds") or []:
+            if not isinstance(fold, Mapping) or fold.get("status", "ok") != "ok":
+                continue
+            for name in _FOLD_SCALARS:
+                value = fold.get(name)
+                if isinstance(value, (int, float)) and not isinstance(value, bool):
+                    writer.add_scalar(f"fold/{name}", float(value), global_step=int(fold.get("fold", 0)))
+        for tag, value in final.items():
+            writer.add_scalar(tag, value, global_step=0)
+        writer.file_writer.add_summary(_hparams_summary(
+            metadata.SESSION_END_INFO_TAG, plugin_data_pb2.HParamsPluginData(
+                session_end_info=plugin_data_pb2.SessionEndInfo(status=status, end_time_secs=time.time()))))
     return log_dir
+
+
+def _value_key(value: object) -> tuple[str, object]:
+    return (type(value).__name__, value)
+
+
+def _hparam_info(name: str, values: Sequence[object], *, differs: bool):
+    """The HParamInfo of ``name`` given its values (bool, float or str; mixed -> string): a discrete
+    domain of the distinct values, or a [min, max] interval for many numbers."""
+    from google.protobuf import struct_pb2
+    from tensorboard.plugins.hparams import api_pb2
+
+    distinct = sorted({_value_key(v) for v in values})
+    kinds = {k for k, _ in distinct}
+    plain = [v for _, v in distinct]
+    info = api_pb2.HParamInfo(name=name, differs=differs)  # TensorBoard lists differing hparams first
+    if kinds == {"bool"}:
+        info.type = api_pb2.DATA_TYPE_BOOL
+    elif kinds == {"float"}:
+        info.type = api_pb2.DATA_TYPE_FLOAT64
+        if len(plain) >= _MAX_DISCRETE:  # too many for checkboxes: a min/max filter
+            info.domain_interval.min_value, info.domain_interval.max_value = min(plain), max(plain)
+            return info
+    else:
+        info.type = api_pb2.DATA_TYPE_STRING
+    domain = struct_pb2.ListValue()
+    for v in plain:
+        if isinstance(v, bool):
+            domain.values.add().bool_value = v
+        elif isinstance(v, float):
+            domain.values.add().number_value = v
+        else:
+            domain.values.add().string_value = str(v)
+    info.domain_discrete.CopyFrom(domain)
+    return info
+
+
+def sweep_experiment(jobs_hparams: Sequence[Mapping[str, object]], metrics: Sequence[tuple[str, str]] = HPARAMS_METRICS):
+    """The HParams Experiment of a sweep: one HParamInfo (with its domain) per hparam whose value
+    differs between the jobs -- a key some jobs lack differs too --, and ``metrics``. When no key
+    differs (one job, or one configuration), every hparam is declared."""
+    from tensorboard.plugins.hparams import api_pb2
+
+    keys = sorted(set().union(*(set(h) for h in jobs_hparams))) if jobs_hparams else []
+    values = {k: [h[k] for h in jobs_hparams if k in h] for k in keys}
+    varying = [k for k in keys if len(values[k]) < len(jobs_hparams) or len({_value_key(v) for v in values[k]}) > 1]
+    experiment = api_pb2.Experiment(name="motionlm sweep", time_created_secs=0.0)
+    for key in varying or keys:
+        experiment.hparam_infos.append(_hparam_info(key, values[key], differs=bool(varying)))
+    for tag, display in metrics:
+        experiment.metric_infos.append(api_pb2.MetricInfo(
+            name=api_pb2.MetricName(group="", tag=tag), display_name=display,
+            dataset_type=api_pb2.DATASET_VALIDATION))
+    return experiment
+
+
+def sweep_jobs(sweep_dir: str | Path) -> list[dict]:
+    """The finished jobs' metrics.json dicts below ``sweep_dir`` (any depth, ``tb/`` folders
+    skipped; files that are not a job's result, or unreadable, are left out)."""
+    root = Path(sweep_dir)
+    jobs = []
+    for path in sorted(root.rglob(METRICS_FILE)):
+        if TB_DIR in path.relative_to(root).parts[:-1]:
+            continue
+        try:
+            metrics = read_finished(path.parent)
+        except ConfigError as exc:
+            log.warning("%s", exc)
+            continue
+        if metrics is not None and isinstance(metrics.get("config"), Mapping) and "folds" in metrics:
+            jobs.append(metrics)
+    return jobs
+
+
+@contextlib.contextmanager
+def _locked(path: Path):
+    """An exclusive advisory lock on ``path`` (fcntl.flock) where the platform and file system have one."""
+    try:
+        import fcntl
+    except ImportError:  # Windows: the content-addressed rename below still keeps a whole summary
+        yield
+        return
+    with open(path, "a+b") as fh:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX)
+        except OSError:  # a file system without locks
+            pass
+        try:
+            yield
+        finally:
+            with contextlib.suppress(OSError):
+                fcntl.flock(fh, fcntl.LOCK_UN)
+
+
+def write_sweep_hparams(sweep_dir: str | Path, *, metrics: Sequence[tuple[str, str]] = HPARAMS_METRICS) -> Path | None:
+    """(Re)write the HParams experiment summary of the sweep folder ``sweep_dir`` from its jobs'
+    metrics.json files (:func:`sweep_jobs`): the columns of ``tensorboard --logdir <sweep_dir>``.
+
+    The summary is the only event file of ``<sweep_dir>/tb/hparams_<digest>/`` (digest = its
+    content): written in a temporary folder, renamed into place, then the older ``hparams_*``
+    folders are removed, under a lock on ``<sweep_dir>/tb/.lock``. Calling it again with the same
+    finished jobs changes nothing; each job of a Hydra multirun calls it after writing its
+    metrics.json, so the sweep's summary is complete once the last job is done. A running
+    TensorBoard shows a new summary as a new run: reload the page.
+
+    Returns the summary's run directory, or None when ``sweep_dir`` holds no finished job.
+    """
+    from tensorboard.plugins.hparams import metadata, plugin_data_pb2
+    from torch.utils.tensorboard import SummaryWriter
+
+    root = Path(sweep_dir)
+    tb = root / TB_DIR
+    if not root.is_dir():
+        return None
+    tb.mkdir(parents=True, exist_ok=True)
+    with _locked(tb / ".lock"):
+        jobs = sweep_jobs(root)
+        if not jobs:
+            return None
+        experiment = sweep_experiment([job_hparams(m) for m in jobs], metrics)
+        data = plugin_data_pb2.HParamsPluginData(experiment=experiment)
+        digest = hashlib.sha256(data.SerializeToString(deterministic=True)).hexdigest()[:12]
+        target = tb / f"{SWEEP_HPARAMS_PREFIX}{digest}"
+        if not _event_files(target):
+            tmp = tb / f".tmp-{digest}-{os.getpid()}-{uuid.uuid4().hex[:8]}"
+            with SummaryWriter(log_dir=str(tmp)) as writer:
+                writer.file_writer.add_summary(_hparams_summary(metadata.EXPERIMENT_TAG, data))
+            try:
+                if target.exists():
+                    shutil.rmtree(target)
+                os.replace(tmp, target)
+            except OSError:  # another process put the same summary there first
+                shutil.rmtree(tmp, ignore_errors=True)
+        for old in tb.glob(f"{SWEEP_HPARAMS_PREFIX}*"):
+            if old != target and old.is_dir():
+                shutil.rmtree(old, ignore_errors=True)
+    log.debug("%s: HParams summary of %d job(s): %s", root, len(jobs), [h.name for h in experiment.hparam_infos])
+    return target
 
 
 def job_dirname(model_cfg: Mapping, keys: Sequence[str] = ("order", "smoothing", "interpolate", "cutoffs")) -> str:
@@ -278,7 +506,8 @@ def run_sweep(
     progress: Callable[[str], None] | None = None,
 ) -> list[JobOutcome]:
     """Run every configuration in-process (the same job as ``experiments/sweep.py``), one
-    directory per job under ``root_dir`` (``job_dirname``); finished jobs are reused."""
+    directory per job under ``root_dir`` (``job_dirname``); finished jobs are reused. With
+    ``tensorboard``, ``root_dir/tb`` gets the sweep's HParams summary (:func:`write_sweep_hparams`)."""
     root = Path(root_dir)
     outcomes = []
     for i, model_cfg in enumerate(model_cfgs):
@@ -287,6 +516,8 @@ def run_sweep(
             progress(f"[{i + 1}/{len(model_cfgs)}] {name}")
         outcomes.append(run_cv_job(corpus, model_cfg, run_dir=root / name, cv=cv, corpus_spec=corpus_spec,
                                    fit=fit, tensorboard=tensorboard, progress=None))
+        if tensorboard:
+            write_sweep_hparams(root)
         if progress:
             o = outcomes[-1]
             shown = f"pooled ppl {o.pooled_ppl:.4f}" if o.status == "ok" else f"FAILED ({o.metrics.get('error')})"
@@ -295,4 +526,5 @@ def run_sweep(
 
 
 __all__ = ["CVSettings", "JobOutcome", "run_cv_job", "run_sweep", "grid", "job_dirname", "job_config",
-           "read_finished", "log_to_tensorboard", "flatten", "corpus_fingerprint", "METRICS_FILE"]
+           "read_finished", "log_to_tensorboard", "job_hparams", "sweep_experiment", "sweep_jobs",
+           "write_sweep_hparams", "flatten", "corpus_fingerprint", "METRICS_FILE", "TB_DIR", "HPARAMS_METRICS"]

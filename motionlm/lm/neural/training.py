@@ -426,14 +426,19 @@ def _log_epoch(writer, stats: EpochStats) -> None:
 
 
 def _log_final(writer, result: TrainResult, seed: int) -> None:
-    hparams = {k: ("none" if v is None else v) for k, v in result.config.to_dict().items()}
-    hparams["seed"] = seed
+    # The final figures as plain scalars and the settings as text, not an HParams session: in a CV job
+    # the HParams row is the job's (motionlm.study.jobs.log_to_tensorboard, all folds in one row, the
+    # sweep's experiment summary naming the columns); a session per fold would add rows without the
+    # CV metrics and an experiment summary of its own, and TensorBoard shows one summary per logdir.
+    settings = {**result.config.to_dict(), "seed": seed}
     metrics = {"hparam/best_epoch": float(result.best_epoch), "hparam/epochs_run": float(len(result.history)),
                "hparam/final_train_ppl": float(result.history[-1].train_ppl) if result.history else math.nan}
     if result.best_val_loss_nats is not None:
         metrics["hparam/best_val_loss"] = float(result.best_val_loss_nats)
         metrics["hparam/best_val_ppl"] = float(result.best_val_ppl)
-    writer.add_hparams(hparams, metrics, run_name=".", global_step=len(result.history))
+    for tag, value in metrics.items():
+        writer.add_scalar(tag, value, global_step=len(result.history))
+    writer.add_text("config", "\n".join(f"    {k}: {v}" for k, v in settings.items()), global_step=len(result.history))
     weights = result.model.embedding.weight.detach().float().cpu()  # (V, D): the tied embedding
     writer.add_embedding(weights, metadata=list(result.vocab.tokens), tag="token_embedding",
                          global_step=len(result.history))
