@@ -26,6 +26,9 @@ cv:
 tensorboard: true       # the job's HParams row under <run dir>/tb + the sweep's summary under <sweep folder>/tb
 
 hydra:
+  callbacks:
+    exit_code:            # after a multirun: a line per failed job; exit 1 if one failed other than by SRILM's refusal
+      _target_: motionlm.study.apps.SweepExitCode
   run:
     dir: outputs/sweep/${sweep_name}/single/${hydra.job.override_dirname}
   sweep:

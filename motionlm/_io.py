@@ -47,7 +47,7 @@ import sys
 import threading
 import zlib
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping
 
 #: the name that means standard input (:func:`open_input`) or standard output (:func:`write_output`)
 STDIO = "-"
@@ -149,8 +149,40 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
 
 
 def atomic_write_json(path: str | os.PathLike, obj: Any, *, indent: int = 2) -> Path:
-    """Write ``obj`` as JSON to ``path`` atomically, keys sorted so equal data gives equal bytes."""
-    return atomic_write_text(path, json.dumps(obj, indent=indent, sort_keys=True, default=_json_default) + "\n")
+    """Write ``obj`` as JSON to ``path`` atomically, keys sorted so equal data gives equal bytes.
+
+    Always valid JSON: a non-finite float (NaN, +-Infinity; numpy floats too, at any depth) is
+    written as ``null`` -- readers take ``null`` where a number is missing (:func:`json_float`).
+    """
+    text = json.dumps(json_safe(obj), indent=indent, sort_keys=True, default=_json_default, allow_nan=False)
+    return atomic_write_text(path, text + "\n")
+
+
+def json_safe(obj: Any) -> Any:
+    """``obj`` with every non-finite float (Python or numpy, in dicts, lists, tuples, arrays) turned
+    into None, numpy scalars and arrays into Python values; other values are left as they are."""
+    import math
+
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, Mapping):
+        return {k: json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_safe(v) for v in obj]
+    if type(obj).__module__ == "numpy":
+        import numpy as np
+
+        if isinstance(obj, np.floating):
+            return json_safe(float(obj))
+        if isinstance(obj, np.ndarray):
+            return json_safe(obj.tolist())
+    return obj
+
+
+def json_float(value: Any, default: float = float("nan")) -> float:
+    """A number read back from a metrics JSON file: ``null`` (a non-finite value when written) or a
+    missing value gives ``default`` (NaN), anything else ``float(value)``."""
+    return default if value is None else float(value)
 
 
 def _resolve_target(path: Path) -> Path:

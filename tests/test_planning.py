@@ -435,7 +435,10 @@ class TestPlanOutput:
         m = run_plan(task=paper_task(1), scorer=lm, translation=tm,
                      planner_cfg={"strategy": "best_first", "max_iterations": 3}, run_dir=tmp_path,
                      model_kind="ngram")
-        assert m["status"] == "failed" and m["no_plan_reason"] == "budget" and m["plan"]["complete"] is False
+        assert m["status"] == "failed" and m["reason"] == "budget" and m["plan"]["complete"] is False
+        saved = json.loads((tmp_path / "metrics.json").read_text())
+        assert saved["kind"] == "plan" and saved["status"] == "failed" and saved["reason"] == "budget"
+        assert "mean_ppl" not in saved and "folds" not in saved
 
     def test_planner_configs_are_checked(self):
         for name in ("best_first", "astar", "beam"):

@@ -102,7 +102,7 @@ def test_the_hydra_app_writes_the_run_directory(tmp_path):
     for name in ("plan.md", "plan.json", "plan.png", "metrics.json", "config.yaml"):
         assert (tmp_path / name).exists(), name
     m = json.loads((tmp_path / "metrics.json").read_text())
-    assert m["status"] == "ok" and m["plan"]["valid"] and m["kind"] == "ngram"
+    assert m["status"] == "ok" and m["plan"]["valid"] and m["kind"] == "plan" and m["model"]["kind"] == "ngram"
     # the plan is logged to TensorBoard as a figure, with its score among the hparams' metrics
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 

@@ -1,7 +1,7 @@
 """The library side of ``experiments/plan.py``: plan one task and write the run directory.
 
 Writes ``plan.md`` (Table III), ``plan.json``, ``plan.png`` (Fig. 5 style) and ``metrics.json``
-(the project schema, built by ``CVResult.to_metrics``; the planning figures go under ``plan``).
+(a plan's schema, :func:`plan_metrics`; ``status: failed`` with the reason when no plan was found).
 """
 
 from __future__ import annotations
@@ -37,11 +37,22 @@ def planner_options(planner_cfg: Mapping) -> tuple[str, dict]:
     return strategy, cfg
 
 
+#: version of a plan's metrics.json (:func:`plan_metrics`)
+PLAN_METRICS_SCHEMA = 1
+
+
 def run_plan(*, task: Task, scorer: Scorer, translation: TranslationModel, planner_cfg: Mapping,
              run_dir: str | Path, model_kind: str, config: Mapping | None = None, seed: int = 0,
              representatives: Mapping | None = None, skeletons: Mapping | None = None,
-             x_stretch: float = 3.0, tensorboard: bool = True) -> dict:
+             x_stretch: float = 3.0, tensorboard: bool = True, model: Mapping | None = None) -> dict:
     """Plan ``task``; write plan.md/json/png and metrics.json into ``run_dir``; return the metrics.
+
+    metrics.json is a plan's record (:func:`plan_metrics`): ``status`` is ``"failed"`` when no plan
+    was found (:class:`~motionlm.errors.NoPlanFound`: budget exhausted, end unreachable, ...), with
+    the message in ``error`` and the planner's ``reason``; the app turns that into a non-zero exit.
+
+    model: the model as actually used (``motionlm.study.apps.model_description``); default
+    ``{"kind": model_kind}``.
 
     With ``tensorboard``, ``run_dir/tb`` gets the plan figure and the plan's score, iterations and
     distance as hparams, so ``tensorboard --logdir outputs/`` compares plans side by side.
@@ -49,7 +60,6 @@ def run_plan(*, task: Task, scorer: Scorer, translation: TranslationModel, plann
     representatives, skeletons: the catalogue's ``representatives_`` (resolve a 'neutral' start or
     end, draw the poses) and ``skeletons_`` (draw full skeletons where the catalogue has them).
     """
-    from motionlm.lm.crossval import CVResult
     from motionlm.viz.plan import plan_figure
 
     run_dir = Path(run_dir)
@@ -64,29 +74,56 @@ def run_plan(*, task: Task, scorer: Scorer, translation: TranslationModel, plann
     except NoPlanFound as exc:
         error, reason = str(exc), exc.reason
         result = exc.best_partial
-    extra: dict = {"task": task.to_dict(), "strategy": strategy}
+    summary = None
     if result is not None:
         violations = validate(result, task, translation=translation, scorer=scorer) if result.complete else []
         result.save_json(run_dir / "plan.json")
         atomic_write_text(run_dir / "plan.md", f"# {task.name or 'task'} ({strategy})\n\n" + result.to_markdown())
         plan_figure(result, task, representatives=representatives, skeletons=skeletons, path=run_dir / "plan.png",
                     x_stretch=x_stretch)
-        extra["plan"] = {
+        summary = {
             "complete": result.complete, "tokens": list(result.tokens), "n_poses": len(result.tokens),
             "score": result.score, "log10_prob": result.log10_prob, "penalty": result.penalty,
             "distance_m": result.distance_m, "valid": not violations, "violations": violations,
             "stats": asdict(result.stats),
         }
-    else:
-        extra["plan"] = None
-    metrics = CVResult(folds=()).to_metrics(kind=model_kind, config=dict(config or {}), provenance=provenance(seed),
-                                            extra=extra)
-    if error is not None:
-        metrics["status"], metrics["error"], metrics["no_plan_reason"] = "failed", error, reason
+    metrics = plan_metrics(task=task, strategy=strategy, options=options, summary=summary,
+                           model=dict(model) if model is not None else {"kind": model_kind},
+                           error=error, reason=reason, config=config, seed=seed)
     atomic_write_json(run_dir / "metrics.json", metrics)
-    if tensorboard and result is not None:
-        _log_plan(run_dir, task, strategy, model_kind, extra["plan"])
+    if tensorboard and summary is not None:
+        _log_plan(run_dir, task, strategy, model_kind, summary)
     return metrics
+
+
+def plan_metrics(*, task: Task, strategy: str, options: Mapping, summary: Mapping | None, model: Mapping,
+                 error: str | None = None, reason: str | None = None, config: Mapping | None = None,
+                 seed: int = 0) -> dict:
+    """A plan's metrics.json: ``kind: plan``, ``status`` (ok | failed), ``error`` and ``reason``
+    (NoPlanFound's, None when ok), the task, strategy and planner options, the model as used, the
+    headline figures (score, n_poses, distance_m, iterations -- of the best partial path on a
+    failure, None without one), ``timings`` (search and heuristic seconds), ``plan`` (the full
+    summary or None), the resolved config and provenance."""
+    stats = dict((summary or {}).get("stats") or {})
+    return {
+        "schema": PLAN_METRICS_SCHEMA,
+        "kind": "plan",
+        "status": "failed" if error is not None else "ok",
+        "error": error,
+        "reason": reason,
+        "task": task.to_dict(),
+        "strategy": strategy,
+        "planner": dict(options),
+        "model": dict(model),
+        "score": summary["score"] if summary else None,
+        "n_poses": summary["n_poses"] if summary else None,
+        "distance_m": summary["distance_m"] if summary else None,
+        "iterations": stats.get("iterations"),
+        "timings": {"search_s": stats.get("time_s"), "heuristic_s": stats.get("heuristic_time_s")},
+        "plan": dict(summary) if summary else None,
+        "config": dict(config or {}),
+        "provenance": provenance(seed),
+    }
 
 
 def _log_plan(run_dir: Path, task: Task, strategy: str, model_kind: str, summary: Mapping) -> None:

@@ -4,9 +4,12 @@ resolved configuration (a dict), so tests call them without Hydra."""
 
 from __future__ import annotations
 
+import json
 import logging
+import sys
+import time
 from pathlib import Path
-from typing import Callable, Mapping
+from typing import Any, Callable, Mapping, NoReturn
 
 from motionlm._io import atomic_write_json, provenance
 from motionlm.errors import ConfigError
@@ -15,7 +18,8 @@ from motionlm.lm.scoring import Scorer
 from motionlm.planning.translation import TranslationModel
 from motionlm.study.compare import CompareOutputs, scan_runs, write_comparison
 from motionlm.study.data import CorpusSpec, load_corpus
-from motionlm.study.jobs import CVSettings, JobOutcome, run_cv_job, write_sweep_hparams
+from motionlm.study.jobs import (ERROR_FILE, FAILURE_ERROR, METRICS_FILE, TB_DIR, CVSettings, JobOutcome,
+                                 failure_kind, record_job_error, run_cv_job, write_sweep_hparams)
 
 log = logging.getLogger(__name__)
 
@@ -60,6 +64,132 @@ def sweep_job(cfg: Mapping, run_dir: str | Path, *, fit: Callable | None = None,
                          fit=fit, tensorboard=bool(cfg.get("tensorboard", True)), progress=progress or log.info)
     _update_sweep_hparams(cfg, sweep_dir)
     return outcome
+
+
+def exit_failed(line: str, code: int = 1) -> NoReturn:
+    """End a Hydra app after its run directory is written: ``line`` (one line) on stderr, exit ``code``."""
+    print(" ".join(str(line).split()), file=sys.stderr, flush=True)
+    sys.exit(code)
+
+
+def recorded_sweep_job(cfg: Mapping, run_dir: str | Path, **kwargs: Any) -> JobOutcome:
+    """:func:`sweep_job`, with any exception of the job recorded instead of raised
+    (:func:`motionlm.study.jobs.record_job_error`: ``status: failed``, ``failure: error``, the
+    exception's type and message). SRILM's refusals are failed folds inside a normal result
+    (``failure_kind`` = ``"estimation"``). KeyboardInterrupt and SystemExit still propagate."""
+    run_dir = Path(run_dir)
+    try:
+        outcome = sweep_job(cfg, run_dir, **kwargs)
+    except Exception as exc:  # noqa: BLE001 -- every job failure is recorded, then reported
+        log.error("%s: job failed: %s: %s", run_dir, type(exc).__name__, exc)
+        model = cfg.get("model") if isinstance(cfg.get("model"), Mapping) else {}
+        config = {"model": dict(model), "cv": dict(cfg.get("cv") or {}), "corpus": dict(cfg.get("corpus") or {})}
+        path = record_job_error(run_dir, exc, kind=str(model.get("kind", "unknown")), config=config)
+        metrics = json.loads(path.read_text(encoding="utf-8"))
+        with_sweep = kwargs.get("sweep_dir")
+        if with_sweep is not None and path.name == METRICS_FILE:
+            _update_sweep_hparams(cfg, with_sweep)
+        return JobOutcome(run_dir=run_dir, metrics=metrics, reused=False)
+    stale = run_dir / ERROR_FILE
+    if stale.exists():
+        stale.unlink()
+    return outcome
+
+
+def sweep_failures(sweep_dir: str | Path, *, since: float | None = None) -> list[tuple[Path, str, str]]:
+    """(run dir, failure kind, error) of every failed job below ``sweep_dir`` -- its metrics.json
+    and error.json files, ``tb/`` skipped; with ``since`` (a time.time()), only the jobs run since
+    then (their Hydra ``.hydra/`` folder or result file is that recent)."""
+    root = Path(sweep_dir)
+    out: dict[Path, tuple[str, str]] = {}
+    if not root.is_dir():
+        return []
+    for path in sorted([*root.rglob(METRICS_FILE), *root.rglob(ERROR_FILE)]):
+        if TB_DIR in path.relative_to(root).parts[:-1]:
+            continue
+        if since is not None:
+            marks = [path, path.parent / ".hydra" / "overrides.yaml"]
+            if not any(m.exists() and m.stat().st_mtime >= since - 1.0 for m in marks):
+                continue
+        try:
+            m = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            out[path.parent] = (FAILURE_ERROR, f"unreadable {path.name} ({exc})")
+            continue
+        if not isinstance(m, dict) or "folds" not in m:
+            continue
+        kind = failure_kind(m)
+        if kind is not None and (path.name == ERROR_FILE or path.parent not in out):
+            out[path.parent] = (kind, str(m.get("error") or ""))
+    return [(d, k, e) for d, (k, e) in sorted(out.items())]
+
+
+def report_sweep(sweep_dir: str | Path, *, since: float | None = None, stream=None) -> int:
+    """Print one line per failed job of the sweep (:func:`sweep_failures`) and a summary line;
+    return the exit status: 1 when a job failed with an error other than SRILM's refusal, else 0."""
+    stream = stream or sys.stderr
+    failures = sweep_failures(sweep_dir, since=since)
+    errors = [f for f in failures if f[1] == FAILURE_ERROR]
+    for run_dir, kind, error in failures:
+        label = "failed (SRILM)" if kind != FAILURE_ERROR else "FAILED"
+        print(f"{run_dir}: {label}: {' '.join(error.split())}", file=stream)
+    if failures:
+        print(f"sweep {sweep_dir}: {len(failures)} job(s) failed, {len(errors)} of them not SRILM's refusal"
+              + (" -> exit 1" if errors else ""), file=stream, flush=True)
+    return 1 if errors else 0
+
+
+class SweepExitCode:
+    """Hydra callback of a multirun (conf/sweep.yaml ``hydra.callbacks``): after the last job, in
+    the launching process (basic, joblib or submitit launcher alike), scan the sweep folder,
+    print a line per job of this multirun that failed and exit 1 when one failed with an error
+    other than SRILM's refusal. (The jobs themselves record failures and return, so one failed job
+    never stops the others.) It has every hook of ``hydra.experimental.callback.Callback`` without
+    subclassing it: the library never imports Hydra."""
+
+    def __init__(self) -> None:
+        self.start = time.time()
+
+    def on_multirun_start(self, config: Any, **kwargs: Any) -> None:
+        self.start = time.time()
+
+    def on_multirun_end(self, config: Any, **kwargs: Any) -> None:
+        sweep_dir = Path(str(config.hydra.runtime.cwd), str(config.hydra.sweep.dir))
+        code = report_sweep(sweep_dir, since=self.start)
+        if code:
+            sys.exit(code)
+
+    def on_run_start(self, config: Any, **kwargs: Any) -> None:
+        pass
+
+    def on_run_end(self, config: Any, **kwargs: Any) -> None:
+        pass
+
+    def on_job_start(self, config: Any, **kwargs: Any) -> None:
+        pass
+
+    def on_job_end(self, config: Any, job_return: Any = None, **kwargs: Any) -> None:
+        pass
+
+    def on_compose_config(self, config: Any, **kwargs: Any) -> None:
+        pass
+
+
+def model_description(model_cfg: Mapping, scorer: Scorer | None = None) -> dict:
+    """The model a plan used, as it was used: a loaded ARPA file is ``{kind, source: arpa, arpa,
+    order}`` (the order it was read with), a checkpoint ``{kind, source: checkpoint, checkpoint}``,
+    a model fitted on the corpus ``{source: fitted}`` plus its configuration (null keys dropped)."""
+    cfg = dict(model_cfg)
+    order = getattr(scorer, "order", None)
+    if cfg.get("arpa"):
+        return {"kind": cfg.get("kind"), "source": "arpa", "arpa": str(cfg["arpa"]),
+                "order": int(order) if order is not None else cfg.get("order")}
+    if cfg.get("checkpoint"):
+        desc = {"kind": cfg.get("kind"), "source": "checkpoint", "checkpoint": str(cfg["checkpoint"])}
+        if order is not None:
+            desc["order"] = int(order)
+        return desc
+    return {"source": "fitted", **{k: v for k, v in cfg.items() if v is not None and k not in ("arpa", "checkpoint")}}
 
 
 def train_corpus_spec(corpus: str, *, seed: int = 0) -> CorpusSpec:
@@ -160,4 +290,5 @@ def plan_inputs(cfg: Mapping) -> tuple[Scorer, TranslationModel, object | None, 
     return scorer, translation, catalogue, str(model_cfg["kind"])
 
 
-__all__ = ["sweep_job", "train_job", "tensorboard_sweep_dir", "train_corpus_spec", "compare_runs", "plan_inputs"]
+__all__ = ["sweep_job", "recorded_sweep_job", "sweep_failures", "report_sweep", "SweepExitCode", "exit_failed",
+           "model_description", "train_job", "tensorboard_sweep_dir", "train_corpus_spec", "compare_runs", "plan_inputs"]

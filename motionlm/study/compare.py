@@ -19,7 +19,7 @@ from typing import Iterable, Mapping, Sequence
 
 import pandas as pd
 
-from motionlm._io import atomic_write_text
+from motionlm._io import atomic_write_text, json_float
 from motionlm.errors import ConfigError
 from motionlm.study.jobs import METRICS_FILE, flatten
 
@@ -114,14 +114,14 @@ def read_metrics_row(path: Path) -> dict | None:
         "interpolate": bool(_get(cfg, "model.interpolate", "interpolate", default=False)),
         "cutoffs": str(_get(cfg, "model.cutoffs", "cutoffs", default="default")),
         "constant": None,
-        "pooled_ppl": float(pooled.get("ppl", math.nan)) if ok else math.nan,
-        "pooled_ppl1": float(pooled.get("ppl1", math.nan)) if ok else math.nan,
-        "mean_ppl": float(m.get("mean_ppl", math.nan)) if ok else math.nan,
-        "std_ppl": float(m.get("std_ppl", math.nan)) if ok else math.nan,
-        "mean_ppl1": float(m.get("mean_ppl1", math.nan)) if ok else math.nan,
-        "folds_ok": int(m.get("folds_ok", 0)),
-        "n_folds": int(m.get("n_folds", 0)),
-        "oovs": int(pooled.get("oovs", 0)) if pooled else 0,
+        "pooled_ppl": json_float(pooled.get("ppl")) if ok else math.nan,
+        "pooled_ppl1": json_float(pooled.get("ppl1")) if ok else math.nan,
+        "mean_ppl": json_float(m.get("mean_ppl")) if ok else math.nan,
+        "std_ppl": json_float(m.get("std_ppl")) if ok else math.nan,
+        "mean_ppl1": json_float(m.get("mean_ppl1")) if ok else math.nan,
+        "folds_ok": int(m.get("folds_ok") or 0),
+        "n_folds": int(m.get("n_folds") or 0),
+        "oovs": int(pooled.get("oovs") or 0) if pooled else 0,
         "model_key": json.dumps({k: v for k, v in sorted(cfg.items()) if k.startswith("model.")
                                  and k.split(".", 1)[1] not in _NON_SEMANTIC}, default=str),
         "corpus_motions": _get(cfg, "corpus.n_motions", default=(m.get("corpus") or {}).get("motions")

@@ -44,7 +44,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Iterable, Mapping, Sequence
 
-from motionlm._io import atomic_write_json, provenance
+from motionlm._io import atomic_write_json, json_float, json_safe, provenance
 from motionlm.corpus import Fold, PoseCorpus
 from motionlm.errors import ConfigError
 from motionlm.lm.crossval import CVResult, FoldResult, cross_validate
@@ -100,7 +100,7 @@ class JobOutcome:
     @property
     def pooled_ppl(self) -> float:
         pooled = self.metrics.get("pooled")
-        return float(pooled["ppl"]) if isinstance(pooled, Mapping) else math.nan
+        return json_float(pooled.get("ppl")) if isinstance(pooled, Mapping) else math.nan
 
 
 def flatten(mapping: Mapping, prefix: str = "") -> dict[str, object]:
@@ -117,7 +117,7 @@ def flatten(mapping: Mapping, prefix: str = "") -> dict[str, object]:
 
 def _normalise(obj: object) -> object:
     """The value as it reads back from JSON (tuples -> lists, numpy scalars -> Python)."""
-    return json.loads(json.dumps(obj, sort_keys=True, default=lambda o: o.item() if hasattr(o, "item") else str(o)))
+    return json.loads(json.dumps(json_safe(obj), sort_keys=True, default=lambda o: o.item() if hasattr(o, "item") else str(o)))
 
 
 def corpus_fingerprint(corpus: PoseCorpus) -> str:
@@ -191,6 +191,9 @@ def run_cv_job(
     path = run_dir / METRICS_FILE
     config = job_config(model_cfg, cv=cv, corpus=corpus, corpus_spec=corpus_spec)
     stored = read_finished(run_dir)
+    if stored is not None and stored.get("failure") == "error":
+        log.info("%s: the last attempt failed (%s); running it again", run_dir, stored.get("error"))
+        stored = None  # a crashed attempt is no result: rerun (and overwrite it)
     if stored is not None:
         _check_same_config(path, _normalise(stored["config"]), config)  # type: ignore[arg-type]
         if resume:
@@ -236,6 +239,50 @@ def run_cv_job(
         log_to_tensorboard(run_dir / TB_DIR, metrics, result)
     atomic_write_json(path, metrics)  # last: a metrics.json means the job finished
     return JobOutcome(run_dir=run_dir, metrics=metrics, reused=False)
+
+
+#: what a failed job's ``failure`` is: SRILM refused the estimation (a result) or anything else (an error)
+FAILURE_ESTIMATION, FAILURE_ERROR = "estimation", "error"
+#: where a job's error goes when its metrics.json holds another finished result (never overwritten)
+ERROR_FILE = "error.json"
+
+
+def failure_kind(metrics: Mapping) -> str | None:
+    """None for an ok job; ``"estimation"`` when every failed fold is SRILM's refusal
+    (``EstimationError``, e.g. a zero count-of-count: a result of the sweep); ``"error"`` for any
+    other failure (an exception of the job, a bad input file, another error in a fold)."""
+    if metrics.get("status") == "ok":
+        return None
+    if metrics.get("failure") in (FAILURE_ESTIMATION, FAILURE_ERROR):
+        return str(metrics["failure"])
+    folds = [f for f in metrics.get("folds") or [] if isinstance(f, Mapping) and f.get("status") != "ok"]
+    if folds and all(str(f.get("error") or "").startswith("EstimationError") for f in folds):
+        return FAILURE_ESTIMATION
+    return FAILURE_ERROR
+
+
+def record_job_error(run_dir: str | Path, exc: BaseException, *, kind: str, config: Mapping) -> Path:
+    """Record a job that raised ``exc`` (not SRILM's refusal): ``status: failed``, ``failure:
+    error``, ``error: "<type>: <message>"``, no folds, in ``run_dir/metrics.json`` -- or in
+    ``run_dir/error.json`` when metrics.json holds a finished result (never overwritten). A later
+    run of the same job reruns it. Returns the file written."""
+    run_dir = Path(run_dir)
+    path = run_dir / METRICS_FILE
+    try:
+        stored = read_finished(run_dir)
+    except ConfigError:
+        stored = {"failure": "unreadable"}
+    if stored is not None and stored.get("failure") != FAILURE_ERROR:
+        path = run_dir / ERROR_FILE
+    message = " ".join(str(exc).split())
+    metrics = {
+        "schema": 1, "kind": kind, "status": "failed", "failure": FAILURE_ERROR,
+        "error": f"{type(exc).__name__}: {message}" if message else type(exc).__name__,
+        "config": _normalise(flatten(config)), "n_folds": 0, "folds_ok": 0, "folds": [],
+        "mean_ppl": None, "std_ppl": None, "mean_ppl1": None, "pooled": None, "provenance": provenance(None),
+    }
+    atomic_write_json(path, metrics)
+    return path
 
 
 def _hparam_value(value: object) -> object:
@@ -310,10 +357,10 @@ def log_to_tensorboard(log_dir: str | Path, metrics: Mapping, result: CVResult |
         old.unlink()
     pooled = metrics.get("pooled") or {}
     final = {
-        "cv/pooled_ppl": float(pooled.get("ppl", math.nan)),
-        "cv/mean_ppl": float(metrics.get("mean_ppl", math.nan)),
-        "cv/std_ppl": float(metrics.get("std_ppl", math.nan)),
-        "cv/folds_ok": float(metrics.get("folds_ok", 0)),
+        "cv/pooled_ppl": json_float(pooled.get("ppl")),
+        "cv/mean_ppl": json_float(metrics.get("mean_ppl")),
+        "cv/std_ppl": json_float(metrics.get("std_ppl")),
+        "cv/folds_ok": json_float(metrics.get("folds_ok"), 0.0),
     }
     start = plugin_data_pb2.SessionStartInfo(start_time_secs=time.time())
     for name, value in job_hparams(metrics).items():
@@ -527,4 +574,5 @@ def run_sweep(
 
 __all__ = ["CVSettings", "JobOutcome", "run_cv_job", "run_sweep", "grid", "job_dirname", "job_config",
            "read_finished", "log_to_tensorboard", "job_hparams", "sweep_experiment", "sweep_jobs",
-           "write_sweep_hparams", "flatten", "corpus_fingerprint", "METRICS_FILE", "TB_DIR", "HPARAMS_METRICS"]
+           "write_sweep_hparams", "flatten", "corpus_fingerprint", "failure_kind", "record_job_error",
+           "METRICS_FILE", "ERROR_FILE", "TB_DIR", "HPARAMS_METRICS"]

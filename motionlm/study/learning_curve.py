@@ -13,6 +13,7 @@ from typing import Callable, Mapping, Sequence
 
 import pandas as pd
 
+from motionlm._io import json_float
 from motionlm.corpus import PoseCorpus
 from motionlm.errors import ConfigError
 from motionlm.study.compare import short_error
@@ -71,10 +72,10 @@ def run_learning_curve(
             rows.append({
                 "n_motions": int(n), "model": name, "kind": m.get("kind"), "status": m.get("status"),
                 "pooled_ppl": out.pooled_ppl if ok else math.nan,
-                "mean_ppl": float(m.get("mean_ppl", math.nan)) if ok else math.nan,
-                "std_ppl": float(m.get("std_ppl", math.nan)) if ok else math.nan,
+                "mean_ppl": json_float(m.get("mean_ppl")) if ok else math.nan,
+                "std_ppl": json_float(m.get("std_ppl")) if ok else math.nan,
                 "n_folds": k, "n_tokens": corpus.n_tokens, "vocabulary": len(corpus.vocabulary()),
-                "elapsed_s": float(m.get("elapsed_s", math.nan)), "reused": out.reused,
+                "elapsed_s": json_float(m.get("elapsed_s")), "reused": out.reused,
                 "error": short_error(m.get("error")) or None,
             })
             if progress:
