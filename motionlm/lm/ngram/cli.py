@@ -406,10 +406,7 @@ def ngram_main(argv: list[str] | None = None) -> int:
             lm = prune(lm, o["prune"], min_order=o["minprune"])
         if o["ppl"] is not None:
             raw, _ = read_text(o["ppl"])
-    except MotionLMError as e:
-        print(f"motionlm-ngram: {e}", file=err)
-        return 1
-    except OSError as e:
+    except (MotionLMError, OSError) as e:
         print(f"motionlm-ngram: {e}", file=err)
         return 1
     err.flush()
@@ -417,7 +414,7 @@ def ngram_main(argv: list[str] | None = None) -> int:
         # SRILM deletes the pause word from -ppl input (not a word, not an OOV, not context);
         # only the -debug echo of the sentence still shows it
         sents = [[w for w in s if w != PAUSE] for s in raw] if any(PAUSE in s for s in raw) else raw
-        _print_ppl(lm, raw, sents, o, out, components if o["bayes"] is not None else None)
+        _print_ppl(lm, raw, sents, o, out)
     if o["write-lm"] is not None:
         try:
             lm.write_arpa(o["write-lm"])
@@ -429,56 +426,53 @@ def ngram_main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def _print_ppl(lm, raw, sents, o: dict, out, components) -> None:
+def _print_ppl(lm, raw, sents, o: dict, out) -> None:
     """The -ppl output: the summary, and per sentence (-debug 1) and per word (-debug 2)."""
-    from motionlm.lm.scoring import EOS, PerplexityResult, perplexity
+    from motionlm.lm.scoring import PerplexityResult, perplexity
 
     res = perplexity(lm, sents, per_token=o["debug"] >= 1)
     if o["debug"] >= 1:
-        vocab = lm.vocab
+        tags = _ngram_tags(lm, sents) if o["debug"] >= 2 else None
         ti = 0
-        for echo, s in zip(raw, sents):
+        for si, (echo, s) in enumerate(zip(raw, sents)):
             print(" ".join(echo), file=out)
             recs = res.tokens[ti:ti + len(s) + 1]  # this sentence's words and </s>
             ti += len(s) + 1
-            if o["debug"] >= 2:
-                _print_words(lm, s, recs, out, components)
+            if tags is not None:
+                _print_words(lm.vocab, s, recs, tags[si], out)
             # the sentence's own summary, from its scores (fsum: the exact sum perplexity() takes)
             one = PerplexityResult(1, len(s), sum(r.kind == "oov" for r in recs), sum(r.kind == "zeroprob" for r in recs),
                                    math.fsum(r.log10_prob for r in recs if r.kind == "ok"))
             line = one.srilm_summary("x").split(": ", 1)[1]
             print(line, file=out)
             print("", file=out)
-        del vocab
     print(res.srilm_summary(o["ppl"]), file=out)
 
 
-def _print_words(lm, s, recs, out, components) -> None:
-    """``-debug 2``: one line per scored word, ``p( w | h ...) = [Ngram] p [ log10 p ]``; a dynamic
-    mixture shows one ``[Ngram]`` tag per component, as SRILM's BayesMix does."""
+def _ngram_tags(lm, sents) -> list[list[tuple]]:
+    """Per sentence and token, the n-gram length each model used (``-debug 2``'s ``[Ngram]``; one
+    per component of a ``-bayes 0`` mixture, as SRILM's BayesMix prints them)."""
+    from motionlm.lm.mixture import MixtureScorer
+    from motionlm.lm.ngram.mix import mixture_token_tags, ngram_orders_used
+
+    if isinstance(lm, MixtureScorer):
+        return mixture_token_tags(lm, sents)
+    return [[(n,) for n in row] for row in ngram_orders_used(lm, sents)]
+
+
+def _print_words(vocab, s, recs, tags, out) -> None:
+    """``-debug 2``: one line per scored word, ``p( w | h ...) = [Ngram] p [ log10 p ]``."""
+    from motionlm.lm.ngram.mix import format_tags
     from motionlm.lm.scoring import EOS
 
-    vocab = lm.vocab
-    models = components if components is not None else [lm]
-    hist_txt = ["<s>"]
-    ctx = [[m.vocab.bos_id] for m in models]
-    for w, rec in zip(list(s) + [EOS], recs):
+    prev = "<s>"
+    for j, (w, rec) in enumerate(zip(list(s) + [EOS], recs)):
         shown = w if w in vocab else "<unk>"
+        where = f"{prev} ...)" if j else f"{prev} )"
         lp = rec.log10_prob
-        where = f"{hist_txt[-1]} ...)" if len(hist_txt) > 1 else f"{hist_txt[-1]} )"
-        if rec.kind == "oov":
-            print(f"\tp( {shown} | {where} \t= {'[OOV]' * len(models)} 0 [ -inf ]", file=out)
-        else:
-            tags = "".join(f"[{m.lookup(c, m.vocab.get(w, m.vocab.unk_id))[1]}gram]" for m, c in zip(models, ctx))
-            p = 0.0 if not math.isfinite(lp) else math.exp(lp * math.log(10.0))
-            print(f"\tp( {shown} | {where} \t= {tags} {p:.7g} [ {lp:.7g} ]", file=out)
-        hist_txt.append(shown)
-        for m, c in zip(models, ctx):
-            wid = m.vocab.get(w, m.vocab.unk_id)
-            if wid == m.vocab.unk_id and not m.open_vocabulary:
-                c[:] = [wid]
-            else:
-                c.append(wid)
+        p = 0.0 if not math.isfinite(lp) else math.exp(lp * math.log(10.0))
+        print(f"\tp( {shown} | {where} \t= {format_tags(tags[j])} {p:.7g} [ {lp:.7g} ]", file=out)
+        prev = shown
 
 
 __all__ = ["ngram_count_main", "ngram_main", "parse_count_args", "parse_ppl_args"]
