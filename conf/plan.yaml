@@ -1,27 +1,24 @@
 # experiments/plan.py: plan a task with a model; writes plan.md, plan.json, plan.png, metrics.json.
 #   python experiments/plan.py task=paper_task1 model=ngram
 #   python experiments/plan.py task=paper_task2 planner=best_first
+#   python experiments/plan.py task=paper_task3 model.from_run=outputs/train/<run>   (a trained model)
 #   python experiments/plan.py task=paper_task3 model=ngram model.arpa=/path/to/lm.arpa
-#   python experiments/plan.py task=paper_task1 model=lstm model.checkpoint=/path/to/ckpt.pt planner=beam
+#   python experiments/plan.py task=paper_task1 model=lstm model.checkpoint=/path/to/model.pt planner=beam
+# Schema and defaults: motionlm.pipeline.schema.PlanApp: seed 0, corpus (the sweep's shape; source
+# prepare with path = a prepare run directory gives its corpus and catalogue), translation
+# (min_count 1, geometric_estimate false), figure.x_stretch 3.0, tensorboard true.
+# Tasks: paper_task1..3 (motionlm/paper.py) or conf/task/<name>.yaml (see conf/task/README.md).
 defaults:
+  - plan_schema
   - _self_
   - paths: default
   - task: paper_task1
   - planner: astar
   - model: ngram
 
-seed: 0
-corpus:
-  prepare_dir: null        # a prepare run directory (corpus.json, catalogue.json); null = the default corpus
-  seed: ${seed}
-translation:
-  min_count: 1
-  geometric_estimate: false  # true: estimate unseen transitions from the representatives' geometry
-figure:
-  x_stretch: 3.0
-
 hydra:
   run:
-    dir: outputs/plan/${task.name}/${now:%Y-%m-%d_%H-%M-%S}
-  job:
-    chdir: false
+    dir: ${paths.root_dir}/outputs/plan/${task.name}/${now:%Y-%m-%d_%H-%M-%S}
+  sweep:
+    dir: ${paths.root_dir}/outputs/plan/multirun/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.num}

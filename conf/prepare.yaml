@@ -2,22 +2,21 @@
 #   python experiments/prepare.py                       (the default synthetic corpus, seed 0)
 #   python experiments/prepare.py seed=3 data.trials_per_task=4
 #   python experiments/prepare.py data=kit_mmm          (real recordings; see conf/data/)
+# Schema and defaults: motionlm.pipeline.schema.PrepareApp (motionlm.prepare.PrepareConfig): seed 0
+# (the generator's), progress true (tqdm), figures true (catalogue.png, timeline.png of motion
+# timeline_motion 0), export_motions true (motions/: OpenSim TRC + JSON per motion, and index.csv),
+# gait_references (real walks measured beside the corpus in gait.md / gait.png; skipped where absent).
 # Writes into its run directory: corpus.txt, corpus.json, catalogue.json, translations.csv,
 # table1.md, table1.csv, metrics.json, catalogue.png, timeline.png, config.yaml, provenance.json,
-# motions/ (index.csv, <motion_id>.trc, <motion_id>.json: every motion exported), gait.csv,
-# holds.csv, gait.md and gait.png (the gait analysis of every motion, beside real walks).
+# motions/, gait.csv, holds.csv, gait.md and gait.png.
 defaults:
+  - prepare_schema
   - paths: default
   - data: synthetic
   - segmentation: default
   - _self_
 
-seed: 0               # generator seed (synthetic data)
-progress: true        # tqdm progress bar
-figures: true         # catalogue.png and timeline.png
-timeline_motion: 0    # index of the motion drawn in timeline.png
-export_motions: true  # motions/: OpenSim TRC + JSON (surfaces, detected contacts) per motion, and index.csv
-gait_references:      # real walks measured beside the corpus in gait.md / gait.png (skipped where absent)
+gait_references:
   - name: KIT 395
     path: ${paths.shared_dir}/data/real/kit-mmm/walking_medium01_motion395.xml
     options:
@@ -29,7 +28,7 @@ gait_references:      # real walks measured beside the corpus in gait.md / gait.
 
 hydra:
   run:
-    dir: outputs/prepare/${now:%Y-%m-%d_%H-%M-%S}
+    dir: ${paths.root_dir}/outputs/prepare/${now:%Y-%m-%d_%H-%M-%S}
   sweep:
-    dir: outputs/prepare/multirun/${now:%Y-%m-%d_%H-%M-%S}
+    dir: ${paths.root_dir}/outputs/prepare/multirun/${now:%Y-%m-%d_%H-%M-%S}
     subdir: ${hydra.job.num}

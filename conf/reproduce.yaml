@@ -2,8 +2,23 @@
 #   default synthetic corpus -> Table I -> Table II sweep -> best model -> plans for the paper's
 #   three tasks (Table III, Fig. 5) -> LSTM and Transformer CV -> neural-vs-n-gram table ->
 #   learning curve -> report.md in the run directory (outputs/reproduce/<time>/).
-# Budget: under ten minutes on a 2-core machine; the neural settings below are kept small for that.
+# Budget: under ten minutes on a 2-core machine.
+# Schema and defaults: motionlm.pipeline.schema.ReproduceApp:
+#   stages [table1, table2, plans, neural, learning_curve]; corpus (source default: the 140-motion
+#   synthetic corpus); cv (n_folds 5, fold_seed null: motion i in fold i % 5, the SRILM reference rule)
+#   table2: orders [2..6] x smoothing [gt, kn, wb] (interpolate / cutoffs: e.g. [false, true] to add
+#     variants), value pooled_ppl (the paper's "combined perplexities from all five rounds")
+#   plans: tasks [1, 2, 3] (motionlm/paper.py), translation.min_count 1
+#   neural: overrides {progress: false, num_threads: 1} on conf/model/lstm.yaml and transformer.yaml
+#     (their sizes and epochs, early stopping, train in seconds per fold); mixture true (the EM
+#     mixture of the best n-gram and the LSTM)
+#   learning_curve: sizes [140, 700, 1400, 7000], n_folds {140: 5, 700: 3, 1400: 3, 7000: 3} (fewer on
+#     the large corpora: the budget; not 2, since the generator alternates walking directions and
+#     i % 2 would put one direction in the test fold), neural_overrides per size (epochs 40 / 24 / 8,
+#     batch 64 at 7000). The 140-motion point reuses the Table II and neural jobs above.
+# The best model is saved (model/) so that plan.py model.from_run=<this run> plans with it.
 defaults:
+  - reproduce_schema
   - _self_
   - paths: default
   - model@models.ngram: ngram
@@ -12,50 +27,6 @@ defaults:
   - planner: astar        # conf/planner: astar (exact, fast) | best_first (the paper's Algorithm 1) | beam
   - experiment: null
 
-seed: 0
-stages: [table1, table2, plans, neural, learning_curve]
-corpus:
-  source: default        # the default 140-motion synthetic corpus (motionlm.prepare.default_corpus)
-  path: null
-  seed: ${seed}
-  n_motions: null
-cv:
-  n_folds: 5             # the paper's 5-fold cross-validation
-  fold_seed: null        # motion i in fold i % 5 (the SRILM reference rule)
-tensorboard: true
-
-table2:                  # the paper's grid
-  orders: [2, 3, 4, 5, 6]
-  smoothing: [gt, kn, wb]
-  interpolate: null      # e.g. [false, true] to add interpolated variants
-  cutoffs: null          # e.g. [default, none]
-  value: pooled_ppl      # the paper's "combined perplexities from all five rounds"
-
-plans:
-  tasks: [1, 2, 3]       # the paper's three tasks (motionlm.planning.task.paper_task)
-  translation:           # motionlm.planning.translation.TranslationModel settings
-    min_count: 1
-
-neural:
-  overrides:             # applied to conf/model/lstm.yaml and transformer.yaml in this job only:
-    progress: false      # the default sizes and epochs (100 / 80, early stopping) train in seconds per fold
-    num_threads: 1
-  mixture: true          # also the EM mixture of the best n-gram and the LSTM (conf/model/mixture.yaml's method)
-
-learning_curve:
-  sizes: [140, 700, 1400, 7000]
-  # fewer folds on the large corpora (time budget); the 140-motion point reuses the Table II and
-  # neural jobs above (same corpus, folds and settings). Avoid 2 folds: the generator alternates
-  # walking directions, so the unshuffled rule i % 2 puts one direction in the test fold
-  # (7000 motions, 3-gram wb: 4.59 with 1625 OOVs at 2 folds vs 2.67 at 5 folds)
-  n_folds: {140: 5, 700: 3, 1400: 3, 7000: 3}
-  neural_overrides:      # per size and model: caps on training (more data per epoch, fewer epochs)
-    700: {lstm: {epochs: 40}, transformer: {epochs: 40}}
-    1400: {lstm: {epochs: 24}, transformer: {epochs: 24}}
-    7000: {lstm: {epochs: 8, batch_size: 64}, transformer: {epochs: 8, batch_size: 64}}
-
 hydra:
   run:
-    dir: outputs/reproduce/${now:%Y-%m-%d_%H-%M-%S}
-  job:
-    chdir: false
+    dir: ${paths.root_dir}/outputs/reproduce/${now:%Y-%m-%d_%H-%M-%S}

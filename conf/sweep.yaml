@@ -2,37 +2,30 @@
 #   python experiments/sweep.py -m model.order=2,3,4,5,6 model.smoothing=gt,kn,wb
 #   python experiments/sweep.py -m experiment=table2                      (the same grid, as a preset)
 #   python experiments/sweep.py -m experiment=table2 hydra/launcher=joblib (all cores)
+# Schema and defaults: motionlm.pipeline.schema.SweepApp: seed 0 (neural models: fold k uses seed + k),
+# sweep_name default, corpus (source default | srilm_text | json | synthetic | prepare, path, seed,
+# n_motions), cv (n_folds 5, fold_seed null = SRILM's rule: motion i in fold i % k), tensorboard true,
+# full_model true (also fit on the whole corpus and save it in <job>/model/: plan.py model.from_run=<job>).
 # Each job writes metrics.json (+ TensorBoard under tb/) into
 #   outputs/sweep/<sweep_name>/<overrides>/
 # and rewrites the sweep's HParams summary, outputs/sweep/<sweep_name>/tb/ (the hparams that vary):
 #   tensorboard --logdir outputs/sweep/<sweep_name>
 # so rerunning the same sweep finds the finished jobs and reuses them (no overwrite).
 defaults:
+  - sweep_schema
   - _self_
   - paths: default
   - model: ngram
   - experiment: null
 
-seed: 0                 # model seed (neural models); fold k uses seed + k
-sweep_name: default     # names the sweep folder; a new name starts a fresh sweep
-corpus:
-  source: default       # default | srilm_text | json | synthetic (motionlm/study/data.py)
-  path: null            # the file for srilm_text / json
-  seed: ${seed}         # generator seed for default / synthetic
-  n_motions: null       # synthetic only
-cv:
-  n_folds: 5            # the paper: 5-fold cross-validation
-  fold_seed: null       # null = SRILM reference rule (motion i in fold i % k)
-tensorboard: true       # the job's HParams row under <run dir>/tb + the sweep's summary under <sweep folder>/tb
-
 hydra:
   callbacks:
     exit_code:            # after a multirun: a line per failed job; exit 1 if one failed other than by SRILM's refusal
-      _target_: motionlm.study.apps.SweepExitCode
+      _target_: motionlm.pipeline.jobs.SweepExitCode
   run:
-    dir: outputs/sweep/${sweep_name}/single/${hydra.job.override_dirname}
+    dir: ${paths.root_dir}/outputs/sweep/${sweep_name}/single/${hydra.job.override_dirname}
   sweep:
-    dir: outputs/sweep/${sweep_name}
+    dir: ${paths.root_dir}/outputs/sweep/${sweep_name}
     subdir: ${hydra.job.override_dirname}
   job:
     config:

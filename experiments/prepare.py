@@ -6,7 +6,8 @@
 Writes corpus.txt, corpus.json, catalogue.json, translations.csv, table1.md/.csv, metrics.json,
 catalogue.png, timeline.png, config.yaml (resolved), provenance.json, motions/ (every motion as TRC +
 JSON, and index.csv), gait.csv, holds.csv, gait.md and gait.png into its run directory.
-All logic is in motionlm.prepare.run_prepare.
+All logic is in motionlm.prepare.run_prepare. Plan on this corpus with
+``python experiments/plan.py corpus.source=prepare corpus.path=<run dir>``.
 """
 
 from __future__ import annotations
@@ -17,17 +18,20 @@ import hydra
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
+import motionlm.pipeline.schema  # noqa: F401  (the typed configs; $PROJECT_ROOT)
+
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="prepare")
 def main(cfg: DictConfig) -> None:
     from motionlm._io import atomic_write_text
+    from motionlm.pipeline.jobs import app_config
     from motionlm.prepare import run_prepare
 
+    app_config(cfg, "prepare")
     run_dir = Path(HydraConfig.get().runtime.output_dir)
     atomic_write_text(run_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
     plain = OmegaConf.to_container(cfg, resolve=True)
-    keys = ("data", "segmentation", "seed", "progress", "figures", "timeline_motion", "export_motions", "gait_references")
-    result = run_prepare({k: plain[k] for k in keys if k in plain}, run_dir)
+    result = run_prepare({k: v for k, v in plain.items() if k != "paths"}, run_dir)
     s = result.summary
     print(f"{run_dir}: {s['motions']} motions, {s['support_poses']} support poses, {s['shape_poses']} shape poses, "
           f"{s['transitions']} transitions ({result.timings_s['total_s']:.1f} s)")

@@ -1,10 +1,12 @@
-"""5-fold cross-validated neural pose LM: python experiments/train.py model=lstm|transformer
+"""Cross-validated pose LM (neural by default): python experiments/train.py model=lstm|transformer
 
 A grid is a multirun:  python experiments/train.py -m model=lstm model.d_model=32,64 \
     model.dropout=0.3,0.5 model.lr=0.003,0.01
-All logic is in motionlm.study.apps.train_job (the sweep's job, motionlm.study.jobs.run_cv_job);
-this app composes the config and writes the resolved config beside metrics.json in the Hydra run
-directory.
+The same job as a sweep's (motionlm.pipeline.jobs.train_job: metrics.json, tb/, fold<k>/), then the
+configuration fitted on the whole corpus and saved in ``<run>/model/`` (model.pt, model.json):
+``python experiments/plan.py model.from_run=<run> planner=beam`` plans with it. Runs go to
+outputs/train/<time>/ (a multirun to outputs/train/multirun/<time>/<n>/) from any working directory.
+Exit status 1 on a bad configuration value or a failed job (one line saying why).
 """
 
 from __future__ import annotations
@@ -16,22 +18,31 @@ import hydra
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
+import motionlm.pipeline.schema  # noqa: F401  (the typed configs; $PROJECT_ROOT)
+
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="train")
 def main(cfg: DictConfig) -> float:
     from hydra.types import RunMode
 
     from motionlm._io import atomic_write_text
-    from motionlm.study.apps import tensorboard_sweep_dir, train_job
+    from motionlm.pipeline.jobs import app_config, exit_failed, tensorboard_sweep_dir, train_job
+    from motionlm.study.jobs import FAILURE_ERROR, failure_kind
 
     hc = HydraConfig.get()
     run_dir = Path(hc.runtime.output_dir)
+    multirun = hc.mode == RunMode.MULTIRUN
+    if app_config(cfg, "train", run_dir=run_dir, multirun=multirun) is None:
+        print(f"{run_dir}: failed (configuration error)")
+        return math.inf
     atomic_write_text(run_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
     plain = OmegaConf.to_container(cfg, resolve=True)
     # a multirun's folder gets the grid's HParams summary (tensorboard --logdir <that folder>), rewritten after each job
-    sweep_dir = tensorboard_sweep_dir(run_dir, Path(hc.runtime.cwd, hc.sweep.dir), multirun=hc.mode == RunMode.MULTIRUN)
+    sweep_dir = tensorboard_sweep_dir(run_dir, Path(hc.runtime.cwd, hc.sweep.dir), multirun=multirun)
     outcome = train_job({k: v for k, v in plain.items() if k != "paths"}, run_dir, sweep_dir=sweep_dir)
     print(f"{run_dir}: {outcome.status} pooled ppl {outcome.pooled_ppl:.4f}{' (reused)' if outcome.reused else ''}")
+    if not multirun and (outcome.status != "ok" or failure_kind(outcome.metrics) == FAILURE_ERROR):
+        exit_failed(f"train failed: {outcome.metrics.get('error')}")
     return outcome.pooled_ppl if outcome.status == "ok" else math.inf  # the sweeper minimises pooled CV perplexity
 
 

@@ -32,6 +32,7 @@ from typing import Any, Iterable, Iterator, Mapping, Sequence
 import numpy as np
 import pandas as pd
 
+from motionlm._config import build
 from motionlm._io import atomic_write_json, atomic_write_text, provenance
 from motionlm.corpus import PoseCorpus, PoseSentence
 from motionlm.errors import ConfigError
@@ -40,8 +41,8 @@ from motionlm.motion.gait import acceptance, contact_intervals, gait_by_task_mar
 from motionlm.motion.record import LIMBS, Motion
 from motionlm.motion.synthetic import SyntheticConfig, generate_motions
 from motionlm.segmentation.contacts import ContactConfig, ContactTracks, detect_contacts
-from motionlm.segmentation.shapes import ShapePoseCatalogue, ShapeSample, samples_from_motion
-from motionlm.segmentation.support import SupportInterval, segment_motion
+from motionlm.segmentation.shapes import CatalogueParams, ShapePoseCatalogue, ShapeSample, samples_from_motion
+from motionlm.segmentation.support import SupportInterval, SupportSettings, segment_motion
 from motionlm.segmentation.taxonomy import PAPER_TABLE1, PAPER_TOTALS, TABLE1_GROUPS, mirror_support
 
 #: The catalogue is fitted on the samples of at most this many motions (spread evenly over the
@@ -52,35 +53,116 @@ MAX_FIT_MOTIONS = 1400
 
 @dataclass(frozen=True, kw_only=True)
 class SegmentationSettings:
-    """The ``segmentation`` config: contact thresholds, support filter, catalogue parameters."""
+    """The ``segmentation`` config (conf/segmentation/default.yaml, whose schema this is): contact
+    thresholds, the support-interval filter and the catalogue's parameters."""
 
     contacts: ContactConfig = field(default_factory=ContactConfig)
-    min_duration_s: float = 0.05
-    unsupported: str = "keep"
-    catalogue: Mapping[str, Any] = field(default_factory=lambda: {"method": "code"})
+    support: SupportSettings = field(default_factory=SupportSettings)
+    catalogue: CatalogueParams = field(default_factory=CatalogueParams)
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any] | None) -> "SegmentationSettings":
-        """From ``conf/segmentation/default.yaml`` as a plain mapping (keys contacts, support, catalogue)."""
-        d = dict(d or {})
-        unknown = sorted(set(d) - {"contacts", "support", "catalogue"})
-        if unknown:
-            raise ConfigError(f"segmentation: unknown key(s) {unknown}; expected contacts, support, catalogue")
-        support = dict(d.get("support") or {})
-        bad = sorted(set(support) - {"min_duration_s", "unsupported"})
-        if bad:
-            raise ConfigError(f"segmentation.support: unknown key(s) {bad}; expected min_duration_s, unsupported")
-        catalogue = dict(d.get("catalogue") or {"method": "code"})
-        bad = sorted(set(catalogue) - set(ShapePoseCatalogue._PARAMS))
-        if bad:
-            raise ConfigError(f"segmentation.catalogue: unknown key(s) {bad}; known: {list(ShapePoseCatalogue._PARAMS)}")
-        ShapePoseCatalogue(**catalogue)._validate_params()  # a bad value fails here, before any work
-        return cls(contacts=ContactConfig.from_dict(d.get("contacts")),
-                   min_duration_s=float(support.get("min_duration_s", 0.05)),
-                   unsupported=str(support.get("unsupported", "keep")), catalogue=catalogue)
+        """From a plain mapping with keys contacts, support, catalogue (each optional)."""
+        return build(cls, d, where="segmentation")
+
+    @property
+    def min_duration_s(self) -> float:
+        return self.support.min_duration_s
+
+    @property
+    def unsupported(self) -> str:
+        return self.support.unsupported
 
     def new_catalogue(self) -> ShapePoseCatalogue:
-        return ShapePoseCatalogue(**dict(self.catalogue))
+        return ShapePoseCatalogue(**self.catalogue.as_kwargs())
+
+
+@dataclass(frozen=True, kw_only=True)
+class SyntheticData(SyntheticConfig):
+    """conf/data/synthetic.yaml: the generator's parameters (:class:`SyntheticConfig`), plus
+    ``source: synthetic`` and ``n_motions`` (null: trials_per_task x tasks; n: ceil(n / tasks)
+    trials per task, the first n kept)."""
+
+    source: str = "synthetic"
+    n_motions: int | None = None
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.source != "synthetic":
+            raise ConfigError(f"data.source: the generator's data config has source 'synthetic', got {self.source!r}")
+        if self.n_motions is not None and self.n_motions < 1:
+            raise ConfigError(f"data.n_motions: expected a positive integer or null, got {self.n_motions!r}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class MotionFile:
+    """One recording: its path and the reader options for this file alone."""
+
+    path: str
+    options: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, kw_only=True)
+class RecordedData:
+    """conf/data/<recordings>.yaml (kit_mmm, opensim, deepmimic, ...): ``motions`` read with
+    :func:`motionlm.motion.readers.read_motions`, ``options`` going to every file."""
+
+    source: str
+    motions: tuple[MotionFile, ...] = ()
+    options: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.source == "synthetic":
+            raise ConfigError("data.source=synthetic takes the generator's parameters (conf/data/synthetic.yaml)")
+        if not self.motions:
+            raise ConfigError(f"data: source {self.source!r} needs a 'motions' list of files (see conf/data/kit_mmm.yaml)")
+
+
+def data_config(data: Mapping[str, Any] | SyntheticData | RecordedData) -> SyntheticData | RecordedData:
+    """The typed ``data`` config: :class:`SyntheticData` for ``source: synthetic`` (the default),
+    else :class:`RecordedData`."""
+    if isinstance(data, (SyntheticData, RecordedData)):
+        return data
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"data: expected a mapping (conf/data/*.yaml), got {data!r}")
+    cls = SyntheticData if data.get("source", "synthetic") == "synthetic" else RecordedData
+    return build(cls, data, where="data")
+
+
+@dataclass(frozen=True, kw_only=True)
+class GaitReference:
+    """A real walk measured beside the corpus in gait.md / gait.png (skipped where absent)."""
+
+    name: str
+    path: str
+    options: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, kw_only=True)
+class PrepareConfig:
+    """The prepare job (conf/prepare.yaml, whose schema this is).
+
+    data: conf/data/*.yaml (:func:`data_config`). seed: the generator's seed. progress: a tqdm
+    bar. figures: catalogue.png and timeline.png (of motion ``timeline_motion``). export_motions:
+    motions/ (an OpenSim TRC and a JSON per motion, and index.csv). gait_references: real walks
+    measured beside the corpus.
+    """
+
+    data: Any = field(default_factory=lambda: {"source": "synthetic"})
+    segmentation: SegmentationSettings = field(default_factory=SegmentationSettings)
+    seed: int = 0
+    progress: bool = True
+    figures: bool = True
+    timeline_motion: int = 0
+    export_motions: bool = True
+    gait_references: tuple[GaitReference, ...] = ()
+
+    def __post_init__(self) -> None:
+        if self.seed < 0:
+            raise ConfigError(f"prepare: seed must be a non-negative integer, got {self.seed!r}")
+        if self.timeline_motion < 0:
+            raise ConfigError(f"prepare: timeline_motion must be a motion index >= 0, got {self.timeline_motion!r}")
+        data_config(self.data)
 
 
 # --------------------------------------------------------------------------------------------
@@ -102,8 +184,7 @@ def load_motions(data: Mapping[str, Any], *, seed: int = 0) -> Iterator[Motion]:
         cfg, n_motions = _synthetic_config(data)
         yield from itertools.islice(generate_motions(cfg, seed=seed), n_motions)
         return
-    if "motions" not in data:
-        raise ConfigError(f"data: source {source!r} needs a 'motions' list of files (see conf/data/kit_mmm.yaml)")
+    data_config(data)  # a 'motions' list of files, typed
     from motionlm.motion.readers import read_motions
 
     yield from read_motions(data["motions"], data.get("options") or {})
@@ -111,12 +192,9 @@ def load_motions(data: Mapping[str, Any], *, seed: int = 0) -> Iterator[Motion]:
 
 def _synthetic_config(data: Mapping[str, Any]) -> tuple[SyntheticConfig, int | None]:
     """The generator config of a ``source: synthetic`` data mapping, and its ``n_motions`` (None: every trial)."""
-    data = dict(data)
-    n_motions = data.pop("n_motions", None)
+    n_motions = data_config(data).n_motions
     cfg = SyntheticConfig.from_dict(data)
     if n_motions is not None:
-        if isinstance(n_motions, bool) or not isinstance(n_motions, int) or n_motions < 1:
-            raise ConfigError(f"data.n_motions: expected a positive integer or null, got {n_motions!r}")
         cfg = dataclasses.replace(cfg, trials_per_task=math.ceil(n_motions / len(cfg.tasks)))
     return cfg, n_motions
 
@@ -341,25 +419,16 @@ def run_prepare(cfg: Mapping[str, Any], out_dir: str | Path | None, *, progress:
     ``timeline_motion`` (index of the motion drawn in timeline.png). out_dir: where to write
     (None: write nothing). Returns the corpus, catalogue, summary and per-stage timings.
     """
-    cfg = dict(cfg)
-    known = {"data", "segmentation", "seed", "progress", "figures", "timeline_motion", "paths", "export_motions",
-             "gait_references"}
-    unknown = sorted(set(cfg) - known)
-    if unknown:
-        raise ConfigError(f"prepare: unknown config key(s) {unknown}; expected some of {sorted(known - {'paths'})}")
-    export = cfg.get("export_motions", True)
-    if not isinstance(export, bool):
-        raise ConfigError(f"prepare: export_motions must be true or false, got {export!r}")
-    references = _gait_references(cfg.get("gait_references") or [])
-    seed = cfg.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ConfigError(f"prepare: seed must be a non-negative integer, got {seed!r}")
-    show = bool(cfg.get("progress", True)) if progress is None else progress
-    settings = SegmentationSettings.from_dict(cfg.get("segmentation"))
-    data = dict(cfg.get("data") or {"source": "synthetic"})
-    timeline_index = cfg.get("timeline_motion", 0)
-    if isinstance(timeline_index, bool) or not isinstance(timeline_index, int) or timeline_index < 0:
-        raise ConfigError(f"prepare: timeline_motion must be a motion index >= 0, got {timeline_index!r}")
+    plain = {k: v for k, v in dict(cfg).items() if k != "paths"}
+    typed = build(PrepareConfig, plain, where="prepare") if not isinstance(cfg, PrepareConfig) else cfg
+    references = [{"name": r.name, "path": r.path, "options": dict(r.options)} for r in typed.gait_references]
+    seed = typed.seed
+    show = typed.progress if progress is None else progress
+    settings = typed.segmentation
+    data = dict(plain.get("data") or {"source": "synthetic"})
+    timeline_index = typed.timeline_motion
+    export = typed.export_motions
+    cfg = plain
 
     timings: dict[str, float] = {"load_s": 0.0, "segment_s": 0.0}
     segmented: list[SegmentedMotion] = []
@@ -435,9 +504,9 @@ def run_prepare(cfg: Mapping[str, Any], out_dir: str | Path | None, *, progress:
         gait_summary = write_gait_outputs(out_dir, gait_table(gait_rows),
                                           pd.concat(hold_frames, ignore_index=True) if hold_frames else None,
                                           timing_twins(twin_rows), references=references, settings=settings,
-                                          figures=bool(cfg.get("figures", True)))
+                                          figures=typed.figures)
         summary = write_outputs(out_dir, corpus, catalogue, config=flat, seed=seed, timings_s=timings, timeline=keep,
-                                figures=bool(cfg.get("figures", True)),
+                                figures=typed.figures,
                                 extra_metrics={"gait_acceptance": gait_summary,
                                                "exported_motions": 0 if index is None else len(index)})
         summary = {**summary, "gait_acceptance": gait_summary}
@@ -461,16 +530,6 @@ def gait_contacts(motion: Motion, tracks: ContactTracks) -> tuple[dict[str, np.n
     if truth is not None and all(limb in truth for limb in LIMBS) and "contacts_truth_valid" not in motion.meta:
         return {limb: np.asarray(truth[limb]) for limb in LIMBS}, "truth"
     return {limb: np.asarray(tracks.tracks[limb]) for limb in LIMBS}, "detector"
-
-
-def _gait_references(refs: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
-    """Validate ``gait_references``: each {name, path, options?} (real walks measured beside the corpus)."""
-    out = []
-    for i, ref in enumerate(refs):
-        if not isinstance(ref, Mapping) or not {"name", "path"} <= set(ref) or set(ref) - {"name", "path", "options"}:
-            raise ConfigError(f"prepare: gait_references[{i}] must be {{name, path, options?}}, got {ref!r}")
-        out.append({"name": str(ref["name"]), "path": str(ref["path"]), "options": dict(ref.get("options") or {})})
-    return out
 
 
 def measure_references(references: Sequence[Mapping[str, Any]], settings: SegmentationSettings) -> tuple[pd.DataFrame | None, list[str]]:

@@ -6,6 +6,8 @@ from pathlib import Path
 
 import pytest
 
+import motionlm.pipeline.schema  # noqa: F401,E402  (Hydra's compose API needs the apps' structured configs)
+
 PROJECT_ROOT = Path(__file__).resolve().parents[1]
 SHARED = PROJECT_ROOT.parent / "shared"
 
@@ -36,3 +38,20 @@ def srilm_ref_dir() -> Path:
 @pytest.fixture(scope="session")
 def kenlm_ref_dir() -> Path:
     return shared_path("reference", "kenlm")
+
+
+def compose_app(name: str, overrides=(), *, resolve: bool = True):
+    """An app's config (conf/<name>.yaml) as Hydra composes it, with ``overrides``; resolved to
+    plain containers unless ``resolve=False`` (then the DictConfig, hydra node removed)."""
+    from hydra import compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+    from omegaconf import OmegaConf, open_dict
+
+    GlobalHydra.instance().clear()
+    with initialize_config_dir(config_dir=str(PROJECT_ROOT / "conf"), version_base="1.3"):
+        cfg = compose(config_name=name, overrides=list(overrides))
+    if not resolve:
+        return cfg
+    with open_dict(cfg):
+        cfg.paths.output_dir = "/tmp/motionlm-test-output"  # ${hydra:runtime.output_dir} exists only in a run
+    return OmegaConf.to_container(cfg, resolve=True)

@@ -21,8 +21,16 @@ def test_layers_contract_holds():
     assert out.returncode == 0, out.stdout + out.stderr
 
 
-def test_library_never_imports_hydra():
-    offenders = [str(p.relative_to(ROOT)) for p in (ROOT / "motionlm").rglob("*.py")
-                 if any(line.lstrip().startswith(("import hydra", "from hydra", "import omegaconf", "from omegaconf"))
-                        for line in p.read_text(encoding="utf-8").splitlines())]
-    assert offenders == [], f"Hydra belongs in experiments/, not the library: {offenders}"
+def _importers(prefixes: tuple[str, ...]) -> list[str]:
+    return sorted(str(p.relative_to(ROOT)) for p in (ROOT / "motionlm").rglob("*.py")
+                  if any(line.lstrip().startswith(prefixes) for line in p.read_text(encoding="utf-8").splitlines()))
+
+
+def test_hydra_stays_in_the_apps_layer_and_omegaconf_in_the_one_typed_checker():
+    # Hydra (the ConfigStore) only in motionlm/pipeline, beside experiments/; OmegaConf also in
+    # motionlm/_config.py, the one checker that builds the library's dataclasses from mappings
+    hydra = [p for p in _importers(("import hydra", "from hydra")) if not p.startswith("motionlm/pipeline/")]
+    assert hydra == [], f"Hydra belongs in experiments/ and motionlm/pipeline/, not the library: {hydra}"
+    omegaconf = [p for p in _importers(("import omegaconf", "from omegaconf"))
+                 if not p.startswith("motionlm/pipeline/") and p != "motionlm/_config.py"]
+    assert omegaconf == [], f"OmegaConf is used through motionlm._config only: {omegaconf}"

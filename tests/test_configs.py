@@ -86,7 +86,7 @@ def test_table2_preset_sweeps_the_papers_grid():
 
 def test_sweep_job_dirs_are_named_by_their_overrides():
     cfg = _compose("sweep", ["model.order=4", "model.smoothing=kn", "sweep_name=x", "hydra/launcher=joblib"])
-    assert cfg.hydra.sweep.dir == "outputs/sweep/x"
+    assert cfg.hydra.sweep.dir == str(CONF.parent / "outputs" / "sweep" / "x")  # under the project root, from any cwd
     assert OmegaConf.to_container(cfg.hydra.sweep)["subdir"] == "${hydra.job.override_dirname}"
     assert "sweep_name" in cfg.hydra.job.config.override_dirname.exclude_keys
 

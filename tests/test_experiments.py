@@ -235,7 +235,7 @@ def test_corpus_spec_rejects_unknown_sources_and_keys(tmp_path):
         CorpusSpec(source="wav")
     with pytest.raises(ConfigError, match="needs corpus.path"):
         CorpusSpec(source="srilm_text")
-    with pytest.raises(ConfigError, match=r"unknown key\(s\) \['size'\]"):
+    with pytest.raises(ConfigError, match=r"corpus.size: Key 'size' not in 'CorpusSpec'"):
         CorpusSpec.from_mapping({"source": "default", "size": 3})
     with pytest.raises(CorpusFormatError, match="cannot read corpus"):
         load_corpus({"source": "srilm_text", "path": str(tmp_path / "none.txt")})

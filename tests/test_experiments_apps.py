@@ -1,6 +1,6 @@
 """Miniatures of the Hydra apps sweep.py and compare.py, run as a user runs them (subprocesses),
 with the basic, joblib and submitit-local launchers, on the SRILM reference corpus; and the
-inputs of plan.py (motionlm.study.apps.plan_inputs), called directly."""
+inputs of plan.py (motionlm.pipeline.jobs.plan_inputs), called directly."""
 
 from __future__ import annotations
 
@@ -148,7 +148,7 @@ def test_killed_sweep_rerun_reuses_finished_jobs_and_completes_the_rest(corpus_a
 
 
 def _plan_cfg(prepare_dir: Path, *, geometric_estimate: bool = False) -> dict:
-    return {"seed": 0, "corpus": {"prepare_dir": str(prepare_dir), "seed": 0},
+    return {"seed": 0, "corpus": {"source": "prepare", "path": str(prepare_dir), "seed": 0},
             "model": {"kind": "ngram", "order": 5, "smoothing": "wb", "interpolate": False, "cutoffs": "default",
                       "unk": False, "arpa": None},
             "translation": {"min_count": 1, "geometric_estimate": geometric_estimate}}
@@ -157,13 +157,13 @@ def _plan_cfg(prepare_dir: Path, *, geometric_estimate: bool = False) -> dict:
 def test_plan_inputs_read_the_corpus_and_catalogue_of_a_prepare_directory(tmp_path):
     from motionlm.planning import TranslationModel
     from motionlm.prepare import default_corpus
-    from motionlm.study.apps import plan_inputs
+    from motionlm.pipeline.jobs import plan_inputs
 
     corpus, catalogue = default_corpus(0)
     corpus.to_json(tmp_path / "corpus.json")
     catalogue.save(tmp_path / "catalogue.json")
-    scorer, translation, cat, kind = plan_inputs(_plan_cfg(tmp_path, geometric_estimate=True))
-    assert kind == "ngram"
+    scorer, translation, cat, used = plan_inputs(_plan_cfg(tmp_path, geometric_estimate=True))
+    assert used["kind"] == "ngram" and used["source"] == "fitted"
     assert sorted(cat.representatives_) == sorted(catalogue.representatives_)
     assert translation.observed_ == TranslationModel().fit(corpus).observed_
     assert translation.estimated_, "geometric_estimate=true estimates unseen transitions from the catalogue"
@@ -172,7 +172,11 @@ def test_plan_inputs_read_the_corpus_and_catalogue_of_a_prepare_directory(tmp_pa
 
 def test_plan_inputs_name_the_missing_corpus_file(tmp_path):
     from motionlm.errors import CorpusFormatError
-    from motionlm.study.apps import plan_inputs
+    from motionlm.pipeline.jobs import plan_inputs
 
     with pytest.raises(CorpusFormatError, match=r"corpus\.json: cannot read PoseCorpus JSON"):
         plan_inputs(_plan_cfg(tmp_path))
+    from motionlm.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="not a directory"):
+        plan_inputs(_plan_cfg(tmp_path / "absent"))

@@ -8,7 +8,7 @@ import pytest
 
 from motionlm.corpus import PoseCorpus
 from motionlm.errors import ConfigError
-from motionlm.study.reproduce import Progress, run_reproduce
+from motionlm.pipeline.reproduce import Progress, run_reproduce
 
 from test_experiments_fakes import fake_fit
 from conftest import shared_path
@@ -122,12 +122,21 @@ def test_reproduce_app_miniature_writes_report_with_every_section(tmp_path):
                     "## Learning curve"):
         assert section in text, section
     assert "| 2Feet | LF-RF |" in text and "(paper 662)" not in text  # paper values sit in their own column
-    for fig in ("compare/table2_heatmap.png", "plans/task1_contacts.png", "learning_curve/learning_curve.png"):
+    for fig in ("compare/table2_heatmap.png", "plans/task1/plan.png", "plans/task1/contacts.png",
+                "learning_curve/learning_curve.png"):
         assert f"]({fig})" in text and (tmp_path / fig).exists()
     m = json.loads((tmp_path / "metrics.json").read_text())
     assert m["plans"]["task1"]["status"] == "ok" and m["plans"]["task1"]["distance_m"] >= 6.0 - 1e-6
     assert set(m["neural_vs_ngram"]) >= {"lstm", "transformer"}
     assert (tmp_path / "config.yaml").exists() and m["provenance"]["seed"] == 0
+    # the plans are the plan app's own runs, and the best model is saved for plan.py model.from_run
+    plan_m = json.loads((tmp_path / "plans" / "task1" / "metrics.json").read_text())
+    assert plan_m["kind"] == "plan" and plan_m["status"] == "ok" and plan_m["model"]["kind"] == "ngram"
+    from motionlm.pipeline.jobs import plan_inputs
+
+    scorer, _, _, used = plan_inputs({"seed": 0, "model": {"kind": "ngram", "from_run": str(tmp_path)}, "corpus": {},
+                                      "translation": {}})
+    assert used["source"] == "run" and used["order"] == scorer.order and m["table2"]["best"].startswith(str(scorer.order))
 
 
 @pytest.mark.slow

@@ -64,7 +64,7 @@ def test_fixed_weights_as_a_mapping_or_a_list(corpus):
 
 @pytest.mark.parametrize("cfg,match", [
     ({"kind": "mixture", "components": {}}, "give the mixture's components"),
-    ({"kind": "mixture", "components": {"a": NGRAM_A}, "wieghts": "em"}, "unknown key"),
+    ({"kind": "mixture", "components": {"a": NGRAM_A}, "wieghts": "em"}, "model.wieghts: Key 'wieghts' not in 'MixtureConfig'"),
     ({"kind": "mixture", "components": {"a": NGRAM_A, "b": NGRAM_B}, "weights": [0.5, 0.6]}, "sum"),
     ({"kind": "mixture", "components": {"a": NGRAM_A, "b": NGRAM_B}, "weights": {"a": 1.0}}, "missing \\['b'\\]"),
     ({"kind": "mixture", "components": {"a": NGRAM_A, "b": NGRAM_B}, "weights": "maybe"}, "expected 'em'"),

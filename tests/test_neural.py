@@ -251,11 +251,13 @@ def test_sentence_boundaries_inside_a_sentence_are_refused():
 
 @pytest.mark.parametrize("cfg, message", [
     ({"kind": "gru"}, "model.kind: must be one of"),
-    ({"kind": "lstm", "hidden": 64}, "model.hidden: unknown neural config key"),
-    ({"kind": "lstm", "d_model": "64"}, "model.d_model: expected an integer"),
+    ({"kind": "lstm", "hidden": 64}, "model.hidden: Key 'hidden' not in 'LSTMConfig'"),
+    ({"kind": "lstm", "d_model": "sixty"}, "model.d_model: Value 'sixty' of type 'str' could not be converted to Integer"),
+    ({"kind": "lstm", "d_model": 6.5}, "model.d_model: Value '6.5' of type 'float' could not be converted to Integer"),
+    ({"kind": "lstm", "open_vocab": "maybe"}, "model.open_vocab: Value 'maybe' is not a valid bool"),
     ({"kind": "lstm", "dropout": 1.5}, r"model.dropout: must be in \[0, 1\)"),
     ({"kind": "transformer", "d_model": 30, "n_heads": 4}, "multiple of model.n_heads"),
-    ({"d_model": 64}, "model.kind: missing"),
+    ({"d_model": 64}, "model.kind: must be one of"),
 ])
 def test_bad_configs_name_the_key(cfg, message):
     with pytest.raises(ConfigError, match=message):
@@ -263,11 +265,12 @@ def test_bad_configs_name_the_key(cfg, message):
 
 
 def test_conf_presets_are_valid_neural_configs():
-    import yaml  # pyyaml comes with hydra-core
+    from conftest import compose_app
+    from motionlm.lm.neural.config import LSTMConfig, TransformerConfig
 
-    for kind in KINDS:
-        cfg = yaml.safe_load((Path(__file__).resolve().parents[1] / "conf" / "model" / f"{kind}.yaml").read_text())
-        assert NeuralConfig.from_mapping(cfg).kind == kind and cfg["checkpoint"] is None
+    for kind, cls in (("lstm", LSTMConfig), ("transformer", TransformerConfig)):
+        cfg = compose_app("train", [f"model={kind}"])["model"]
+        assert NeuralConfig.from_mapping(cfg) == cls() and cls().kind == kind and cfg["checkpoint"] is None
 
 
 def test_the_python_example_in_docs_runs(tmp_path):

@@ -18,7 +18,7 @@ from motionlm.errors import CheckpointError
 from motionlm.lm.crossval import cross_validate
 from motionlm.lm.neural import NeuralConfig, fit_from_config, load_scorer, train
 from motionlm.lm.scoring import Vocabulary
-from motionlm.study.apps import train_job
+from motionlm.pipeline.jobs import train_job
 from motionlm.study.jobs import CVSettings, run_cv_job
 
 from conftest import shared_path
@@ -207,8 +207,8 @@ def test_an_empty_training_fold_is_recorded_as_a_failed_fold(shapepose):
 def test_train_job_writes_metrics_in_the_sweep_schema_and_loadable_fold_checkpoints(tmp_path, shapepose):
     small = tmp_path / "small.txt"
     small.write_text(shapepose.subset(range(30)).to_srilm_text())
-    cfg = {"model": tiny("lstm", epochs=2).to_dict(), "seed": 0, "n_folds": 3, "fold_seed": None,
-           "corpus": str(small), "corpus_seed": 0}
+    cfg = {"model": tiny("lstm", epochs=2).to_dict(), "seed": 0, "cv": {"n_folds": 3, "fold_seed": None},
+           "corpus": {"source": "srilm_text", "path": str(small)}}
     run = tmp_path / "run"
     metrics = train_job(cfg, run).metrics
     on_disk = json.loads((run / "metrics.json").read_text())
@@ -227,12 +227,16 @@ def test_train_job_writes_metrics_in_the_sweep_schema_and_loadable_fold_checkpoi
     for k in range(3):
         scorer = load_scorer(run / f"fold{k}" / "model.pt")
         assert (run / f"fold{k}" / "tb").is_dir() and scorer.config.kind == "lstm"
+    # and the model fitted on all 30 motions, saved for the planner
+    saved = json.loads((run / "model" / "model.json").read_text())
+    assert saved["model"] == {"kind": "lstm", "checkpoint": "model.pt"} and saved["n_sentences"] == 30
+    assert saved["corpus"]["source"] == "srilm_text" and load_scorer(run / "model" / "model.pt").config.kind == "lstm"
 
 
 def test_train_job_refuses_a_misspelt_model_key_before_any_fold(tmp_path, shapepose):
     from motionlm.errors import ConfigError
 
-    cfg = {"model": {**tiny("lstm").to_dict(), "d_modle": 16}, "seed": 0, "n_folds": 3, "corpus": "default"}
+    cfg = {"model": {**tiny("lstm").to_dict(), "d_modle": 16}, "seed": 0, "cv": {"n_folds": 3}, "corpus": {"source": "default"}}
     with pytest.raises(ConfigError, match="d_modle"):
         train_job(cfg, tmp_path)
     assert not any(tmp_path.iterdir())
@@ -242,7 +246,8 @@ def test_train_job_refuses_a_misspelt_model_key_before_any_fold(tmp_path, shapep
 def test_train_app_runs_as_a_hydra_multirun_grid(tmp_path):
     corpus = shared_path("reference", "srilm", "corpora", "shapepose.txt")
     cmd = [sys.executable, str(PROJECT_ROOT / "experiments" / "train.py"), "-m", "model=lstm,transformer",
-           "model.dropout=0.1,0.3", f"corpus={corpus}", "n_folds=2", "model.epochs=2", "model.progress=false",
+           "model.dropout=0.1,0.3", "corpus.source=srilm_text", f"corpus.path={corpus}", "cv.n_folds=2", "model.epochs=2",
+           "model.progress=false",
            f"hydra.sweep.dir={tmp_path}"]
     done = subprocess.run(cmd, cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]

@@ -20,7 +20,8 @@ from motionlm.corpus import PoseCorpus, PoseSentence
 from motionlm.errors import ConfigError, InvalidRecordError, NoPlanFound, NotFittedError, TaskError
 from motionlm.planning import (ContactWindow, Plan, Problem, Task, TranslationModel, assert_valid, astar, beam,
                                best_first, build_heuristic, paper_task, plan, validate)
-from motionlm.planning.run import planner_options, run_plan
+from motionlm.planning.options import planner_options
+from motionlm.pipeline.plan import run_plan
 from motionlm.planning.search import optimistic_lm_costs
 from motionlm.planning.task import neutral_token
 from test_planning_fixtures import BigramScorer, TrigramScorer, walk_corpus
@@ -62,8 +63,9 @@ class TestTask:
 
     @pytest.mark.parametrize("n", [1, 2, 3])
     def test_yaml_presets_equal_the_library_presets(self, n):
-        cfg = OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "task" / f"paper_task{n}.yaml"))
-        t = Task.from_config(cfg)
+        from conftest import compose_app
+
+        t = Task.from_config(compose_app("plan", [f"task=paper_task{n}"])["task"])
         lib = paper_task(n)
         assert (t.name, t.distance_m, t.windows, dict(t.max_hold_m)) == (lib.name, lib.distance_m, lib.windows,
                                                                           dict(lib.max_hold_m))
@@ -117,11 +119,13 @@ class TestTask:
             ContactWindow(*window)
 
     def test_from_config_refuses_unknown_keys_and_bad_windows(self):
-        with pytest.raises(TaskError, match=r"unknown keys \['distance'\]"):
+        with pytest.raises(TaskError, match=r"task.distance: Key 'distance' not in 'Task'"):
             Task.from_config({"distance": 6.0})
-        with pytest.raises(TaskError, match="distance_m is required"):
+        with pytest.raises(TaskError, match="task.distance_m: Structured config of type `Task` has missing mandatory value"):
             Task.from_config({"name": "x"})
-        with pytest.raises(TaskError, match=r"windows\[0\] must have exactly limb, start_m, end_m"):
+        with pytest.raises(TaskError, match="task.distance_m: Value 'far' of type 'str' could not be converted to Float"):
+            Task.from_config({"distance_m": "far"})
+        with pytest.raises(TaskError, match=r"Key 'start' not in 'ContactWindow'"):
             Task.from_config({"distance_m": 6.0, "windows": [{"limb": "RH", "start": 1.0, "end_m": 2.0}]})
 
     def test_foot_window_replaces_the_floor_default(self):
@@ -441,11 +445,18 @@ class TestPlanOutput:
         assert "mean_ppl" not in saved and "folds" not in saved
 
     def test_planner_configs_are_checked(self):
+        from conftest import compose_app
+        from motionlm.planning.options import PLANNER_OPTIONS
+
         for name in ("best_first", "astar", "beam"):
-            cfg = OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "planner" / f"{name}.yaml"))
-            assert planner_options(cfg)[0] == name
-        with pytest.raises(ConfigError, match=r"unknown keys \['widht'\]"):
+            cfg = compose_app("plan", [f"planner={name}"])["planner"]
+            assert planner_options(cfg) == planner_options(PLANNER_OPTIONS[name]())  # conf/planner = the defaults
+        with pytest.raises(ConfigError, match=r"planner.widht: Key 'widht' not in 'BeamOptions'"):
             planner_options({"strategy": "beam", "widht": 3})
+        with pytest.raises(ConfigError, match=r"planner.width must be >= 1, got 0"):
+            planner_options({"strategy": "beam", "width": 0})
+        with pytest.raises(ConfigError, match=r"planner.cell_m: Value 'wide' of type 'str' could not be converted"):
+            planner_options({"strategy": "astar", "cell_m": "wide"})
 
 
 def test_planning_sees_models_only_through_the_scorer_protocol():

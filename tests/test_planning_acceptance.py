@@ -28,14 +28,16 @@ except ImportError as exc:  # pragma: no cover - depends on the other helpers' p
 @pytest.fixture(scope="module")
 def setup():
     corpus, catalogue = default_corpus(0)
-    model_cfg = OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "model" / "ngram.yaml"))
+    from conftest import compose_app
+
+    model_cfg = compose_app("plan")["model"]
     assert (model_cfg["order"], model_cfg["smoothing"]) == (5, "wb")
     lm = fit_scorer(model_cfg, corpus.token_lists())
     tm = TranslationModel().fit(corpus)
     tasks = {}
     for n in (1, 2, 3):
-        cfg = OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "task" / f"paper_task{n}.yaml"))
-        tasks[n] = Task.from_config(cfg).resolve_neutral(catalogue.representatives_)
+        tasks[n] = Task.from_config(compose_app("plan", [f"task=paper_task{n}"])["task"]).resolve_neutral(
+            catalogue.representatives_)
     return lm, tm, tasks
 
 

@@ -178,11 +178,13 @@ def test_the_library_stages_compose_like_run_prepare():
 def test_segmentation_settings_match_the_segmentation_yaml():
     from omegaconf import OmegaConf
 
-    d = OmegaConf.to_container(OmegaConf.load(PROJECT_ROOT / "conf" / "segmentation" / "default.yaml"))
+    from conftest import compose_app
+
+    d = compose_app("prepare")["segmentation"]
     s = SegmentationSettings.from_dict(d)
-    assert s.contacts.to_dict() == SegmentationSettings().contacts.to_dict()
-    assert s.new_catalogue().get_params() == ShapePoseCatalogue(**d["catalogue"]).get_params()
-    assert s.min_duration_s == d["support"]["min_duration_s"]
+    assert s == SegmentationSettings()
+    assert s.new_catalogue().get_params() == ShapePoseCatalogue(**d["catalogue"]).get_params() == ShapePoseCatalogue().get_params()
+    assert s.min_duration_s == d["support"]["min_duration_s"] == 0.05
 
 
 # ---- bad input ------------------------------------------------------------------------------
@@ -190,17 +192,18 @@ def test_segmentation_settings_match_the_segmentation_yaml():
 
 @pytest.mark.parametrize("cfg, fragment", [
     ({"seed": -1}, "seed must be a non-negative integer"),
-    ({"seed": "zero"}, "seed must be a non-negative integer"),
-    ({"sead": 0}, "unknown config key(s) ['sead']"),
+    ({"seed": "zero"}, "prepare.seed: Value 'zero' of type 'str' could not be converted to Integer"),
+    ({"sead": 0}, "prepare.sead: Key 'sead' not in 'PrepareConfig'"),
+    ({"export_motions": "maybe"}, "prepare.export_motions: Value 'maybe' is not a valid bool"),
     ({"timeline_motion": -2}, "timeline_motion must be a motion index"),
     ({"data": {"source": "synthetic", "trials_per_task": -1}}, "data.trials_per_task"),
     ({"data": {"source": "synthetic", "n_motions": 0}}, "data.n_motions: expected a positive integer"),
     ({"data": {"source": "kit_mmm"}}, "needs a 'motions' list"),
     ({"segmentation": {"contacts": {"feet": {"enter_distance_m": 0.2}}}}, "enter_distance_m"),
-    ({"segmentation": {"support": {"min_duraton_s": 0.1}}}, "segmentation.support: unknown key(s) ['min_duraton_s']"),
+    ({"segmentation": {"support": {"min_duraton_s": 0.1}}}, "prepare.segmentation.support.min_duraton_s: Key 'min_duraton_s' not in 'SupportSettings'"),
     ({"segmentation": {"catalogue": {"method": "kmeans"}}}, "method must be 'code' or 'cluster'"),
-    ({"segmentation": {"catalogue": {"n_tokens": 5}}}, "segmentation.catalogue: unknown key(s) ['n_tokens']"),
-    ({"segmentation": {"shapes": {}}}, "segmentation: unknown key(s) ['shapes']"),
+    ({"segmentation": {"catalogue": {"n_tokens": 5}}}, "prepare.segmentation.catalogue.n_tokens: Key 'n_tokens' not in 'CatalogueParams'"),
+    ({"segmentation": {"shapes": {}}}, "prepare.segmentation.shapes: Key 'shapes' not in 'SegmentationSettings'"),
 ])
 def test_bad_prepare_config_raises_config_error_before_any_work(cfg, fragment, tmp_path):
     with pytest.raises(ConfigError) as exc:
@@ -308,8 +311,8 @@ def test_a_missing_gait_reference_is_noted_not_fatal(tmp_path):
 
 
 @pytest.mark.parametrize("cfg, fragment", [
-    ({"export_motions": "yes"}, "export_motions must be true or false"),
-    ({"gait_references": [{"path": "x"}]}, "gait_references[0] must be"),
+    ({"export_motions": "sometimes"}, "prepare.export_motions: Value 'sometimes' is not a valid bool"),
+    ({"gait_references": [{"path": "x"}]}, "prepare.gait_references[0].name: Structured config of type `GaitReference` has missing mandatory value"),
 ])
 def test_bad_export_or_reference_settings_are_config_errors(cfg, fragment, tmp_path):
     with pytest.raises(ConfigError, match=fragment.replace("[", r"\[").replace("]", r"\]")):

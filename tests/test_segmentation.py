@@ -200,10 +200,12 @@ def test_support_names_follow_the_taxonomy_order():
 def test_contact_config_rejects_contradictory_or_unknown_settings():
     with pytest.raises(ConfigError, match="enter_distance_m .* must not exceed leave_distance_m"):
         ContactConfig.from_dict({"feet": {"enter_distance_m": 0.1, "leave_distance_m": 0.05}})
-    with pytest.raises(ConfigError, match=r"unknown contact setting\(s\) \['min_contact_s'\]"):
+    with pytest.raises(ConfigError, match=r"segmentation.contacts.min_contact_s: Key 'min_contact_s' not in 'ContactConfig'"):
         ContactConfig.from_dict({"min_contact_s": 0.1})
-    with pytest.raises(ConfigError, match=r"unknown contacts.hands setting\(s\) \['radius'\]"):
+    with pytest.raises(ConfigError, match=r"segmentation.contacts.hands.radius: Key 'radius' not in 'LimbContactConfig'"):
         ContactConfig.from_dict({"hands": {"radius": 1}})
+    with pytest.raises(ConfigError, match=r"segmentation.contacts.calibrate_offsets: Value 'maybe' is not a valid bool"):
+        ContactConfig.from_dict({"calibrate_offsets": "maybe"})
     with pytest.raises(ConfigError, match="'wall'.* are not surface kinds"):
         ContactConfig.from_dict({"feet": {"surfaces": ["floor", "wall"]}})
     with pytest.raises(ConfigError, match="min_gap_duration_s must be >= 0"):
@@ -471,7 +473,9 @@ def test_the_default_yaml_is_the_library_default_and_builds_every_object():
 
     from conftest import PROJECT_ROOT
 
-    cfg = OmegaConf.to_container(OmegaConf.load(PROJECT_ROOT / "conf" / "segmentation" / "default.yaml"))
+    from conftest import compose_app
+
+    cfg = compose_app("prepare")["segmentation"]
     assert ContactConfig.from_dict(cfg["contacts"]) == ContactConfig()
     assert ShapePoseCatalogue(**cfg["catalogue"]).get_params() == ShapePoseCatalogue().get_params()
     motion, _ = _walk(n_cycles=1)

@@ -329,7 +329,9 @@ def test_generate_trial_takes_its_randomness_from_the_generator_passed_in():
 
 
 def test_the_yaml_holds_every_parameter_at_its_library_default():
-    d = OmegaConf.to_container(OmegaConf.load(PROJECT_ROOT / "conf" / "data" / "synthetic.yaml"))
+    from conftest import compose_app
+
+    d = compose_app("prepare")["data"]
     assert d.pop("source") == "synthetic" and d.pop("n_motions") is None
     assert SyntheticConfig.from_dict(d) == SyntheticConfig()
     assert set(d) == set(SyntheticConfig().to_dict())
@@ -339,18 +341,20 @@ def test_the_yaml_holds_every_parameter_at_its_library_default():
 
 @pytest.mark.parametrize("override, fragment", [
     ({"trials_per_task": 0}, "data.trials_per_task"),
-    ({"trial_count": 3}, "unknown synthetic-generator key 'trial_count'"),
+    ({"trial_count": 3}, "data.trial_count: Key 'trial_count' not in 'SyntheticConfig'"),
     ({"geometry": {"table_height_m": [0.8, 0.7]}}, "data.geometry.table_height_m: expected low <= high"),
-    ({"geometry": {"table_heigth_m": [0.7, 0.8]}}, "data.geometry: unknown key 'table_heigth_m'"),
-    ({"geometry": {"walk_length_m": "long"}}, "data.geometry.walk_length_m: expected a [low, high] pair"),
+    ({"geometry": {"table_heigth_m": [0.7, 0.8]}}, "data.geometry.table_heigth_m: Key 'table_heigth_m' not in 'GeometryParams'"),
+    ({"geometry": {"walk_length_m": "long"}}, "data.geometry.walk_length_m: Invalid value assigned"),
     ({"noise_std_m": -0.001}, "data.noise_std_m: expected a non-negative number"),
     ({"frame_rate_hz": 10.0}, "data.frame_rate_hz"),
     ({"tasks": {"odd": {"gait": "running", "beam": False, "supports": []}}}, "data.tasks.odd.gait: 'running'"),
     ({"tasks": {"odd": {"gait": "level", "beam": False, "supports": ["wall"]}}}, "'wall' is not a hand support"),
-    ({"tasks": {"odd": {"gait": "level", "beam": "yes", "supports": []}}}, "data.tasks.odd.beam: expected true or false"),
+    ({"tasks": {"odd": {"gait": "level", "beam": "maybe", "supports": []}}}, "data.tasks.odd.beam: Value 'maybe' is not a valid bool"),
     ({"hands": {"ipsilateral_frac": 1.5}}, "data.hands.ipsilateral_frac"),
     ({"body": {"subject_height_m": 17.5}}, "data.body.subject_height_m"),
-    ({"gaits": {"level": {"cadence_steps_per_min": [100, 120]}}}, "data.gaits.level: missing key(s)"),
+    ({"gaits": {"new": {"cadence_steps_per_min": [100, 120]}}}, "data.gaits.new.step_length_m: Structured config of type `GaitParams` has missing mandatory value"),
+    ({"gaits": {"level": {"step_length_m": [0.6]}}}, "data.gaits.level.step_length_m: expected 2 values [low, high], got [0.6]"),
+    ({"noise_std_m": "abc"}, "data.noise_std_m: Value 'abc' of type 'str' could not be converted to Float"),
 ])
 def test_bad_config_values_raise_config_error_naming_the_key(override, fragment):
     with pytest.raises(ConfigError) as exc:

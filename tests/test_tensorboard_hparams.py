@@ -20,7 +20,7 @@ pytest.importorskip("tensorboard")
 pytest.importorskip("torch.utils.tensorboard")
 
 from motionlm.corpus import PoseCorpus, PoseSentence
-from motionlm.study.apps import sweep_job, tensorboard_sweep_dir
+from motionlm.pipeline.jobs import sweep_job, tensorboard_sweep_dir
 from motionlm.study.jobs import (CVSettings, grid, job_hparams, run_cv_job, run_sweep, sweep_experiment,
                                  write_sweep_hparams)
 
@@ -219,7 +219,7 @@ def test_sweep_job_keeps_the_hydra_sweep_folders_summary(corpus, tmp_path):
     corpus_file.write_text(corpus.to_srilm_text())
     sweep = tmp_path / "outputs" / "sweep" / "grid"
     base = {"seed": 0, "corpus": {"source": "srilm_text", "path": str(corpus_file), "seed": 0, "n_motions": None},
-            "cv": {"n_folds": 2, "fold_seed": None}, "tensorboard": True}
+            "cv": {"n_folds": 2, "fold_seed": None}, "tensorboard": True, "full_model": False}  # a fake model: nothing to save
     for order in (2, 3):
         run_dir = sweep / f"model.order={order}"
         sweep_job({**base, "model": {**NGRAM, "order": order}}, run_dir, fit=fake_fit,
@@ -288,8 +288,8 @@ def test_train_app_multirun_has_one_row_per_configuration(corpus, tmp_path):
     text = tmp_path / "corpus.txt"
     text.write_text(corpus.to_srilm_text())
     sweep = tmp_path / "multirun"
-    _app("train.py", "-m", "model=lstm", "model.d_model=8,16", "n_folds=2", "model.epochs=1", "model.progress=false",
-         f"corpus={text}", f"hydra.sweep.dir={sweep}", cwd=tmp_path)
+    _app("train.py", "-m", "model=lstm", "model.d_model=8,16", "cv.n_folds=2", "model.epochs=1", "model.progress=false",
+         "corpus.source=srilm_text", f"corpus.path={text}", f"hydra.sweep.dir={sweep}", cwd=tmp_path)
     board = Dashboard(sweep)
     assert board.columns() == ["model.d_model"]
     rows = board.rows()  # the folds' training runs (fold<k>/tb) are scalars only, not rows

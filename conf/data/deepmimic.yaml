@@ -1,5 +1,9 @@
 # DeepMimic clips retargeted from mocap (../shared/data/real/deepmimic): walk, crawl, get-up.
 # Read with motionlm.motion.readers.read_motions(cfg.data.motions, cfg.data.options)
+defaults:
+  - recorded_schema
+  - _self_
+
 source: deepmimic
 motions:
   - path: ${paths.shared_dir}/data/real/deepmimic/humanoid3d_walk.txt

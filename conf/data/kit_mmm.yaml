@@ -2,6 +2,10 @@
 # layout, a straight walk) and the standing wave (MMM 2.0). Read with
 #   motionlm.motion.readers.read_motions(cfg.data.motions, cfg.data.options)
 # Each motion: a path and optional per-file reader options; `options` go to every file.
+defaults:
+  - recorded_schema
+  - _self_
+
 source: kit_mmm
 motions:
   - path: ${paths.shared_dir}/data/real/kit-mmm/walking_medium01_motion395.xml

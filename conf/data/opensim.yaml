@@ -3,6 +3,10 @@
 # TRC frames); meta["contacts_truth_valid"] marks the frames where that truth is known (the
 # plates cover only part of the walkway). Read with
 #   motionlm.motion.readers.read_motions(cfg.data.motions, cfg.data.options)
+defaults:
+  - recorded_schema
+  - _self_
+
 source: opensim
 motions:
   - path: ${paths.shared_dir}/data/real/opensim/rajagopal_walk.trc

@@ -1,22 +1,10 @@
-# Word-level LSTM pose LM (motionlm.lm.neural.NeuralConfig). Tied input/output embeddings.
-# Defaults chosen on folds 0-1 of the SRILM reference corpus (docs/neural.md); ~5 s per fold on 1 core.
-kind: lstm
-d_model: 64          # embedding = hidden size (tied)
-n_layers: 1
-n_heads: 4           # unused by the LSTM
-d_ff: 128            # unused by the LSTM
-dropout: 0.5         # embeddings and LSTM output
-lr: 0.01             # peak AdamW learning rate
-weight_decay: 0.01   # matrices only
-clip_grad_norm: 1.0
-warmup_steps: 20     # linear warm-up, then cosine decay to lr * min_lr_ratio at the last epoch
-min_lr_ratio: 0.1
-epochs: 100
-batch_size: 16       # sentences (motions) per step
-patience: 8          # early stopping: epochs without validation improvement
-val_fraction: 0.1    # validation split carved from the TRAINING sentences of each fold
-open_vocab: false    # false: <unk> has P = 0, unseen test tokens are OOVs (as SRILM without -unk)
-checkpoint: null     # a model.pt to load instead of training
-resume: true         # continue from run_dir/last.pt of the same run
-progress: true       # tqdm bar
-num_threads: 1       # torch threads while training (0 = leave torch's default); 1 is fastest for these sizes
+# Word-level LSTM pose LM, tied input/output embeddings. Schema and defaults:
+# motionlm.lm.neural.config.LSTMConfig (d_model 64, 1 layer, dropout 0.5, lr 0.01, weight decay 0.01
+# on matrices, clip 1.0, 20 warm-up steps then cosine decay to lr x 0.1, 100 epochs, batch 16,
+# patience 8, val_fraction 0.1 of the training sentences, open_vocab false, resume true, progress
+# true, num_threads 1). Chosen on folds 0-1 of the SRILM reference corpus (docs/neural.md); ~5 s per
+# fold on 1 core. n_heads and d_ff are unused by the LSTM.
+#   checkpoint: a model.pt to load instead of training;  from_run: plan with a run's saved model
+defaults:
+  - lstm_schema
+  - _self_

@@ -8,34 +8,24 @@ branch on the model type.
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
 from motionlm.errors import ConfigError
+from motionlm.lm.config import MixtureConfig, model_config
 from motionlm.lm.scoring import Scorer
 
 
 def _fit_ngram(cfg: Mapping, train: Sequence[Sequence[str]], *, seed: int, run_dir: Path | None,
                val: Sequence[Sequence[str]] | None = None) -> Scorer:
     from motionlm.lm.ngram import estimate
-    from motionlm.lm.ngram.discount import DEFAULT_ADDSMOOTH, DEFAULT_CDISCOUNT
 
-    if cfg.get("arpa"):
+    c = model_config(cfg)
+    if c.arpa:
         return _load_ngram(cfg)
-    return estimate(
-        [list(s) for s in train], order=int(cfg.get("order", 3)), smoothing=str(cfg.get("smoothing", "gt")),
-        interpolate=bool(cfg.get("interpolate", False)), cutoffs=cfg.get("cutoffs", "default"),
-        unk=bool(cfg.get("unk", False)), cdiscount=_number(cfg, "cdiscount", DEFAULT_CDISCOUNT),
-        addsmooth=_number(cfg, "addsmooth", DEFAULT_ADDSMOOTH),
-    )
-
-
-def _number(cfg: Mapping, key: str, default: float) -> float:
-    v = cfg.get(key, default)
-    v = default if v is None else v
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise ConfigError(f"model.{key}={v!r}: expected a number")
-    return float(v)
+    return estimate([list(s) for s in train], order=c.order, smoothing=c.smoothing, interpolate=c.interpolate,
+                    cutoffs=c.cutoffs, unk=c.unk, cdiscount=c.cdiscount, addsmooth=c.addsmooth)
 
 
 def _load_ngram(cfg: Mapping) -> Scorer:
@@ -62,13 +52,7 @@ def _load_neural(cfg: Mapping) -> Scorer:
     return load_scorer(path)
 
 
-def _check_neural(cfg: Mapping) -> None:
-    from motionlm.lm.neural import NeuralConfig
-
-    NeuralConfig.from_mapping(cfg)
-
-
-MIXTURE_KEYS = ("kind", "components", "weights", "heldout_every", "em_tol", "em_max_iter")
+MIXTURE_KEYS = tuple(f.name for f in dataclasses.fields(MixtureConfig))
 
 
 def mixture_components(cfg: Mapping) -> list[tuple[str, dict]]:
@@ -76,9 +60,7 @@ def mixture_components(cfg: Mapping) -> list[tuple[str, dict]]:
     order. A component given as ``{from_run: DIR}`` takes the model configuration that run
     recorded (``DIR/metrics.json``'s ``config.model``, else ``DIR/.hydra/config.yaml``'s ``model``),
     with any other keys of the component as overrides."""
-    unknown = sorted(set(cfg) - set(MIXTURE_KEYS))
-    if unknown:
-        raise ConfigError(f"model (kind: mixture): unknown key(s) {unknown}; expected {list(MIXTURE_KEYS)}")
+    model_config(cfg)  # types, unknown keys, ranges
     comps = cfg.get("components")
     if not isinstance(comps, Mapping) or not comps:
         raise ConfigError("model.components: give the mixture's components as a mapping name -> model config "
@@ -171,15 +153,13 @@ def _fit_mixture(cfg: Mapping, train, *, seed: int, run_dir: Path | None, val=No
                 for name, c in comps]
 
     if weights == "em":
-        every = cfg.get("heldout_every", 5)
-        if isinstance(every, bool) or not isinstance(every, int) or every < 2:
-            raise ConfigError(f"model.heldout_every={every!r}: expected an integer >= 2 (every k-th training sentence is held out)")
+        typed = model_config(cfg)
+        every = typed.heldout_every
         inner = [s for j, s in enumerate(train) if j % every != every - 1]
         held = [s for j, s in enumerate(train) if j % every == every - 1]
         if not held or not inner:
             raise ConfigError(f"model.heldout_every={every}: {len(train)} training sentences leave no held-out text for EM")
-        fit = fit_mixture_weights(fit_all(inner, "em"), held, tol=float(cfg.get("em_tol", 1e-6)),
-                                  max_iter=int(cfg.get("em_max_iter", 200)))
+        fit = fit_mixture_weights(fit_all(inner, "em"), held, tol=typed.em_tol, max_iter=typed.em_max_iter)
         weights = list(fit.weights)
         summary.update(em_iterations=fit.iterations, em_converged=fit.converged, em_heldout_ppl=fit.ppl[-1],
                        em_heldout_tokens=fit.n_tokens)
@@ -214,7 +194,7 @@ _FIT: dict[str, Callable] = {"ngram": _fit_ngram, "lstm": _fit_neural, "transfor
 _LOAD: dict[str, Callable] = {"ngram": _load_ngram, "lstm": _load_neural, "transformer": _load_neural, "mixture": _load_mixture}
 
 
-_CHECK: dict[str, Callable] = {"lstm": _check_neural, "transformer": _check_neural, "mixture": _check_mixture}
+_CHECK: dict[str, Callable] = {"mixture": _check_mixture}
 
 
 def _kind(cfg: Mapping) -> str:
@@ -232,7 +212,9 @@ def fit_scorer(cfg: Mapping, train: Sequence[Sequence[str]], *, seed: int = 0, r
 
 def check_model_config(cfg: Mapping) -> None:
     """Raise ConfigError now for a configuration ``fit_scorer`` would refuse (an unknown kind, a
-    misspelt or mistyped neural key), so a job fails before its first fold."""
+    misspelt, mistyped or out-of-range key: :func:`motionlm.lm.config.model_config`), so a job
+    fails before its first fold."""
+    model_config(cfg)
     check = _CHECK.get(_kind(cfg))
     if check is not None:
         check(cfg)
@@ -241,3 +223,94 @@ def check_model_config(cfg: Mapping) -> None:
 def load_scorer(cfg: Mapping) -> Scorer:
     """Load a saved model: ``model.arpa`` for n-grams, ``model.checkpoint`` for neural models."""
     return _LOAD[_kind(cfg)](cfg)
+
+
+# ---- saved models: a model fitted once, written with its description, read back by the planner --
+
+#: the description of a saved model, beside its files (``model.json``)
+MODEL_JSON = "model.json"
+SAVED_MODEL_SCHEMA = 1
+
+
+def _save_one(scorer: Scorer, cfg: Mapping, out_dir: Path, root: Path) -> dict:
+    kind = model_config(cfg).kind
+    if kind == "ngram":
+        path = out_dir / "model.arpa"
+        scorer.write_arpa(path)  # type: ignore[attr-defined]
+        return {"kind": "ngram", "arpa": str(path.relative_to(root)), "order": int(scorer.order)}
+    checkpoint = cfg.get("checkpoint")
+    path = Path(checkpoint) if checkpoint else out_dir / "model.pt"
+    if not path.is_file():
+        raise ConfigError(f"save_model: the {kind} model has no checkpoint at {path}; fit it with run_dir={out_dir}")
+    rel = str(path.relative_to(root)) if path.is_relative_to(root) else str(path.resolve())
+    return {"kind": kind, "checkpoint": rel}
+
+
+def fit_saved_model(cfg: Mapping, train: Sequence[Sequence[str]], out_dir: str | Path, *, seed: int = 0,
+                    fit: Callable | None = None, record: Mapping | None = None) -> tuple[Scorer, dict]:
+    """Fit the model ``cfg`` describes on ``train`` and save it in ``out_dir``: ``model.arpa``
+    (an n-gram), ``model.pt`` (a neural model, with its training log) or, for a mixture, each
+    component under ``fit/<name>/`` and the fitted weights. ``model.json`` describes the files
+    (paths relative to ``out_dir``), holds the configuration and ``record`` (the corpus it was
+    fitted on, ...). :func:`load_saved_model` reads it back. Returns (scorer, description)."""
+    from motionlm._io import atomic_write_json, provenance
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    check_model_config(cfg)
+    scorer = (fit or fit_scorer)(cfg, train, seed=seed, run_dir=out)
+    if model_config(cfg).kind == "mixture":
+        comps = mixture_components(cfg)
+        names = list(getattr(scorer, "component_names", [name for name, _ in comps]))
+        parts = {name: _save_one(comp, c, out / "fit" / name, out)
+                 for (name, c), comp in zip(comps, scorer.components)}  # type: ignore[attr-defined]
+        desc = {"kind": "mixture", "weights": dict(zip(names, map(float, scorer.weights))),  # type: ignore[attr-defined]
+                "components": parts}
+    else:
+        desc = _save_one(scorer, cfg, out, out)
+    atomic_write_json(out / MODEL_JSON, {"schema": SAVED_MODEL_SCHEMA, "model": desc, "config": dict(cfg),
+                                         "n_sentences": len(train), **dict(record or {}),
+                                         "provenance": provenance(seed)})
+    return scorer, desc
+
+
+def saved_model_dir(run_dir: str | Path) -> Path:
+    """The folder of the model a run saved: ``run_dir`` itself when it holds model.json, else
+    ``run_dir/model`` (train, sweep-job and reproduce runs)."""
+    d = Path(run_dir)
+    for cand in (d, d / "model"):
+        if (cand / MODEL_JSON).is_file():
+            return cand
+    if not d.exists():
+        raise ConfigError(f"model.from_run={run_dir}: no such directory")
+    raise ConfigError(f"model.from_run={run_dir}: no saved model there (expected {d / 'model' / MODEL_JSON}); "
+                      "runs of experiments/train.py, sweep.py and reproduce.py save one (full_model=true)")
+
+
+def load_saved_model(run_dir: str | Path) -> tuple[Scorer, dict]:
+    """(scorer, model.json's content) of the model a run saved (:func:`fit_saved_model`)."""
+    import json
+
+    d = saved_model_dir(run_dir)
+    path = d / MODEL_JSON
+    try:
+        record = json.loads(path.read_text(encoding="utf-8"))
+        desc = record["model"]
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise ConfigError(f"{path}: unreadable saved-model description ({exc})") from None
+
+    def one(c: Mapping) -> Scorer:
+        if c.get("kind") == "ngram":
+            return _load_ngram({"arpa": str(d / c["arpa"]), "order": c.get("order")})
+        if c.get("kind") in ("lstm", "transformer"):
+            return _load_neural({"kind": c["kind"], "checkpoint": str(d / c["checkpoint"])})
+        raise ConfigError(f"{path}: unknown saved model kind {c.get('kind')!r}")
+
+    if desc.get("kind") == "mixture":
+        from motionlm.lm.mixture import MixtureScorer
+
+        names = list(desc["components"])
+        mix = MixtureScorer([one(desc["components"][n]) for n in names], [float(desc["weights"][n]) for n in names])
+        mix.component_names = tuple(names)  # type: ignore[attr-defined]
+        return mix, record
+    return one(desc), record

@@ -37,13 +37,16 @@ import numpy as np
 
 from motionlm.errors import ConfigError, NoPlanFound, TaskError, UnknownTokenError
 from motionlm.lm.scoring import BOS, EOS, UNK, Scorer
+from motionlm.planning.options import DEFAULT_CELL_M, MAX_CONTEXT, AStarOptions, BeamOptions, BestFirstOptions
 from motionlm.planning.plan import Plan, PlanStep, SearchStats
 from motionlm.planning.task import LIMB_ORDER, NEUTRAL, POSITION_TOL_M, Task, token_mask
 from motionlm.planning.translation import TranslationModel
 
+# the defaults of the strategies' options (one place: motionlm.planning.options)
+_ASTAR, _BEAM, _BEST_FIRST = AStarOptions(), BeamOptions(), BestFirstOptions()
+
 INF = math.inf
 #: the longest pose context the heuristic may condition on
-MAX_CONTEXT = 4
 _NO_HOLD = -1.0
 _POPCOUNT = [bin(m).count("1") for m in range(16)]
 
@@ -199,7 +202,7 @@ class Heuristic:
     """
 
     def __init__(self, problem: Problem, lm_costs: dict[tuple[tuple[int, ...], int], float] | None, *,
-                 cell_m: float = 0.025, context: int = 3) -> None:
+                 cell_m: float = DEFAULT_CELL_M, context: int = _ASTAR.context) -> None:
         if not (isinstance(cell_m, (int, float)) and cell_m > 0):
             raise ConfigError(f"planner.cell_m must be > 0, got {cell_m!r}")
         self._built_for = (problem.task, problem.scorer, problem.translation)
@@ -305,8 +308,8 @@ class Heuristic:
         return problem.scorer is scorer and problem.translation is translation and problem.task == task
 
 
-def build_heuristic(problem: Problem, kind: str = "auto", *, max_states: int = 50_000,
-                    cell_m: float = 0.01, context: int = 3) -> Heuristic | None:
+def build_heuristic(problem: Problem, kind: str = _ASTAR.heuristic, *, max_states: int = _ASTAR.max_heuristic_states,
+                    cell_m: float = DEFAULT_CELL_M, context: int = _ASTAR.context) -> Heuristic | None:
     """kind: 'auto' (the model bound when its states can be enumerated, else penalty-only),
     'lm' (the model bound, ConfigError if it cannot be enumerated), 'penalty', or 'none'.
 
@@ -514,8 +517,9 @@ def diagnose(problem: Problem, heuristic: Heuristic | None) -> None:
 # the strategies
 
 
-def best_first(problem: Problem, *, prune_period: int = 10, prune_thresh_m: float = 0.25,
-               max_iterations: int = 200_000, time_limit_s: float = 60.0, merge_states: bool = False) -> Plan:
+def best_first(problem: Problem, *, prune_period: int = _BEST_FIRST.prune_period,
+               prune_thresh_m: float = _BEST_FIRST.prune_thresh_m, max_iterations: int = _BEST_FIRST.max_iterations,
+               time_limit_s: float = _BEST_FIRST.time_limit_s, merge_states: bool = _BEST_FIRST.merge_states) -> Plan:
     """Algorithm 1 (see the module docstring). ``prune_period=0``: no pruning (exhaustive, exact).
 
     ``merge_states=True`` (not in the paper) keeps only the cheapest of the paths that reach the
@@ -586,9 +590,9 @@ def _informed_search(problem: Problem, strategy: str, *, heuristic: str | Heuris
     return s, (h if h is not None else (lambda last, pos: 0.0))
 
 
-def astar(problem: Problem, *, heuristic: str | Heuristic = "auto", max_iterations: int = 200_000,
-          time_limit_s: float = 60.0, max_heuristic_states: int = 50_000, cell_m: float = 0.01,
-          context: int = 3) -> Plan:
+def astar(problem: Problem, *, heuristic: str | Heuristic = _ASTAR.heuristic, max_iterations: int = _ASTAR.max_iterations,
+          time_limit_s: float = _ASTAR.time_limit_s, max_heuristic_states: int = _ASTAR.max_heuristic_states,
+          cell_m: float = _ASTAR.cell_m, context: int = _ASTAR.context) -> Plan:
     """Exact A*: f = cost + h with an admissible h, duplicate states merged, no pruning.
 
     heuristic: a kind for :func:`build_heuristic` (with ``max_heuristic_states``, ``cell_m``,
@@ -628,9 +632,10 @@ def astar(problem: Problem, *, heuristic: str | Heuristic = "auto", max_iteratio
             heapq.heappush(heap, (ch.cost + hv, -ch.pos_m, counter, ch))
 
 
-def beam(problem: Problem, *, width: int = 16, heuristic: str | Heuristic = "auto", max_iterations: int = 1_000,
-         time_limit_s: float = 60.0, max_heuristic_states: int = 50_000, cell_m: float = 0.01,
-         context: int = 3) -> Plan:
+def beam(problem: Problem, *, width: int = _BEAM.width, heuristic: str | Heuristic = _BEAM.heuristic,
+         max_iterations: int = _BEAM.max_iterations, time_limit_s: float = _BEAM.time_limit_s,
+         max_heuristic_states: int = _BEAM.max_heuristic_states, cell_m: float = _BEAM.cell_m,
+         context: int = _BEAM.context) -> Plan:
     """Width-``width`` beam: per step one batched ``logprobs`` over the frontier, keep the best by f.
 
     Stops when no frontier path can beat the best complete plan (f >= its cost) or the frontier

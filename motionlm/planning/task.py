@@ -27,7 +27,7 @@ import types
 from dataclasses import dataclass, field
 from typing import Iterable, Mapping
 
-from motionlm.errors import TaskError, UnknownTokenError
+from motionlm.errors import ConfigError, TaskError, UnknownTokenError
 from motionlm.motion.record import LIMBS
 from motionlm.segmentation.taxonomy import support_limbs, token_support
 
@@ -209,24 +209,18 @@ class Task:
     # ---- config I/O -----------------------------------------------------------------------
     @classmethod
     def from_config(cls, cfg: Mapping) -> "Task":
-        """Build from a mapping (conf/task/*.yaml): windows as a list of {limb, start_m, end_m}."""
-        cfg = dict(cfg)
-        known = {"name", "distance_m", "windows", "max_hold_m", "start_token", "end_token",
-                 "penalty_per_unused_contact", "robot_height_m"}
-        unknown = sorted(set(cfg) - known)
-        if unknown:
-            raise TaskError(f"task config: unknown keys {unknown}; expected some of {sorted(known)}")
-        if "distance_m" not in cfg:
-            raise TaskError("task config: distance_m is required (the length of the walk in metres)")
-        wins = []
-        for i, w in enumerate(cfg.pop("windows", None) or ()):
-            w = dict(w)
-            missing = {"limb", "start_m", "end_m"} - set(w)
-            if missing or set(w) - {"limb", "start_m", "end_m"}:
-                raise TaskError(f"task config: windows[{i}] must have exactly limb, start_m, end_m; got {sorted(w)}")
-            wins.append(ContactWindow(str(w["limb"]), w["start_m"], w["end_m"]))
-        holds = dict(cfg.pop("max_hold_m", None) or {})
-        return cls(windows=tuple(wins), max_hold_m=holds, **cfg)
+        """Build from a mapping (conf/task/*.yaml, whose schema this class is): windows as a list
+        of {limb, start_m, end_m}. A wrong type or an unknown key raises TaskError naming it."""
+        from motionlm._config import build
+
+        if isinstance(cfg, Task):
+            return cfg
+        try:
+            return build(cls, cfg, where="task")
+        except TaskError:
+            raise
+        except ConfigError as exc:
+            raise TaskError(str(exc)) from None
 
     def to_dict(self) -> dict:
         return {
@@ -267,16 +261,11 @@ def neutral_token(representatives: Mapping[str, object]) -> str:
 def paper_task(number: int, representatives: Mapping[str, object] | None = None) -> Task:
     """The paper's three tasks (Section V). Start and end are ``LFRF_1``, or, given the
     catalogue's representatives, the neutral double-foot pose (:func:`neutral_token`)."""
-    if number == 1:
-        task = Task(name="paper_task1", distance_m=6.0, windows=(ContactWindow("RH", 1.0, 3.0),))
-    elif number == 2:
-        task = Task(name="paper_task2", distance_m=8.0,
-                    windows=(ContactWindow("RH", 1.0, 3.0), ContactWindow("LH", 4.0, 6.0)))
-    elif number == 3:
-        task = Task(name="paper_task3", distance_m=6.0,
-                    windows=(ContactWindow("LH", 2.0, 4.0), ContactWindow("RH", 2.0, 4.0)))
-    else:
-        raise TaskError(f"paper_task: the paper has tasks 1, 2 and 3, got {number!r}")
+    from motionlm.paper import PAPER_TASKS
+
+    if number not in PAPER_TASKS:
+        raise TaskError(f"paper_task: the paper has tasks {', '.join(map(str, sorted(PAPER_TASKS)))}, got {number!r}")
+    task = Task.from_config(PAPER_TASKS[number])
     if representatives is not None:
-        task = dataclasses.replace(task, start_token=NEUTRAL, end_token=NEUTRAL).resolve_neutral(representatives)
-    return task
+        return task.resolve_neutral(representatives)
+    return dataclasses.replace(task, start_token=NEUTRAL_TOKEN, end_token=NEUTRAL_TOKEN)

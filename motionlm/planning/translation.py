@@ -17,6 +17,8 @@ shared support limb get no estimate (a flight phase is not modelled).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import math
 from typing import Mapping
 
@@ -28,6 +30,20 @@ from motionlm.motion.record import LIMBS
 from motionlm.segmentation.taxonomy import support_limbs, token_support
 
 
+@dataclass(frozen=True, kw_only=True)
+class TranslationSettings:
+    """How the translation model is fitted (the ``translation`` of conf/plan.yaml and of
+    conf/reproduce.yaml's ``plans``): transitions seen fewer than ``min_count`` times are dropped;
+    ``geometric_estimate`` estimates unseen transitions from the representatives' geometry."""
+
+    min_count: int = 1
+    geometric_estimate: bool = False
+
+    def __post_init__(self) -> None:
+        if self.min_count < 1:
+            raise ConfigError(f"translation.min_count must be >= 1, got {self.min_count}")
+
+
 class TranslationModel:
     """Mean CoM translation per transition, learned from a PoseCorpus (scikit-learn contract).
 
@@ -36,7 +52,8 @@ class TranslationModel:
     default_subject_height_m: used when the corpus metadata gives no subject height.
     """
 
-    def __init__(self, *, min_count: int = 1, geometric_estimate: bool = False,
+    def __init__(self, *, min_count: int = TranslationSettings.min_count,
+                 geometric_estimate: bool = TranslationSettings.geometric_estimate,
                  default_subject_height_m: float = 1.75) -> None:
         self.min_count = min_count
         self.geometric_estimate = geometric_estimate

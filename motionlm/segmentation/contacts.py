@@ -114,25 +114,11 @@ class ContactConfig:
 
     @classmethod
     def from_dict(cls, d: Mapping | None) -> "ContactConfig":
-        """Build from a plain mapping (a resolved Hydra node); unknown keys raise ConfigError."""
-        d = dict(d or {})
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(d) - known)
-        if unknown:
-            raise ConfigError(f"unknown contact setting(s) {unknown}; known: {sorted(known)}")
-        kw = {}
-        for key, value in d.items():
-            if key in ("feet", "hands"):
-                base = asdict(_default_feet() if key == "feet" else _default_hands())
-                value = dict(value)
-                bad = sorted(set(value) - set(base))
-                if bad:
-                    raise ConfigError(f"unknown contacts.{key} setting(s) {bad}; known: {sorted(base)}")
-                base.update(value)
-                kw[key] = LimbContactConfig(**base)
-            else:
-                kw[key] = value
-        return cls(**kw)
+        """Build from a plain mapping (a resolved Hydra node); ``feet``/``hands`` given in part keep
+        the other thresholds' defaults; a wrong type or an unknown key raises ConfigError naming it."""
+        from motionlm._config import build
+
+        return build(cls, d, where="segmentation.contacts")
 
     def to_dict(self) -> dict:
         d = asdict(self)

@@ -28,6 +28,7 @@ the token ``<support>_0`` (documented as "shape unknown").
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -169,6 +170,30 @@ def _kmedoids(D: NDArray[np.float64], k: int, rng: np.random.Generator, n_iter: 
     return medoids_arr, labels
 
 
+@dataclass(frozen=True, kw_only=True)
+class CatalogueParams:
+    """The catalogue's parameters (conf/segmentation/default.yaml, key ``catalogue``; the defaults
+    of :class:`ShapePoseCatalogue`, which documents them). The paper publishes no thresholds."""
+
+    method: str = "code"
+    foot_near_m: float = 0.12
+    hand_near_m: float = 0.15
+    min_count: int = 3
+    max_clusters: int = 12
+    cluster_radius_m: float = 0.12
+    random_state: int | None = 0
+    unseen_support: str = "error"
+
+    def __post_init__(self) -> None:
+        ShapePoseCatalogue(**self.as_kwargs())._validate_params()
+
+    def as_kwargs(self) -> dict:
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+
+
+_DEFAULT_PARAMS = {f.name: f.default for f in dataclasses.fields(CatalogueParams)}
+
+
 class ShapePoseCatalogue:
     """The shape-pose catalogue (scikit-learn style: ``__init__`` stores, ``fit`` learns).
 
@@ -186,9 +211,12 @@ class ShapePoseCatalogue:
     (token -> (names, parents, (J, 3) body-frame joints) or None), ``n_samples_``.
     """
 
-    def __init__(self, method: str = "code", *, foot_near_m: float = 0.12, hand_near_m: float = 0.15,
-                 min_count: int = 3, max_clusters: int = 12, cluster_radius_m: float = 0.12,
-                 random_state: int | np.random.Generator | None = 0, unseen_support: str = "error") -> None:
+    def __init__(self, method: str = _DEFAULT_PARAMS["method"], *, foot_near_m: float = _DEFAULT_PARAMS["foot_near_m"],
+                 hand_near_m: float = _DEFAULT_PARAMS["hand_near_m"], min_count: int = _DEFAULT_PARAMS["min_count"],
+                 max_clusters: int = _DEFAULT_PARAMS["max_clusters"],
+                 cluster_radius_m: float = _DEFAULT_PARAMS["cluster_radius_m"],
+                 random_state: int | np.random.Generator | None = _DEFAULT_PARAMS["random_state"],
+                 unseen_support: str = _DEFAULT_PARAMS["unseen_support"]) -> None:
         self.method = method
         self.foot_near_m = foot_near_m
         self.hand_near_m = hand_near_m

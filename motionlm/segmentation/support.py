@@ -74,6 +74,22 @@ def _boundary_times_s(times_s: np.ndarray) -> np.ndarray:
     return np.concatenate([times_s, [times_s[-1] + step]])
 
 
+@dataclass(frozen=True, kw_only=True)
+class SupportSettings:
+    """The support-interval filter of the prepare stage (conf/segmentation/default.yaml, key
+    ``support``): intervals shorter than ``min_duration_s`` merge into a neighbour; ``unsupported``:
+    keep | merge (intervals without a foot: flight, hands only; see the module docstring)."""
+
+    min_duration_s: float = 0.05
+    unsupported: str = "keep"
+
+    def __post_init__(self) -> None:
+        if not self.min_duration_s >= 0:
+            raise ConfigError(f"segmentation.support.min_duration_s must be >= 0, got {self.min_duration_s}")
+        if self.unsupported not in ("keep", "merge"):
+            raise ConfigError(f"segmentation.support.unsupported must be 'keep' or 'merge', got {self.unsupported!r}")
+
+
 def segment_support(motion: Motion | None, tracks: ContactTracks, *, min_duration_s: float = 0.0,
                     unsupported: str = "keep") -> list[SupportInterval]:
     """Maximal intervals of constant support pose, after the minimum-duration filter.

@@ -13,6 +13,7 @@ from typing import Iterable
 
 from motionlm.errors import UnknownTokenError
 from motionlm.motion.record import LIMBS
+from motionlm.paper import PAPER_TABLE1, PAPER_TOTALS  # the paper's numbers (motionlm/paper.py)
 
 SUPPORT_POSES: tuple[str, ...] = (
     "LF", "RF", "LFRF",
@@ -31,15 +32,6 @@ TABLE1_GROUPS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("1Foot-2Hands", ("LFLHRH", "RFLHRH")),
     ("2Feet-2Hands", ("LFRFLHRH",)),
 )
-
-#: The paper's Table I (occurrences, number of shape poses) for comparison.
-PAPER_TABLE1: dict[str, tuple[int, int]] = {
-    "RF": (275, 16), "LF": (384, 15), "LFRF": (662, 14),
-    "LFLH": (170, 6), "LFRH": (130, 6), "RFLH": (123, 7), "RFRH": (191, 9),
-    "LFRFLH": (244, 6), "LFRFRH": (247, 8),
-    "LFLHRH": (111, 8), "RFLHRH": (89, 8), "LFRFLHRH": (187, 8),
-}
-PAPER_TOTALS = {"occurrences": 2813, "shape_poses": 111, "transitions": 442, "transitions_ge10": 74}
 
 NO_SUPPORT = "NONE"
 _TOKEN_RE = re.compile(r"^(?P<support>(?:LF)?(?:RF)?(?:LH)?(?:RH)?|NONE)_(?P<k>\d+)$")

@@ -1,4 +1,4 @@
-"""Studies over the models: sweep jobs, comparison tables, the learning curve and the reproduce report.
+"""Studies over the models: sweep jobs, comparison tables, the learning curve and the report.
 
 - :mod:`motionlm.study.jobs`: one configuration = k-fold CV (``cross_validate`` + ``fit_scorer``)
   written to its run directory as ``metrics.json``; resumable; TensorBoard hparams.
@@ -6,5 +6,6 @@
   Markdown, CSV and LaTeX; the neural-vs-n-gram table.
 - :mod:`motionlm.study.learning_curve`: perplexity against corpus size for several models.
 - :mod:`motionlm.study.report`: the Markdown report of ``experiments/reproduce.py``.
-- :mod:`motionlm.study.reproduce`: the main job as a plain function.
+
+The jobs of the apps themselves (the reproduce job included) are in :mod:`motionlm.pipeline`.
 """

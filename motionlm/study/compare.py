@@ -22,17 +22,9 @@ import pandas as pd
 from motionlm._io import atomic_write_text, json_float
 from motionlm.errors import ConfigError
 from motionlm.study.jobs import METRICS_FILE, flatten
+from motionlm.paper import PAPER_TABLE2  # the paper's numbers (motionlm/paper.py)
 
 MODEL_KINDS = ("ngram", "lstm", "transformer", "mixture")
-
-#: The paper's Table II (5-fold CV perplexity), keyed by (order, smoothing).
-PAPER_TABLE2: dict[tuple[int, str], float] = {
-    (2, "gt"): 4.7125, (2, "kn"): 4.7108, (2, "wb"): 4.4668,
-    (3, "gt"): 4.1451, (3, "kn"): 4.6747, (3, "wb"): 3.9049,
-    (4, "gt"): 4.1759, (4, "kn"): 5.1635, (4, "wb"): 3.7684,
-    (5, "gt"): 4.2496, (5, "kn"): 5.7179, (5, "wb"): 3.7493,
-    (6, "gt"): 4.3471, (6, "kn"): 6.2004, (6, "wb"): 3.7511,
-}
 
 SMOOTHING_NAMES = {"gt": "Good-Turing", "kn": "Kneser-Ney", "wb": "Witten-Bell", "ukn": "orig. Kneser-Ney",
                    "cdiscount": "absolute discounting", "addsmooth": "additive smoothing"}
@@ -41,7 +33,7 @@ _SMOOTHING_ORDER = ("gt", "kn", "wb", "ukn", "cdiscount", "addsmooth")
 _CONSTANT = {"cdiscount": "D", "addsmooth": "δ"}
 
 #: model settings that do not change the trained model (ignored when telling runs apart)
-_NON_SEMANTIC = ("progress", "num_threads", "resume", "checkpoint")
+_NON_SEMANTIC = ("progress", "num_threads", "resume", "checkpoint", "from_run")
 
 RUN_COLUMNS = [
     "run_dir", "kind", "label", "model_key", "status", "error", "order", "smoothing", "interpolate", "cutoffs",
@@ -395,6 +387,7 @@ class CompareOutputs:
     table: Table2 | None
     models: pd.DataFrame
     files: Mapping[str, Path]
+    best_run: Mapping | None = None  # the best finished run (compare_runs): run_dir, label, kind, value, saved_model
 
 
 def write_comparison(df: pd.DataFrame, out_dir: str | Path, *, value: str = "pooled_ppl",

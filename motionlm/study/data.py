@@ -4,7 +4,11 @@ source:
 - ``default``: ``motionlm.prepare.default_corpus(seed)``, the default 140-motion synthetic corpus;
 - ``srilm_text``: an SRILM text file (one sentence per line), e.g. the SRILM reference corpus;
 - ``json``: a PoseCorpus JSON file written by ``experiments/prepare.py``;
-- ``synthetic``: ``n_motions`` generated motions (see :func:`synthetic_corpus`).
+- ``synthetic``: ``n_motions`` generated motions (see :func:`synthetic_corpus`);
+- ``prepare``: a run directory of ``experiments/prepare.py`` (its corpus.json and catalogue.json).
+
+:class:`CorpusSpec` and :class:`CVConfig` are the ``corpus`` and ``cv`` of every app (Hydra
+structured configs, ``motionlm.pipeline.schema``).
 """
 
 from __future__ import annotations
@@ -16,12 +20,16 @@ from typing import Mapping
 from motionlm.corpus import PoseCorpus
 from motionlm.errors import ConfigError
 
-SOURCES = ("default", "srilm_text", "json", "synthetic")
+SOURCES = ("default", "srilm_text", "json", "synthetic", "prepare")
 DEFAULT_CORPUS_MOTIONS = 140
 
 
 @dataclass(frozen=True, kw_only=True)
 class CorpusSpec:
+    """Where the corpus comes from (see the module docstring): ``source``, the file or folder
+    ``path`` (srilm_text, json, prepare), the generator ``seed`` (default, synthetic) and
+    ``n_motions`` (synthetic)."""
+
     source: str = "default"
     path: str | None = None
     seed: int = 0
@@ -30,20 +38,37 @@ class CorpusSpec:
     def __post_init__(self) -> None:
         if self.source not in SOURCES:
             raise ConfigError(f"corpus.source must be one of {SOURCES}, got {self.source!r}")
-        if self.source in ("srilm_text", "json") and not self.path:
-            raise ConfigError(f"corpus.source={self.source} needs corpus.path (the file to read)")
+        if self.source in ("srilm_text", "json", "prepare") and not self.path:
+            raise ConfigError(f"corpus.source={self.source} needs corpus.path (the "
+                              f"{'run directory' if self.source == 'prepare' else 'file'} to read)")
         if self.source == "synthetic" and (self.n_motions is None or self.n_motions < 2):
             raise ConfigError(f"corpus.source=synthetic needs corpus.n_motions >= 2, got {self.n_motions}")
+        if self.seed < 0:
+            raise ConfigError(f"corpus.seed must be >= 0, got {self.seed}")
 
     @classmethod
     def from_mapping(cls, cfg: Mapping) -> "CorpusSpec":
-        unknown = set(cfg) - {"source", "path", "seed", "n_motions"}
-        if unknown:
-            raise ConfigError(f"corpus: unknown key(s) {sorted(unknown)}; known: source, path, seed, n_motions")
-        return cls(**dict(cfg))
+        from motionlm._config import build
+
+        return build(cls, cfg, where="corpus")
 
     def to_dict(self) -> dict:
         return {"source": self.source, "path": self.path, "seed": self.seed, "n_motions": self.n_motions}
+
+
+@dataclass(frozen=True, kw_only=True)
+class CVConfig:
+    """k-fold cross-validation by motion: ``n_folds`` (the paper: 5); ``fold_seed`` null = the
+    SRILM reference rule (motion i in fold i % k), an integer shuffles the motions first."""
+
+    n_folds: int = 5
+    fold_seed: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.n_folds < 2:
+            raise ConfigError(f"cv.n_folds must be >= 2, got {self.n_folds}")
+        if self.fold_seed is not None and self.fold_seed < 0:
+            raise ConfigError(f"cv.fold_seed must be null or >= 0, got {self.fold_seed}")
 
 
 def load_corpus(spec: CorpusSpec | Mapping) -> PoseCorpus:
@@ -54,9 +79,40 @@ def load_corpus(spec: CorpusSpec | Mapping) -> PoseCorpus:
         return PoseCorpus.from_srilm_text(Path(spec.path))
     if spec.source == "json":
         return PoseCorpus.from_json(Path(spec.path))
+    if spec.source == "prepare":
+        return load_corpus_and_catalogue(spec)[0]
     if spec.source == "default":
         return _default_corpus(spec.seed)
     return synthetic_corpus(int(spec.n_motions), seed=spec.seed)
+
+
+def load_corpus_and_catalogue(spec: CorpusSpec | Mapping):
+    """(corpus, its shape-pose catalogue or None): the generator's catalogue for ``default`` and
+    ``synthetic``; for ``prepare`` and ``json`` the catalogue.json beside corpus.json, when there
+    is one (the planner draws poses with it and resolves a ``neutral`` start)."""
+    if not isinstance(spec, CorpusSpec):
+        spec = CorpusSpec.from_mapping(spec)
+    if spec.source in ("default", "synthetic"):
+        from motionlm.prepare import default_corpus
+
+        n = None if spec.source == "default" else int(spec.n_motions)
+        return default_corpus(seed=spec.seed, n_motions=n) if n is not None else default_corpus(seed=spec.seed)
+    if spec.source in ("prepare", "json"):
+        path = Path(spec.path)
+        if spec.source == "prepare":
+            if not path.is_dir():
+                raise ConfigError(f"corpus.path={spec.path}: not a directory (corpus.source=prepare takes the run "
+                                  "directory of experiments/prepare.py, with corpus.json)")
+            path = path / "corpus.json"
+        corpus = PoseCorpus.from_json(path)
+        cat_path = path.parent / "catalogue.json"
+        catalogue = None
+        if cat_path.is_file():
+            from motionlm.segmentation.shapes import ShapePoseCatalogue
+
+            catalogue = ShapePoseCatalogue.load(cat_path)
+        return corpus, catalogue
+    return load_corpus(spec), None
 
 
 def _default_corpus(seed: int) -> PoseCorpus:
@@ -74,4 +130,4 @@ def synthetic_corpus(n_motions: int, *, seed: int = 0) -> PoseCorpus:
     return corpus
 
 
-__all__ = ["CorpusSpec", "load_corpus", "synthetic_corpus", "SOURCES"]
+__all__ = ["CorpusSpec", "CVConfig", "load_corpus", "load_corpus_and_catalogue", "synthetic_corpus", "SOURCES"]

@@ -128,7 +128,8 @@ def corpus_fingerprint(corpus: PoseCorpus) -> str:
 def job_config(model_cfg: Mapping, *, cv: CVSettings, corpus: PoseCorpus, corpus_spec: Mapping | None = None) -> dict:
     """The flattened configuration that identifies a job (what resuming compares)."""
     cfg = {
-        "model": dict(model_cfg),
+        # from_run is a planning pointer (null in every CV job): not part of what identifies a job
+        "model": {k: v for k, v in dict(model_cfg).items() if not (k == "from_run" and v is None)},
         "cv": {"n_folds": cv.n_folds, "fold_seed": cv.fold_seed, "seed": cv.seed},
         "corpus": {**dict(corpus_spec or {}), "n_motions": len(corpus), "sha256": corpus_fingerprint(corpus)},
     }

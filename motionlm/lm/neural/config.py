@@ -1,15 +1,16 @@
 """NeuralConfig: every setting of a neural pose LM (architecture and training), as plain values.
 
-One frozen dataclass serves both architectures (conf/model/lstm.yaml, conf/model/transformer.yaml);
-keys that one architecture does not use (``n_heads``, ``d_ff`` for the LSTM) are ignored by it.
-``NeuralConfig.from_mapping`` is the checked entry from a Hydra/YAML mapping: an unknown key or a
-value of the wrong type or range raises :class:`motionlm.errors.ConfigError` naming the key.
+One frozen dataclass serves both architectures; :class:`LSTMConfig` and :class:`TransformerConfig`
+carry each one's defaults and are the schemas of conf/model/lstm.yaml and transformer.yaml (which
+hold no values of their own). Keys that one architecture does not use (``n_heads``, ``d_ff`` for
+the LSTM) are ignored by it. ``NeuralConfig.from_mapping`` is the checked entry from a mapping: an
+unknown key or a value of the wrong type or range raises :class:`motionlm.errors.ConfigError`
+naming the key.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import os
 from dataclasses import dataclass
 from typing import Any, Mapping
 
@@ -19,7 +20,7 @@ KINDS = ("lstm", "transformer")
 
 #: Settings that change neither the trained weights nor the architecture (excluded from the
 #: resume fingerprint, so a resumed run may switch its progress bar off or its thread count).
-NON_SEMANTIC_KEYS = ("progress", "resume", "checkpoint", "num_threads")
+NON_SEMANTIC_KEYS = ("progress", "resume", "checkpoint", "num_threads", "from_run")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -51,13 +52,13 @@ class NeuralConfig:
     n_layers: int = 1
     n_heads: int = 4
     d_ff: int = 128
-    dropout: float = 0.3
-    lr: float = 3e-3
+    dropout: float = 0.5
+    lr: float = 0.01
     weight_decay: float = 0.01
     clip_grad_norm: float = 1.0
     warmup_steps: int = 20
     min_lr_ratio: float = 0.1
-    epochs: int = 60
+    epochs: int = 100
     batch_size: int = 16
     patience: int = 8
     val_fraction: float = 0.1
@@ -66,6 +67,7 @@ class NeuralConfig:
     resume: bool = True
     progress: bool = True
     num_threads: int = 1
+    from_run: str | None = None
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -93,17 +95,17 @@ class NeuralConfig:
 
     @classmethod
     def from_mapping(cls, cfg: Mapping[str, Any]) -> "NeuralConfig":
-        """Build from a plain mapping (a resolved Hydra ``model`` node); unknown keys are errors."""
-        fields = {f.name: f for f in dataclasses.fields(cls)}
-        unknown = sorted(set(cfg) - set(fields))
-        if unknown:
-            raise ConfigError(f"model.{unknown[0]}: unknown neural config key (known keys: {sorted(fields)})")
-        if "kind" not in cfg:
-            raise ConfigError(f"model.kind: missing; give one of {list(KINDS)}")
-        values: dict[str, Any] = {}
-        for name, value in cfg.items():
-            values[name] = _coerce(name, value, fields[name].type)
-        return cls(**values)
+        """Build from a plain mapping (a resolved Hydra ``model`` node): :class:`LSTMConfig` or
+        :class:`TransformerConfig` by its ``kind``, keys absent at that kind's defaults; a wrong type
+        or an unknown key raises ConfigError naming the key (:func:`motionlm._config.build`)."""
+        from motionlm._config import build
+
+        if isinstance(cfg, NeuralConfig):
+            return cfg
+        kind = cfg.get("kind") if isinstance(cfg, Mapping) else None
+        if kind not in KINDS:
+            raise ConfigError(f"model.kind: must be one of {list(KINDS)}, got {kind!r}")
+        return build(LSTMConfig if kind == "lstm" else TransformerConfig, cfg, where="model")
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
@@ -117,28 +119,19 @@ class NeuralConfig:
         return {k: getattr(self, k) for k in ("kind", "d_model", "n_layers", "n_heads", "d_ff")}
 
 
-def _coerce(name: str, value: Any, type_name: str) -> Any:
-    """Check one value against the field's annotation (a string under ``from __future__``)."""
-    if type_name == "str | None":
-        if value is None:
-            return None
-        type_name = "str"
-    if type_name == "bool":
-        if not isinstance(value, bool):
-            raise ConfigError(f"model.{name}: expected true/false, got {value!r}")
-        return value
-    if type_name == "int":
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(f"model.{name}: expected an integer, got {value!r}")
-        return value
-    if type_name == "float":
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(f"model.{name}: expected a number, got {value!r}")
-        return float(value)
-    if type_name == "str":
-        if isinstance(value, os.PathLike):
-            value = os.fspath(value)
-        if not isinstance(value, str):
-            raise ConfigError(f"model.{name}: expected a string, got {value!r}")
-        return value
-    raise AssertionError(f"unhandled field type {type_name}")  # internal invariant
+@dataclass(frozen=True, slots=True, kw_only=True)
+class LSTMConfig(NeuralConfig):
+    """The word-level LSTM (conf/model/lstm.yaml holds these defaults; docs/neural.md says how they
+    were chosen: folds 0-1 of the SRILM reference corpus). ``n_heads`` and ``d_ff`` are unused."""
+
+    kind: str = "lstm"
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class TransformerConfig(NeuralConfig):
+    """The causal Transformer (conf/model/transformer.yaml holds these defaults)."""
+
+    kind: str = "transformer"
+    dropout: float = 0.2
+    lr: float = 0.003
+    epochs: int = 80

@@ -1,8 +1,9 @@
 """Every parameter of the synthetic generator, in one typed config (units in the names).
 
-``conf/data/synthetic.yaml`` mirrors these defaults (a test checks it); ``SyntheticConfig.from_dict``
-builds the config from a resolved Hydra mapping and rejects unknown keys and ill-typed values with
-a ConfigError naming the key. Ranges ``(low, high)`` are drawn uniformly per trial. The facts
+It is the schema of ``conf/data/synthetic.yaml`` (a Hydra structured config: that file holds only
+``source``; a test composes it and compares with ``SyntheticConfig()``). ``SyntheticConfig.from_dict``
+builds it from a resolved mapping and rejects unknown keys and ill-typed values with a ConfigError
+naming the key (:mod:`motionlm._config`). Ranges ``(low, high)`` are drawn uniformly per trial. The facts
 behind the defaults are in ``shared/docs/gait-facts.md``.
 """
 
@@ -186,8 +187,8 @@ class SyntheticConfig:
     stand_end_s: Range = (0.6, 1.0)
     noise_std_m: float = 0.002
     noise_corr_s: float = 0.03
-    tasks: Mapping[str, TaskSpec] = field(default_factory=lambda: dict(TASKS_DEFAULT))
-    gaits: Mapping[str, GaitParams] = field(default_factory=lambda: dict(GAIT_CLASSES_DEFAULT))
+    tasks: dict[str, TaskSpec] = field(default_factory=lambda: dict(TASKS_DEFAULT))
+    gaits: dict[str, GaitParams] = field(default_factory=lambda: dict(GAIT_CLASSES_DEFAULT))
     geometry: GeometryParams = field(default_factory=GeometryParams)
     hands: HandParams = field(default_factory=HandParams)
     posture: PostureParams = field(default_factory=PostureParams)
@@ -199,28 +200,14 @@ class SyntheticConfig:
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> "SyntheticConfig":
-        """Build from a plain mapping (e.g. ``OmegaConf.to_container(cfg.data)``).
+        """Build from a plain mapping (e.g. ``OmegaConf.to_container(cfg.data)``): the one typed
+        checker of :mod:`motionlm._config` (a wrong type or an unknown key raises ConfigError naming
+        the key; keys absent keep their defaults). The keys ``source``, ``name`` and ``n_motions``
+        (the data config's, not the generator's) are ignored."""
+        from motionlm._config import build
 
-        Unknown keys raise ConfigError naming the key; keys absent keep their defaults. The keys
-        ``source`` and ``name`` (Hydra bookkeeping) are ignored.
-        """
-        d = dict(d)
-        d.pop("source", None)
-        d.pop("name", None)
-        kw: dict[str, Any] = {}
-        top = {f.name: f for f in dataclasses.fields(cls)}
-        named = {"tasks": TaskSpec, "gaits": GaitParams}  # name -> one of these
-        nested = {"geometry": GeometryParams, "hands": HandParams, "posture": PostureParams, "body": BodyParams}
-        for key, value in d.items():
-            if key not in top:
-                raise ConfigError(f"data: unknown synthetic-generator key {key!r}; known keys: {sorted(top)}")
-            if key in named:
-                kw[key] = {str(n): _build(named[key], v, f"data.{key}.{n}") for n, v in _mapping(value, f"data.{key}").items()}
-            elif key in nested:
-                kw[key] = _build(nested[key], value, f"data.{key}")
-            else:
-                kw[key] = _coerce(value, top[key].type, f"data.{key}")
-        return cls(**kw)
+        d = {k: v for k, v in dict(d).items() if k not in ("source", "name", "n_motions")}
+        return build(cls, d, where="data")
 
     def to_dict(self) -> dict[str, Any]:
         return _plain(dataclasses.asdict(self))
@@ -238,64 +225,6 @@ def _plain(x: Any) -> Any:
     if isinstance(x, (list, tuple)):
         return [_plain(v) for v in x]
     return x
-
-
-def _mapping(value: Any, where: str) -> Mapping:
-    if not isinstance(value, Mapping):
-        raise ConfigError(f"{where}: expected a mapping, got {type(value).__name__} {value!r}")
-    return value
-
-
-def _number(value: Any, where: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(f"{where}: expected a number, got {value!r}")
-    return float(value)
-
-
-def _coerce(value: Any, annotation: Any, where: str) -> Any:
-    ann = str(annotation)
-    if ann in ("Range", "tuple[float, float]"):
-        if not isinstance(value, (list, tuple)) or len(value) != 2:
-            raise ConfigError(f"{where}: expected a [low, high] pair of numbers, got {value!r}")
-        return (_number(value[0], where), _number(value[1], where))
-    if ann == "tuple[float, ...]":
-        if not isinstance(value, (list, tuple)):
-            raise ConfigError(f"{where}: expected a list of numbers, got {value!r}")
-        return tuple(_number(v, where) for v in value)
-    if ann == "tuple[str, ...]":
-        if not isinstance(value, (list, tuple)):
-            raise ConfigError(f"{where}: expected a list of names, got {value!r}")
-        return tuple(str(v) for v in value)
-    if ann == "bool":
-        if not isinstance(value, bool):
-            raise ConfigError(f"{where}: expected true or false, got {value!r}")
-        return value
-    if ann == "int":
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(f"{where}: expected an integer, got {value!r}")
-        return value
-    if ann == "float":
-        return _number(value, where)
-    if ann == "str":
-        if not isinstance(value, str):
-            raise ConfigError(f"{where}: expected a string, got {value!r}")
-        return value
-    return value
-
-
-def _build(cls: type, value: Any, where: str) -> Any:
-    value = _mapping(value, where)
-    fields = {f.name: f for f in dataclasses.fields(cls)}
-    kw = {}
-    for key, v in value.items():
-        if key not in fields:
-            raise ConfigError(f"{where}: unknown key {key!r}; known keys: {sorted(fields)}")
-        kw[key] = _coerce(v, fields[key].type, f"{where}.{key}")
-    missing = sorted(n for n, f in fields.items()
-                     if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING and n not in kw)
-    if missing:
-        raise ConfigError(f"{where}: missing key(s) {missing}")
-    return cls(**kw)
 
 
 def _check_range(r: Range, where: str, *, lo: float = -math.inf, hi: float = math.inf) -> None:

@@ -1,9 +1,18 @@
-"""The logic of the Hydra apps ``experiments/sweep.py``, ``experiments/train.py``,
-``experiments/compare.py`` (and the inputs of ``experiments/plan.py``), as plain functions of the
-resolved configuration (a dict), so tests call them without Hydra."""
+"""The jobs of the Hydra apps ``experiments/sweep.py``, ``experiments/train.py``,
+``experiments/compare.py`` and the inputs of ``experiments/plan.py``: plain functions of the
+resolved configuration (a dict of the app's schema, :mod:`motionlm.pipeline.schema`), so tests
+call them without Hydra.
+
+Models flow from training to planning. A sweep job and a training run cross-validate the model,
+then fit the same configuration on the whole corpus and save it in ``<run dir>/model/``
+(:func:`motionlm.lm.factory.fit_saved_model`: ``model.arpa`` or ``model.pt`` and ``model.json``).
+``plan.py model.from_run=<run dir>`` plans with it (:func:`plan_inputs`), and ``compare.py``'s
+metrics.json names the best job's run directory.
+"""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import sys
@@ -13,11 +22,12 @@ from typing import Any, Callable, Mapping, NoReturn
 
 from motionlm._io import atomic_write_json, provenance
 from motionlm.errors import ConfigError
-from motionlm.lm.factory import check_model_config, fit_scorer, load_scorer
+from motionlm.lm.factory import (MODEL_JSON, check_model_config, fit_saved_model, fit_scorer, load_saved_model,
+                                 load_scorer, saved_model_dir)
 from motionlm.lm.scoring import Scorer
-from motionlm.planning.translation import TranslationModel
+from motionlm.planning.translation import TranslationModel, TranslationSettings
 from motionlm.study.compare import CompareOutputs, scan_runs, write_comparison
-from motionlm.study.data import CorpusSpec, load_corpus
+from motionlm.study.data import CorpusSpec, CVConfig, load_corpus, load_corpus_and_catalogue
 from motionlm.study.jobs import (ERROR_FILE, FAILURE_ERROR, METRICS_FILE, TB_DIR, CVSettings, JobOutcome,
                                  failure_kind, record_job_error, run_cv_job, write_sweep_hparams)
 
@@ -47,29 +57,101 @@ def _update_sweep_hparams(cfg: Mapping, sweep_dir: str | Path | None) -> None:
         write_sweep_hparams(sweep_dir)
 
 
+def _cv_settings(cfg: Mapping) -> CVSettings:
+    cv = CVConfig(**dict(_require(cfg, "cv"))) if not isinstance(cfg.get("cv"), CVConfig) else cfg["cv"]
+    seed = _require(cfg, "seed")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ConfigError(f"seed must be an integer >= 0, got {seed!r}")
+    return CVSettings(n_folds=cv.n_folds, fold_seed=cv.fold_seed, seed=seed)
+
+
+def _job_model(cfg: Mapping) -> dict:
+    model_cfg = dict(_require(cfg, "model"))
+    if model_cfg.get("from_run"):
+        raise ConfigError(f"model.from_run={model_cfg['from_run']}: a saved model is for planning "
+                          "(experiments/plan.py); cross-validation fits the model on each fold")
+    check_model_config(model_cfg)  # fail before any fold on a bad key
+    return model_cfg
+
+
 def sweep_job(cfg: Mapping, run_dir: str | Path, *, fit: Callable | None = None,
               progress: Callable[[str], None] | None = None, sweep_dir: str | Path | None = None) -> JobOutcome:
-    """One job of experiments/sweep.py: cross-validate ``cfg['model']`` on ``cfg['corpus']``.
+    """One job of experiments/sweep.py and experiments/train.py: cross-validate ``cfg['model']`` on
+    ``cfg['corpus']`` with ``cfg['cv']`` and ``cfg['seed']`` (the schema's shape).
 
     Writes ``metrics.json`` (+ TensorBoard); a finished job of the same configuration is reused.
-    With ``sweep_dir`` (the Hydra sweep folder) and ``tensorboard``, the sweep's HParams summary
-    is rewritten afterwards (:func:`motionlm.study.jobs.write_sweep_hparams`).
+    With ``full_model`` (default true) the configuration is then fitted on the whole corpus and
+    saved in ``run_dir/model/`` (once: a reused job keeps its saved model). With ``sweep_dir`` (the
+    Hydra sweep folder) and ``tensorboard``, the sweep's HParams summary is rewritten afterwards
+    (:func:`motionlm.study.jobs.write_sweep_hparams`).
     """
     spec = CorpusSpec.from_mapping(_require(cfg, "corpus"))
-    cv_cfg = dict(_require(cfg, "cv"))
-    cv = CVSettings(n_folds=int(cv_cfg.get("n_folds", 5)), fold_seed=cv_cfg.get("fold_seed"),
-                    seed=int(_require(cfg, "seed")))
+    cv = _cv_settings(cfg)
+    model_cfg = _job_model(cfg)
     corpus = load_corpus(spec)
-    outcome = run_cv_job(corpus, dict(_require(cfg, "model")), run_dir=run_dir, cv=cv, corpus_spec=spec.to_dict(),
+    outcome = run_cv_job(corpus, model_cfg, run_dir=run_dir, cv=cv, corpus_spec=spec.to_dict(),
                          fit=fit, tensorboard=bool(cfg.get("tensorboard", True)), progress=progress or log.info)
+    if bool(cfg.get("full_model", True)) and outcome.status == "ok":
+        ensure_full_model(corpus, model_cfg, run_dir, spec=spec, seed=cv.seed, fit=fit, progress=progress)
     _update_sweep_hparams(cfg, sweep_dir)
     return outcome
+
+
+#: the folder of a run that holds its model fitted on the whole corpus
+FULL_MODEL_DIR = "model"
+
+
+def ensure_full_model(corpus, model_cfg: Mapping, run_dir: str | Path, *, spec: CorpusSpec, seed: int = 0,
+                      fit: Callable | None = None, progress: Callable[[str], None] | None = None) -> Path:
+    """``run_dir/model/``: the model ``model_cfg`` fitted on the whole ``corpus`` and saved
+    (:func:`motionlm.lm.factory.fit_saved_model`), unless a saved model of the same configuration
+    and corpus is there already. Returns the folder."""
+    from motionlm.study.jobs import corpus_fingerprint
+
+    out = Path(run_dir) / FULL_MODEL_DIR
+    sha = corpus_fingerprint(corpus)
+    existing = out / MODEL_JSON
+    if existing.is_file():
+        try:
+            old = json.loads(existing.read_text(encoding="utf-8"))
+            if old.get("config") == json.loads(json.dumps(dict(model_cfg))) and old.get("corpus_sha256") == sha:
+                return out
+        except (OSError, ValueError):
+            pass
+    (progress or log.info)(f"{Path(run_dir).name}: fitting the model on all {len(corpus)} motions -> {out}")
+    fit_saved_model(model_cfg, corpus.token_lists(), out, seed=seed, fit=fit,
+                    record={"corpus": spec.to_dict(), "corpus_sha256": sha, "n_motions": len(corpus)})
+    return out
 
 
 def exit_failed(line: str, code: int = 1) -> NoReturn:
     """End a Hydra app after its run directory is written: ``line`` (one line) on stderr, exit ``code``."""
     print(" ".join(str(line).split()), file=sys.stderr, flush=True)
     sys.exit(code)
+
+
+def app_config(cfg: Any, app: str, *, run_dir: str | Path | None = None, multirun: bool = False) -> Any:
+    """The typed, checked config of an app (:func:`motionlm.pipeline.schema.typed_config`). A bad
+    value ends the app with one line and exit status 1; in a multirun job (``multirun`` with its
+    ``run_dir``) it is recorded as the job's failure instead (metrics.json ``failure: error``, so
+    the sweep goes on and its SweepExitCode summary exits 1), and None is returned."""
+    from motionlm.pipeline.schema import typed_config
+
+    try:
+        return typed_config(cfg, app)
+    except ConfigError as exc:
+        if multirun and run_dir is not None:
+            log.error("%s: configuration error: %s", run_dir, exc)
+            record_job_error(Path(run_dir), exc, kind=_kind_of(cfg), config={"error": "configuration"})
+            return None
+        exit_failed(f"configuration error: {exc}")
+
+
+def _kind_of(cfg: Any) -> str:
+    try:
+        return str(cfg["model"]["kind"])
+    except (KeyError, TypeError, AttributeError):
+        return "unknown"
 
 
 def recorded_sweep_job(cfg: Mapping, run_dir: str | Path, **kwargs: Any) -> JobOutcome:
@@ -192,38 +274,15 @@ def model_description(model_cfg: Mapping, scorer: Scorer | None = None) -> dict:
     return {"source": "fitted", **{k: v for k, v in cfg.items() if v is not None and k not in ("arpa", "checkpoint")}}
 
 
-def train_corpus_spec(corpus: str, *, seed: int = 0) -> CorpusSpec:
-    """conf/train.yaml's ``corpus``: 'default' (seeded by ``corpus_seed``), a PoseCorpus ``.json``
-    or an SRILM text file (any other name)."""
-    if corpus == "default":
-        return CorpusSpec(source="default", seed=seed)
-    return CorpusSpec(source="json" if Path(corpus).suffix == ".json" else "srilm_text", path=str(corpus), seed=seed)
-
-
 def train_job(cfg: Mapping, run_dir: str | Path, *, fit: Callable | None = None,
               progress: Callable[[str], None] | None = None, sweep_dir: str | Path | None = None) -> JobOutcome:
-    """One job of experiments/train.py: cross-validate the neural ``cfg['model']`` (conf/train.yaml).
-
-    The same job as :func:`sweep_job` (``run_cv_job`` with ``fit_scorer``: metrics.json, tb/, one
-    ``fold<k>/`` per fold holding model.pt, last.pt and the fold's TensorBoard log, so a killed run
-    resumes); the configuration reads ``corpus`` (see :func:`train_corpus_spec`), ``corpus_seed``,
-    ``n_folds``, ``fold_seed`` and ``seed``, and ``provenance.json`` is written beside metrics.json.
-    With ``sweep_dir`` (a multirun's folder), its HParams summary is rewritten afterwards.
-    """
-    for key in ("model", "seed", "n_folds"):
-        if key not in cfg:
-            raise ConfigError(f"train: the config lacks {key!r} (see conf/train.yaml)")
-    if cfg["seed"] is None:
-        raise ConfigError("train: seed must be an integer (seed: 0 in conf/train.yaml), got null")
-    model_cfg = dict(cfg["model"])
-    check_model_config(model_cfg)  # fail before any fold on a bad key
-    spec = train_corpus_spec(str(cfg.get("corpus", "default")), seed=int(cfg.get("corpus_seed", 0)))
-    cv = CVSettings(n_folds=int(cfg["n_folds"]), fold_seed=cfg.get("fold_seed"), seed=int(cfg["seed"]))
-    outcome = run_cv_job(load_corpus(spec), model_cfg, run_dir=run_dir, cv=cv, corpus_spec=spec.to_dict(),
-                         fit=fit, tensorboard=bool(cfg.get("tensorboard", True)), progress=progress or log.info)
+    """One job of experiments/train.py (conf/train.yaml, the sweep's shape: ``model``, ``corpus``,
+    ``cv``, ``seed``): :func:`sweep_job` (metrics.json, tb/, one ``fold<k>/`` per fold holding
+    model.pt, last.pt and the fold's TensorBoard log, so a killed run resumes; the model fitted on
+    the whole corpus in ``model/``), and ``provenance.json`` beside metrics.json."""
+    outcome = sweep_job(cfg, run_dir, fit=fit, progress=progress, sweep_dir=sweep_dir)
     if not outcome.reused:
         atomic_write_json(Path(run_dir) / "provenance.json", outcome.metrics["provenance"])
-    _update_sweep_hparams(cfg, sweep_dir)
     return outcome
 
 
@@ -242,53 +301,74 @@ def compare_runs(cfg: Mapping, out_dir: str | Path, *, root_dir: str | Path = ".
                                figure=bool(cfg.get("figure", True)))
     tab = outputs.table
     best = tab.best if tab is not None else None
+    ok = df[df["status"] == "ok"].sort_values([value, "label"], kind="stable")
+    best_run = None
+    if not ok.empty:
+        r = ok.iloc[0]
+        model_dir = Path(str(r["run_dir"])) / FULL_MODEL_DIR
+        best_run = {"run_dir": str(r["run_dir"]), "label": str(r["label"]), "kind": str(r["kind"]),
+                    value: float(r[value]), "saved_model": (model_dir / MODEL_JSON).is_file()}
     metrics = {
         "kind": "compare", "status": "ok", "n_runs": int(len(df)),
         "n_failed": int((df["status"] != "ok").sum()),
         "best": ({"order": best[0], "column": best[1], "value": float(tab.values.loc[best[0], best[1]])}
                  if best else None),
+        "best_run": best_run,
         "files": {k: str(Path(v).name) for k, v in outputs.files.items()},
         "config": dict(cfg), "provenance": provenance(cfg.get("seed")),
     }
     atomic_write_json(Path(out_dir) / "metrics.json", metrics)
-    return outputs
+    return dataclasses.replace(outputs, best_run=best_run)
 
 
-def plan_inputs(cfg: Mapping) -> tuple[Scorer, TranslationModel, object | None, str]:
-    """experiments/plan.py's inputs: (scorer, translation model, catalogue or None, model kind) for a
-    resolved conf/plan.yaml (``run_plan`` of motionlm.planning.run does the rest).
+def plan_inputs(cfg: Mapping) -> tuple[Scorer, TranslationModel, object | None, dict]:
+    """experiments/plan.py's inputs: (scorer, translation model, catalogue or None, the model as
+    used) for a resolved conf/plan.yaml (:func:`motionlm.pipeline.plan.run_plan` does the rest).
 
-    The corpus is ``corpus.prepare_dir``'s corpus.json (its catalogue.json when present) or the
-    default synthetic corpus of ``corpus.seed``; the model is loaded (``model.arpa`` or
-    ``model.checkpoint``) or fitted on that corpus with ``seed``; the translation model is fitted
-    on it as ``translation`` says.
+    The model is, in this order: the model a run saved (``model.from_run``: a train, sweep-job or
+    reproduce run directory); a file (``model.arpa`` / ``model.checkpoint``); or the model fitted on
+    the corpus with ``seed``. The corpus (``corpus``, the sweep's shape; ``source: prepare`` reads a
+    prepare run's corpus.json and catalogue.json) gives the translation model and the catalogue.
+    With ``from_run`` the corpus is the one the model was fitted on (model.json records it); a
+    ``corpus`` that names another one is refused.
     """
-    from motionlm.corpus import PoseCorpus
-
-    if cfg["corpus"]["prepare_dir"]:
-        d = Path(str(cfg["corpus"]["prepare_dir"]))
-        corpus = PoseCorpus.from_json(d / "corpus.json")
-        catalogue = None
-        if (d / "catalogue.json").exists():
-            from motionlm.segmentation.shapes import ShapePoseCatalogue
-
-            catalogue = ShapePoseCatalogue.load(d / "catalogue.json")
-    else:
-        from motionlm.prepare import default_corpus
-
-        corpus, catalogue = default_corpus(int(cfg["corpus"]["seed"]))
     model_cfg = dict(cfg["model"])
-    if model_cfg.get("arpa") or model_cfg.get("checkpoint"):
+    spec = CorpusSpec.from_mapping(cfg.get("corpus") or {})
+    if model_cfg.get("from_run"):
+        scorer, record = load_saved_model(model_cfg["from_run"])
+        trained_on = CorpusSpec.from_mapping(record.get("corpus") or {})
+        if spec != CorpusSpec() and spec != trained_on:
+            raise ConfigError(f"model.from_run={model_cfg['from_run']}: that model was fitted on the corpus "
+                              f"{trained_on.to_dict()}, but corpus= names {spec.to_dict()}; drop the corpus "
+                              "overrides (the run's corpus is used) or fit the model on that corpus")
+        spec = trained_on
+        used = {"source": "run", "from_run": str(model_cfg["from_run"]),
+                "model_dir": str(saved_model_dir(model_cfg["from_run"]).resolve()),
+                **dict(record.get("model") or {}), "config": record.get("config")}
+    corpus, catalogue = load_corpus_and_catalogue(spec)
+    if model_cfg.get("from_run"):
+        sha = record.get("corpus_sha256")
+        if sha:
+            from motionlm.study.jobs import corpus_fingerprint
+
+            if corpus_fingerprint(corpus) != sha:
+                raise ConfigError(f"model.from_run={model_cfg['from_run']}: the corpus {spec.to_dict()} no longer "
+                                  "gives the sentences that model was fitted on (another version of the "
+                                  "generator or of the files?); refit it")
+    elif model_cfg.get("arpa") or model_cfg.get("checkpoint"):
         scorer = load_scorer(model_cfg)
+        used = model_description(model_cfg, scorer)
     else:
         scorer = fit_scorer(model_cfg, corpus.token_lists(), seed=int(cfg["seed"]))
-    tcfg = cfg["translation"]
+        used = model_description(model_cfg, scorer)
+    tcfg = dict(cfg.get("translation") or {})
+    settings = TranslationSettings(**tcfg)
     reps = catalogue.representatives_ if catalogue is not None else None
-    translation = TranslationModel(min_count=int(tcfg["min_count"]),
-                                   geometric_estimate=bool(tcfg["geometric_estimate"])).fit(
-        corpus, representatives=reps if tcfg["geometric_estimate"] else None)
-    return scorer, translation, catalogue, str(model_cfg["kind"])
+    translation = TranslationModel(min_count=settings.min_count, geometric_estimate=settings.geometric_estimate).fit(
+        corpus, representatives=reps if settings.geometric_estimate else None)
+    return scorer, translation, catalogue, used
 
 
 __all__ = ["sweep_job", "recorded_sweep_job", "sweep_failures", "report_sweep", "SweepExitCode", "exit_failed",
-           "model_description", "train_job", "tensorboard_sweep_dir", "train_corpus_spec", "compare_runs", "plan_inputs"]
+           "model_description", "train_job", "tensorboard_sweep_dir", "compare_runs", "plan_inputs", "ensure_full_model",
+           "FULL_MODEL_DIR", "app_config"]

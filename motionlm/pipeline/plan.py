@@ -6,36 +6,19 @@ Writes ``plan.md`` (Table III), ``plan.json``, ``plan.png`` (Fig. 5 style) and `
 
 from __future__ import annotations
 
-import inspect
 from dataclasses import asdict
 from pathlib import Path
 from typing import Mapping
 
 from motionlm._io import atomic_write_json, atomic_write_text, provenance
-from motionlm.errors import ConfigError, NoPlanFound
+from motionlm.errors import NoPlanFound
 from motionlm.lm.scoring import Scorer
 from motionlm.planning.plan import Plan
-from motionlm.planning.search import STRATEGIES, plan
+from motionlm.planning.options import planner_options
+from motionlm.planning.search import plan
 from motionlm.planning.task import Task
 from motionlm.planning.translation import TranslationModel
 from motionlm.planning.validate import validate
-
-#: strategy -> the keyword options its search function takes (read from its signature)
-_OPTIONS = {name: {p.name for p in inspect.signature(fn).parameters.values() if p.kind is p.KEYWORD_ONLY}
-            for name, fn in STRATEGIES.items()}
-
-
-def planner_options(planner_cfg: Mapping) -> tuple[str, dict]:
-    """(strategy, keyword options) from a conf/planner/*.yaml mapping; unknown keys are refused."""
-    cfg = dict(planner_cfg)
-    strategy = cfg.pop("strategy", None)
-    if strategy not in STRATEGIES:
-        raise ConfigError(f"planner.strategy must be one of {sorted(STRATEGIES)}, got {strategy!r}")
-    unknown = sorted(set(cfg) - _OPTIONS[strategy])
-    if unknown:
-        raise ConfigError(f"planner ({strategy}): unknown keys {unknown}; expected some of {sorted(_OPTIONS[strategy])}")
-    return strategy, cfg
-
 
 #: version of a plan's metrics.json (:func:`plan_metrics`)
 PLAN_METRICS_SCHEMA = 1
@@ -51,7 +34,7 @@ def run_plan(*, task: Task, scorer: Scorer, translation: TranslationModel, plann
     was found (:class:`~motionlm.errors.NoPlanFound`: budget exhausted, end unreachable, ...), with
     the message in ``error`` and the planner's ``reason``; the app turns that into a non-zero exit.
 
-    model: the model as actually used (``motionlm.study.apps.model_description``); default
+    model: the model as actually used (``motionlm.pipeline.jobs.model_description``); default
     ``{"kind": model_kind}``.
 
     With ``tensorboard``, ``run_dir/tb`` gets the plan figure and the plan's score, iterations and

@@ -28,9 +28,10 @@ from typing import Callable, Mapping
 import pandas as pd
 
 from motionlm._io import atomic_write_json, atomic_write_text, provenance
-from motionlm.prepare import table1, table1_markdown
 from motionlm.corpus import PoseCorpus
 from motionlm.errors import ConfigError, MotionLMError
+from motionlm.paper import PAPER_ITERATIONS, PAPER_PLAN_DISTANCE_M
+from motionlm.prepare import table1, table1_markdown
 from motionlm.study.compare import PAPER_TABLE2, best_ngram, frame_to_markdown, model_table, scan_runs, write_comparison
 from motionlm.study.data import CorpusSpec, load_corpus, synthetic_corpus
 from motionlm.study.jobs import CVSettings, grid, job_dirname, run_cv_job, run_sweep
@@ -39,8 +40,6 @@ from motionlm.study.report import Report
 from motionlm.viz.tensorboard import log_png
 
 STAGES = ("table1", "table2", "plans", "neural", "learning_curve")
-PAPER_ITERATIONS = {1: 5171, 2: 7046, 3: 14052}
-PAPER_PLAN_DISTANCE_M = {1: 6.0, 2: 8.06, 3: 6.34}
 
 
 class Progress:
@@ -172,7 +171,7 @@ def run_reproduce(cfg: Mapping, run_dir: str | Path, *, fit: Callable | None = N
 
     # ---- plans -------------------------------------------------------------------------------
     if "plans" in stages:
-        _plans_stage(cfg, run, corpus, catalogue, best_cfg, fit, rep, summary, say, tb)
+        _plans_stage(cfg, run, corpus, catalogue, best_cfg, fit, rep, summary, say, tb, spec)
 
     # ---- neural ------------------------------------------------------------------------------
     neural_names = [k for k in models if k != "ngram"]
@@ -234,60 +233,75 @@ def _brief(cfg: Mapping) -> str:
     return ", ".join(f"{k}={cfg[k]}" for k in keys if k in cfg) or "defaults"
 
 
-def _plans_stage(cfg, run, corpus, catalogue, best_cfg, fit, rep, summary, say, tb) -> None:
-    from motionlm.lm.factory import fit_scorer
-    from motionlm.planning.search import plan as plan_task
+def _plans_stage(cfg, run, corpus, catalogue, best_cfg, fit, rep, summary, say, tb, spec) -> None:
+    """The paper's tasks planned with the best model, each by the plan app's own function
+    (:func:`motionlm.pipeline.plan.run_plan`: plans/task<k>/ holds plan.md, plan.json, plan.png,
+    metrics.json as a plan run does), plus the contact chart of Fig. 5."""
+    from motionlm.lm.factory import fit_saved_model
+    from motionlm.pipeline.jobs import FULL_MODEL_DIR
+    from motionlm.pipeline.plan import run_plan
+    from motionlm.planning.options import planner_options
+    from motionlm.planning.plan import Plan
     from motionlm.planning.task import paper_task
-    from motionlm.planning.translation import TranslationModel
+    from motionlm.planning.translation import TranslationModel, TranslationSettings
+    from motionlm.study.jobs import corpus_fingerprint
 
     rep.heading("Plans for the paper's three tasks (Table III, Fig. 5)")
 
     if best_cfg is None:
         raise ConfigError("reproduce: the plans stage needs the table2 stage (the best model)")
     pcfg = dict(cfg.get("plans") or {})
-    options = dict(cfg.get("planner") or {"strategy": "astar"})  # conf/planner/<strategy>.yaml
-    strategy = str(options.pop("strategy", "astar"))
+    planner = dict(cfg.get("planner") or {"strategy": "astar"})  # conf/planner/<strategy>.yaml
+    strategy, options = planner_options(planner)
+    seed = int(cfg.get("seed", 0))
     say(f"plans: training {best_cfg['order']}-gram {best_cfg['smoothing']} on all {len(corpus)} motions")
-    lm = (fit or fit_scorer)(best_cfg, corpus.token_lists(), seed=int(cfg.get("seed", 0)), run_dir=run / "best")
-    if hasattr(lm, "write_arpa"):
-        lm.write_arpa(run / "best.arpa")
+    # saved in <run>/model/ (model.arpa, model.json): plan.py model.from_run=<run> plans with it
+    lm, desc = fit_saved_model(best_cfg, corpus.token_lists(), run / FULL_MODEL_DIR, seed=seed, fit=fit,
+                               record={"corpus": spec.to_dict(), "corpus_sha256": corpus_fingerprint(corpus),
+                                       "n_motions": len(corpus)})
     reps = getattr(catalogue, "representatives_", None)
     skeletons = getattr(catalogue, "skeletons_", None)
-    tcfg = dict(pcfg.get("translation") or {})
-    translation = TranslationModel(**tcfg).fit(corpus, reps if tcfg.get("geometric_estimate") else None)
+    tset = TranslationSettings(**dict(pcfg.get("translation") or {}))
+    translation = TranslationModel(min_count=tset.min_count, geometric_estimate=tset.geometric_estimate).fit(
+        corpus, reps if tset.geometric_estimate else None)
     plans_dir = run / "plans"
     plans_dir.mkdir(exist_ok=True)
     summary["plans"] = {}
     rep.text(f"Model: the best Table II configuration ({best_cfg['order']}-gram {best_cfg['smoothing']}) trained on "
-             f"the whole corpus; search: `{strategy}` ({_brief_options(options)}). The paper (5-gram Witten-Bell, KIT data) needs "
-             "5171, 7046 and 14052 iterations and covers 6.0 m, 8.06 m and 6.34 m.")
+             f"the whole corpus (saved in `model/`); search: `{strategy}` ({_brief_options(options)}). The paper "
+             "(5-gram Witten-Bell, KIT data) needs 5171, 7046 and 14052 iterations and covers 6.0 m, 8.06 m and 6.34 m.")
     writer = _tb_writer(run / "tb") if tb else None
+    used = {"source": "fitted", **desc, "config": dict(best_cfg)}
     for k in list(pcfg.get("tasks", [1, 2, 3])):
         task = paper_task(int(k), representatives=reps)  # the neutral double-foot pose, as experiments/plan.py
         say(f"plans: task {k} ({task.distance_m:g} m, {strategy})")
+        task_dir = plans_dir / f"task{k}"
         try:
-            p = plan_task(task, lm, translation, strategy=strategy, **options)
-        except MotionLMError as exc:
-            summary["plans"][f"task{k}"] = {"status": "failed", "error": f"{type(exc).__name__}: {exc}"}
-            rep.heading(f"Task {k}", 3).text(f"**No plan found**: {type(exc).__name__}: {exc}")
-            say(f"plans: task {k} FAILED: {exc}")
+            m = run_plan(task=task, scorer=lm, translation=translation, planner_cfg=planner, run_dir=task_dir,
+                         model_kind=str(best_cfg.get("kind", "ngram")), seed=seed, representatives=reps,
+                         skeletons=skeletons, tensorboard=False, model=used)
+        except MotionLMError as exc:  # a task the model cannot plan at all (an unknown start pose, ...)
+            m = {"status": "failed", "reason": "error", "error": f"{type(exc).__name__}: {exc}"}
+        if m["status"] != "ok":
+            summary["plans"][f"task{k}"] = {"status": "failed", "reason": m.get("reason"), "error": m.get("error")}
+            rep.heading(f"Task {k}", 3).text(f"**No plan found** ({m.get('reason')}): {m.get('error')}")
+            say(f"plans: task {k} FAILED: {m.get('error')}")
             continue
-        p.save_json(plans_dir / f"task{k}.json")
+        p = Plan.read_json(task_dir / "plan.json")
         md = p.to_markdown()
-        atomic_write_text(plans_dir / f"task{k}.md", md)
-        st = p.stats
+        st = m["plan"]["stats"]
         summary["plans"][f"task{k}"] = {"status": "ok", "tokens": list(p.tokens), "distance_m": p.distance_m,
                                         "log10_prob": p.log10_prob, "penalty": p.penalty,
-                                        "iterations": st.iterations}
+                                        "iterations": st["iterations"], "valid": m["plan"]["valid"]}
         title = "Table III: plan of task 1" if int(k) == 1 else f"Plan of task {k}"
         rep.heading(title, 3).text(
             f"{len(p.tokens)} poses, {p.distance_m:.2f} m (paper {PAPER_PLAN_DISTANCE_M.get(int(k), '–')} m), "
-            f"{st.iterations} iterations (paper {PAPER_ITERATIONS.get(int(k), '–')}).\n\n" + md)
-        for fig_path, caption in _plan_figures(p, task, plans_dir, k, reps, skeletons):
+            f"{st['iterations']} iterations (paper {PAPER_ITERATIONS.get(int(k), '–')}).\n\n" + md)
+        for fig_path, caption in _plan_figures(p, task, task_dir, k):
             rep.figure(fig_path, caption)
             if writer is not None:
                 log_png(writer, f"plans/task{k}/{fig_path.stem}", fig_path)
-        say(f"plans: task {k}: {len(p.tokens)} poses, {p.distance_m:.2f} m, {st.iterations} iterations")
+        say(f"plans: task {k}: {len(p.tokens)} poses, {p.distance_m:.2f} m, {st['iterations']} iterations")
     if writer is not None:
         writer.close()
 
@@ -302,16 +316,13 @@ def _tb_writer(log_dir: Path):
     return SummaryWriter(log_dir=str(log_dir))
 
 
-def _plan_figures(p, task, plans_dir: Path, k, representatives, skeletons=None) -> list[tuple[Path, str]]:
-    """Fig. 5 for one task: the planner's skeleton figure (motionlm.viz.plan) and the contact chart
-    (motionlm.viz.tables: which limb supports where)."""
-    from motionlm.viz.plan import plan_figure
+def _plan_figures(p, task, task_dir: Path, k) -> list[tuple[Path, str]]:
+    """Fig. 5 for one task: the plan figure run_plan drew (plan.png: the shape poses at their CoM
+    distance) and the contact chart (motionlm.viz.tables: which limb supports where)."""
     from motionlm.viz.tables import plan_strip
 
-    poses = plans_dir / f"task{k}_poses.png"
-    plan_figure(p, task, representatives=representatives, skeletons=skeletons, path=poses)
-    contacts = plan_strip(p, task, plans_dir / f"task{k}_contacts.png")
-    return [(poses, f"Fig. 5, task {k}: the planned shape poses at their CoM distance (support limbs red)"),
+    contacts = plan_strip(p, task, task_dir / "contacts.png")
+    return [(task_dir / "plan.png", f"Fig. 5, task {k}: the planned shape poses at their CoM distance (support limbs red)"),
             (contacts, f"Fig. 5, task {k}: support contacts along the walk (shaded: allowed hand contacts)")]
 
 

@@ -1,0 +1,342 @@
+"""The typed configuration of every app: one dataclass per app, built from the library's own
+dataclasses, registered in Hydra's ConfigStore as structured configs.
+
+Each ``conf/<app>.yaml`` starts from its schema (``defaults: [<app>_schema, _self_, ...]``), and
+so does each option of the polymorphic groups: ``conf/model/<kind>.yaml``
+(:mod:`motionlm.lm.config`), ``conf/planner/<strategy>.yaml`` (:mod:`motionlm.planning.options`)
+and ``conf/data/*.yaml`` (:class:`motionlm.prepare.SyntheticData`,
+:class:`~motionlm.prepare.RecordedData`). The YAML files hold only what differs from the
+dataclass defaults, so the defaults live in one place (tests/test_config_schema.py composes every
+app and compares).
+
+When Hydra composes a config:
+
+- a wrong type (``model.order=3.5``, ``model.interpolate=maybe``) fails with Hydra's message;
+- so does an unknown key, ``+model.bogus=1`` included;
+- :func:`typed_config` then builds the real, frozen dataclasses, whose checks refuse an
+  out-of-range value (``model.order=0``, ``cv.n_folds=1``). The app prints one line and exits 1.
+
+:func:`register` stores the schemas and the paper's tasks, and sets ``$PROJECT_ROOT`` (the
+project root) unless it is set. So every app reads ``conf/`` and ``../shared``, and writes under
+``outputs/``, from any working directory. Import this module (or call ``register()``) before composing a config with Hydra's
+compose API.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+from motionlm._config import to_real, twin
+from motionlm.errors import ConfigError
+from motionlm.lm.config import MODEL_CONFIGS
+from motionlm.planning.options import PLANNER_OPTIONS
+from motionlm.planning.task import Task
+from motionlm.planning.translation import TranslationSettings
+from motionlm.prepare import PrepareConfig, RecordedData, SyntheticData
+from motionlm.study.data import CorpusSpec, CVConfig
+
+#: the environment variable that overrides the project root (where conf/, outputs/ and ../shared are)
+ROOT_ENV = "PROJECT_ROOT"
+
+
+def project_root() -> Path:
+    """The project root: ``$PROJECT_ROOT`` if set, else the folder holding ``conf/`` above this
+    package (an editable install, the repository), else the working directory."""
+    env = os.environ.get(ROOT_ENV)
+    if env:
+        return Path(env).resolve()
+    here = Path(__file__).resolve().parents[2]
+    if (here / "conf").is_dir():
+        return here
+    return Path.cwd()
+
+
+@dataclass(frozen=True, kw_only=True)
+class Paths:
+    """Where things are: the project root, this run's output directory and the shared folder."""
+
+    root_dir: str = "${oc.env:PROJECT_ROOT}"  # register() sets it: the project root, from any working directory
+    output_dir: str = "${hydra:runtime.output_dir}"
+    shared_dir: str = "${paths.root_dir}/../shared"
+
+
+def _seed(value: Any, what: str = "seed") -> None:
+    if value < 0:
+        raise ConfigError(f"{what} must be >= 0, got {value}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class CVJobApp:
+    """What a cross-validation app sets: the model, its seed (fold k trains with seed + k), the
+    corpus and the folds, TensorBoard, and ``full_model``: also fit the model on the whole corpus
+    and save it in the run's ``model/`` folder (``plan.py model.from_run=<run>``)."""
+
+    paths: Paths = field(default_factory=Paths)
+    model: Any = None
+    seed: int = 0
+    corpus: CorpusSpec = field(default_factory=CorpusSpec)
+    cv: CVConfig = field(default_factory=CVConfig)
+    tensorboard: bool = True
+    full_model: bool = True
+
+    def __post_init__(self) -> None:
+        _seed(self.seed)
+
+
+@dataclass(frozen=True, kw_only=True)
+class SweepApp(CVJobApp):
+    """experiments/sweep.py: one model configuration cross-validated (one job); ``-m`` sweeps.
+    sweep_name names the folder outputs/sweep/<sweep_name>/."""
+
+    sweep_name: str = "default"
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not self.sweep_name or "/" in self.sweep_name:
+            raise ConfigError(f"sweep_name must be a non-empty folder name, got {self.sweep_name!r}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrainApp(CVJobApp):
+    """experiments/train.py: a cross-validated model (neural by default), and the same model
+    fitted on the whole corpus, saved for the planner."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class FigureSettings:
+    """plan.png: the horizontal stretch of the walk axis."""
+
+    x_stretch: float = 3.0
+
+    def __post_init__(self) -> None:
+        if not self.x_stretch > 0:
+            raise ConfigError(f"figure.x_stretch must be > 0, got {self.x_stretch}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class PlanApp:
+    """experiments/plan.py: plan ``task`` with ``model`` (fitted on ``corpus``, loaded from a file,
+    or ``model.from_run=DIR``: the full-corpus model a train, sweep or reproduce run saved)."""
+
+    paths: Paths = field(default_factory=Paths)
+    task: Task
+    planner: Any = None
+    model: Any = None
+    seed: int = 0
+    corpus: CorpusSpec = field(default_factory=CorpusSpec)
+    translation: TranslationSettings = field(default_factory=TranslationSettings)
+    figure: FigureSettings = field(default_factory=FigureSettings)
+    tensorboard: bool = True
+
+    def __post_init__(self) -> None:
+        _seed(self.seed)
+
+
+COMPARE_VALUES = ("pooled_ppl", "mean_ppl")
+
+
+@dataclass(frozen=True, kw_only=True)
+class CompareApp:
+    """experiments/compare.py: scan run folders into the Table II layout.
+
+    runs: folders (or metrics.json files) relative to the project root. value: pooled_ppl (the
+    paper's combined perplexity) | mean_ppl. corpus_sha256: restrict to one corpus (a prefix of its
+    fingerprint). paper: the paper's values beside ours. figure: table2_heatmap.png.
+    """
+
+    paths: Paths = field(default_factory=Paths)
+    seed: int = 0
+    runs: tuple[str, ...] = ("outputs/sweep",)
+    value: str = "pooled_ppl"
+    corpus_sha256: str | None = None
+    paper: bool = True
+    figure: bool = True
+
+    def __post_init__(self) -> None:
+        if self.value not in COMPARE_VALUES:
+            raise ConfigError(f"value must be one of {COMPARE_VALUES}, got {self.value!r}")
+        if not self.runs:
+            raise ConfigError("runs: give at least one folder to scan")
+
+
+REPRODUCE_STAGES = ("table1", "table2", "plans", "neural", "learning_curve")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Table2Settings:
+    """The Table II grid: orders x smoothing (the paper's), optionally x interpolate / cutoffs."""
+
+    orders: tuple[int, ...] = (2, 3, 4, 5, 6)
+    smoothing: tuple[str, ...] = ("gt", "kn", "wb")
+    interpolate: Any = None  # e.g. [false, true] to add interpolated variants
+    cutoffs: Any = None  # e.g. [default, none]
+    value: str = "pooled_ppl"
+
+    def __post_init__(self) -> None:
+        if not self.orders or any(not 1 <= o <= 9 for o in self.orders):
+            raise ConfigError(f"table2.orders must be orders 1..9, got {list(self.orders)}")
+        if not self.smoothing:
+            raise ConfigError("table2.smoothing: give at least one smoothing method")
+        if self.value not in COMPARE_VALUES:
+            raise ConfigError(f"table2.value must be one of {COMPARE_VALUES}, got {self.value!r}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class PlansSettings:
+    """The plans stage: the paper's tasks (1, 2, 3) and the translation model."""
+
+    tasks: tuple[int, ...] = (1, 2, 3)
+    translation: TranslationSettings = field(default_factory=TranslationSettings)
+
+    def __post_init__(self) -> None:
+        from motionlm.paper import PAPER_TASKS
+
+        bad = [t for t in self.tasks if t not in PAPER_TASKS]
+        if bad:
+            raise ConfigError(f"plans.tasks: the paper has tasks {sorted(PAPER_TASKS)}, got {bad}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class NeuralStageSettings:
+    """The neural stage: ``overrides`` applied to every neural model of this job (conf/model's
+    sizes and epochs, with early stopping, train in seconds per fold), and whether to add the EM
+    mixture of the best n-gram and the LSTM."""
+
+    overrides: dict[str, Any] = field(default_factory=lambda: {"progress": False, "num_threads": 1})
+    mixture: bool = True
+
+
+@dataclass(frozen=True, kw_only=True)
+class LearningCurveSettings:
+    """The learning curve: corpus sizes, folds per size and per-size caps on neural training."""
+
+    sizes: tuple[int, ...] = (140, 700, 1400, 7000)
+    n_folds: Any = field(default_factory=lambda: {140: 5, 700: 3, 1400: 3, 7000: 3})  # {size: k} or one k
+    neural_overrides: dict[int, Any] = field(default_factory=lambda: {
+        700: {"lstm": {"epochs": 40}, "transformer": {"epochs": 40}},
+        1400: {"lstm": {"epochs": 24}, "transformer": {"epochs": 24}},
+        7000: {"lstm": {"epochs": 8, "batch_size": 64}, "transformer": {"epochs": 8, "batch_size": 64}}})
+
+    def __post_init__(self) -> None:
+        if not self.sizes or any(n < 2 for n in self.sizes):
+            raise ConfigError(f"learning_curve.sizes must be corpus sizes >= 2, got {list(self.sizes)}")
+        folds = self.n_folds if isinstance(self.n_folds, Mapping) else {"every size": self.n_folds}
+        bad = {n: k for n, k in folds.items() if isinstance(k, bool) or not isinstance(k, int) or k < 2}
+        if bad:
+            raise ConfigError(f"learning_curve.n_folds must be an integer >= 2 (or one per size), got {bad}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class ReproduceApp:
+    """experiments/reproduce.py, the main job: the stages ``stages`` into one run directory."""
+
+    paths: Paths = field(default_factory=Paths)
+    models: dict[str, Any] = field(default_factory=dict)
+    planner: Any = None
+    seed: int = 0
+    stages: tuple[str, ...] = REPRODUCE_STAGES
+    corpus: CorpusSpec = field(default_factory=CorpusSpec)
+    cv: CVConfig = field(default_factory=CVConfig)
+    tensorboard: bool = True
+    table2: Table2Settings = field(default_factory=Table2Settings)
+    plans: PlansSettings = field(default_factory=PlansSettings)
+    neural: NeuralStageSettings = field(default_factory=NeuralStageSettings)
+    learning_curve: LearningCurveSettings = field(default_factory=LearningCurveSettings)
+
+    def __post_init__(self) -> None:
+        _seed(self.seed)
+        bad = sorted(set(self.stages) - set(REPRODUCE_STAGES))
+        if bad:
+            raise ConfigError(f"stages: unknown stage(s) {bad}; known: {list(REPRODUCE_STAGES)}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class PrepareApp(PrepareConfig):
+    """experiments/prepare.py: :class:`motionlm.prepare.PrepareConfig` and the paths."""
+
+    paths: Paths = field(default_factory=Paths)
+
+
+#: config name -> its app schema
+APPS: dict[str, type] = {"sweep": SweepApp, "train": TrainApp, "plan": PlanApp, "compare": CompareApp,
+                         "reproduce": ReproduceApp, "prepare": PrepareApp}
+
+#: group -> {option name of its schema: dataclass}; conf/<group>/<option>.yaml starts from it
+GROUP_SCHEMAS: dict[str, dict[str, type]] = {
+    "model": {f"{kind}_schema": cls for kind, cls in MODEL_CONFIGS.items()},
+    "planner": {f"{name}_schema": cls for name, cls in PLANNER_OPTIONS.items()},
+    "data": {"synthetic_schema": SyntheticData, "recorded_schema": RecordedData},
+    "paths": {"paths_schema": Paths},
+}
+
+_REGISTERED = False
+
+
+def register() -> None:
+    """Store every schema in Hydra's ConfigStore, and the paper's tasks as the ``task`` options
+    ``paper_task1..3``; set ``$PROJECT_ROOT`` to :func:`project_root` unless it is set (child
+    processes of any launcher inherit it, so ``paths.root_dir`` and the run directories below it
+    are the same from any working directory). Idempotent; called on import of this module."""
+    global _REGISTERED
+    if _REGISTERED:
+        return
+    from hydra.core.config_store import ConfigStore
+
+    from motionlm.paper import PAPER_TASKS
+
+    os.environ.setdefault(ROOT_ENV, str(project_root()))
+    cs = ConfigStore.instance()
+    for name, cls in APPS.items():
+        cs.store(name=f"{name}_schema", node=twin(cls))
+    for group, options in GROUP_SCHEMAS.items():
+        for name, cls in options.items():
+            cs.store(group=group, name=name, node=twin(cls))
+    for k, task in PAPER_TASKS.items():
+        cs.store(group="task", name=f"paper_task{k}", node=dict(task))
+    _REGISTERED = True
+
+
+def typed_config(cfg: Any, app: str) -> Any:
+    """The real, checked app config of a composed Hydra config (``paths`` left out): every
+    structured node instantiated (its dataclass's range checks run). Raises ConfigError."""
+    from omegaconf import DictConfig, OmegaConf
+    from omegaconf.errors import OmegaConfBaseException
+
+    from motionlm._config import config_error
+
+    cls = APPS[app]
+    names = {f.name for f in dataclasses.fields(cls)}
+    kwargs: dict[str, Any] = {}
+    keys = list(cfg.keys()) if isinstance(cfg, DictConfig) else list(cfg)
+    unknown = sorted(str(k) for k in keys if k not in names and k != "hydra")
+    if unknown:
+        raise ConfigError(f"{unknown[0]}: Key '{unknown[0]}' not in '{cls.__name__}' (known keys: {', '.join(sorted(names))})")
+    for key in keys:
+        if key in ("paths", "hydra"):
+            continue
+        try:
+            node = cfg._get_node(key) if isinstance(cfg, DictConfig) else None
+            value = OmegaConf.to_object(node) if isinstance(node, DictConfig) or OmegaConf.is_list(node) else cfg[key]
+        except OmegaConfBaseException as exc:
+            raise config_error(exc) from None
+        kwargs[key] = to_real(value, where=str(key))
+    for key in ("model", "planner"):
+        if key in kwargs and isinstance(kwargs[key], Mapping):
+            raise ConfigError(f"{key}: expected a conf/{key}/ option (a typed configuration), got a plain mapping "
+                              f"{dict(kwargs[key])!r}")
+    try:
+        return cls(**kwargs)
+    except ConfigError:
+        raise
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"{app}: {exc}") from None
+
+
+register()
+
+__all__ = ["APPS", "GROUP_SCHEMAS", "register", "typed_config", "project_root", "Paths", "SweepApp", "TrainApp",
+           "PlanApp", "CompareApp", "ReproduceApp", "PrepareApp", "ROOT_ENV"]
