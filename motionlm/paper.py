@@ -2,8 +2,9 @@
 Asfour, "Using Language Models to Generate Whole-Body Multi-Contact Motions" (IROS 2016).
 
 Pure data (no imports from the stages): the Table I, II and III values our reports put beside
-ours, the search figures of Section V, and the three planning tasks. ``conf/task/paper_task<k>.yaml``
-and :func:`motionlm.planning.task.paper_task` both read :data:`PAPER_TASKS`.
+ours, the search figures of Section V, and the three planning tasks. The apps' ``task=paper_task<k>``
+(stored in Hydra's ConfigStore by :mod:`motionlm.pipeline.schema`) and
+:func:`motionlm.planning.task.paper_task` both read :data:`PAPER_TASKS`.
 """
 
 from __future__ import annotations
@@ -39,7 +40,7 @@ PAPER_TABLE3_PENALTIES = (("LF_1", 0.07, -2), ("LFRF_2", 0.32, 0), ("RF_4", 0.41
 
 _HOLDS = {"LF": 2.0, "RF": 2.0, "LH": 1.5, "RH": 1.5}
 
-#: The paper's three tasks (Section V), as task configurations (conf/task/paper_task<k>.yaml):
+#: The paper's three tasks (Section V), as task configurations (``task=paper_task<k>``):
 #: start and end at the neutral double-foot pose, 2 penalty points per available unused limb.
 PAPER_TASKS: dict[int, dict] = {
     1: {"name": "paper_task1", "distance_m": 6.0,  # walk 6 m, right-hand supports from 1 m to 3 m

@@ -145,3 +145,22 @@ def test_every_app_runs_from_another_directory_and_models_flow(tmp_path):
         import shutil
 
         shutil.rmtree(PROJECT_ROOT / "outputs" / "sweep" / sweep_name, ignore_errors=True)
+
+
+def test_a_saved_mixture_reads_back_with_its_weights_and_components(tmp_path):
+    from motionlm.lm.factory import fit_saved_model, load_saved_model
+    from motionlm.lm.scoring import perplexity
+    from motionlm.prepare import default_corpus
+
+    corpus, _ = default_corpus(0)
+    cfg = {"kind": "mixture", "weights": {"a": 0.3, "b": 0.7},
+           "components": {"a": {**NGRAM, "order": 2}, "b": {**NGRAM, "order": 4, "smoothing": "kn"}}}
+    sents = corpus.token_lists()
+    mix, desc = fit_saved_model(cfg, sents[:100], tmp_path / "model", record={"corpus": {"source": "default"}})
+    assert desc["weights"] == {"a": 0.3, "b": 0.7} and desc["components"]["b"] == {
+        "kind": "ngram", "arpa": "fit/b/model.arpa", "order": 4}
+    back, record = load_saved_model(tmp_path)
+    assert record["config"]["components"]["a"]["order"] == 2
+    held = sents[100:]
+    # ARPA files hold 7 significant digits: the read-back mixture scores within that rounding
+    assert abs(perplexity(back, held).ppl - perplexity(mix, held).ppl) < 1e-4 * perplexity(mix, held).ppl

@@ -11,7 +11,6 @@ import sys
 from pathlib import Path
 
 import pytest
-from omegaconf import OmegaConf
 
 from motionlm.planning import ContactWindow, Problem, Task, TranslationModel, astar, beam, best_first, plan, validate
 

@@ -469,10 +469,6 @@ def test_loading_a_file_that_is_not_json_says_so(tmp_path):
 
 
 def test_the_default_yaml_is_the_library_default_and_builds_every_object():
-    from omegaconf import OmegaConf
-
-    from conftest import PROJECT_ROOT
-
     from conftest import compose_app
 
     cfg = compose_app("prepare")["segmentation"]

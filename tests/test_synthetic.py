@@ -8,7 +8,6 @@ from collections import defaultdict
 import numpy as np
 import pandas as pd
 import pytest
-from omegaconf import OmegaConf
 
 from motionlm.errors import ConfigError
 from motionlm.motion.record import LIMBS, Motion
@@ -22,7 +21,6 @@ from motionlm.motion.synthetic import (
 )
 from motionlm.motion.gait import acceptance, contact_intervals, gait_table, holds, measure_gait, timing_twins
 from motionlm.segmentation.contacts import ContactTracks, detect_contacts
-from tests.conftest import PROJECT_ROOT
 
 H = SyntheticConfig().body.subject_height_m
 

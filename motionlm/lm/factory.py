@@ -8,12 +8,11 @@ branch on the model type.
 
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
 from motionlm.errors import ConfigError
-from motionlm.lm.config import MixtureConfig, model_config
+from motionlm.lm.config import model_config
 from motionlm.lm.scoring import Scorer
 
 
@@ -52,7 +51,6 @@ def _load_neural(cfg: Mapping) -> Scorer:
     return load_scorer(path)
 
 
-MIXTURE_KEYS = tuple(f.name for f in dataclasses.fields(MixtureConfig))
 
 
 def mixture_components(cfg: Mapping) -> list[tuple[str, dict]]:

@@ -27,7 +27,7 @@ from typing import Callable, Mapping
 
 import pandas as pd
 
-from motionlm._io import atomic_write_json, atomic_write_text, provenance
+from motionlm._io import atomic_write_json, provenance
 from motionlm.corpus import PoseCorpus
 from motionlm.errors import ConfigError, MotionLMError
 from motionlm.paper import PAPER_ITERATIONS, PAPER_PLAN_DISTANCE_M

@@ -30,7 +30,7 @@ Everything is vectorised over frames; the only loops run over limbs, points and 
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field
 from typing import Mapping, Sequence
 
 import numpy as np

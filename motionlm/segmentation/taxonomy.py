@@ -13,7 +13,7 @@ from typing import Iterable
 
 from motionlm.errors import UnknownTokenError
 from motionlm.motion.record import LIMBS
-from motionlm.paper import PAPER_TABLE1, PAPER_TOTALS  # the paper's numbers (motionlm/paper.py)
+from motionlm.paper import PAPER_TABLE1, PAPER_TOTALS  # noqa: F401  (re-exported: the paper's Table I, motionlm/paper.py)
 
 SUPPORT_POSES: tuple[str, ...] = (
     "LF", "RF", "LFRF",
