@@ -16,7 +16,8 @@ import tempfile
 import time
 
 from motionlm.motion.synthetic import SyntheticConfig, generate_motions
-from motionlm.prepare import SegmentationSettings, build_corpus, corpus_summary, run_prepare, segment_and_sample
+from motionlm.pipeline.prepare import run_prepare
+from motionlm.prepare import SegmentationSettings, build_corpus, corpus_summary, segment_and_sample
 
 BUDGET_S = 60.0
 

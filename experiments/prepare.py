@@ -6,7 +6,7 @@
 Writes corpus.txt, corpus.json, catalogue.json, translations.csv, table1.md/.csv, metrics.json,
 catalogue.png, timeline.png, config.yaml (resolved), provenance.json, motions/ (every motion as TRC +
 JSON, and index.csv), gait.csv, holds.csv, gait.md and gait.png into its run directory.
-All logic is in motionlm.prepare.run_prepare. Plan on this corpus with
+All logic is in motionlm.pipeline.prepare.run_prepare. Plan on this corpus with
 ``python experiments/plan.py corpus.source=prepare corpus.path=<run dir>``.
 """
 
@@ -25,7 +25,7 @@ import motionlm.pipeline.schema  # noqa: F401  (the typed configs; $PROJECT_ROOT
 def main(cfg: DictConfig) -> None:
     from motionlm._io import atomic_write_text
     from motionlm.pipeline.jobs import app_config
-    from motionlm.prepare import run_prepare
+    from motionlm.pipeline.prepare import run_prepare
 
     app_config(cfg, "prepare")
     run_dir = Path(HydraConfig.get().runtime.output_dir)

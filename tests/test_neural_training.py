@@ -179,15 +179,14 @@ def test_both_architectures_beat_the_unigram_on_two_folds(shapepose):
 @pytest.mark.parametrize("corpus_name", ["shapepose", "default"])
 @pytest.mark.parametrize("kind", KINDS)
 def test_default_sizes_beat_the_unigram_in_five_fold_cv(tmp_path, shapepose, kind, corpus_name):
-    import yaml
+    from conftest import compose_app
 
     if corpus_name == "default":
         prepare = pytest.importorskip("motionlm.prepare", reason="the default corpus (motionlm.prepare) is not there")
         corpus = prepare.default_corpus(0)[0]
     else:
         corpus = shapepose
-    cfg = yaml.safe_load((PROJECT_ROOT / "conf" / "model" / f"{kind}.yaml").read_text())
-    cfg["progress"] = False
+    cfg = compose_app("train", [f"model={kind}", "model.progress=false"])["model"]
     unigram = cross_validate(corpus, _unigram_fit, n_folds=5)
     neural = run_cv_job(corpus, cfg, run_dir=tmp_path, cv=CVSettings(n_folds=5, seed=0), tensorboard=False).metrics
     assert neural["status"] == "ok" and neural["pooled"]["ppl"] < unigram.pooled.ppl

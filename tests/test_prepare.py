@@ -20,11 +20,11 @@ from motionlm.prepare import (
     corpus_summary,
     default_corpus,
     load_motions,
-    run_prepare,
     segment_motions,
     table1,
     table1_markdown,
 )
+from motionlm.pipeline.prepare import run_prepare
 from motionlm.segmentation.shapes import ShapePoseCatalogue
 from motionlm.segmentation.taxonomy import PAPER_TABLE1, SUPPORT_POSES, support_limbs, token_support
 from tests.conftest import PROJECT_ROOT

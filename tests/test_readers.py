@@ -281,14 +281,11 @@ def test_deepmimic_crawl_puts_the_hands_near_the_floor_in_parts_of_the_clip():
 
 @pytest.mark.parametrize("name, n_motions", [("kit_mmm", 2), ("opensim", 1), ("deepmimic", 3)])
 def test_data_configs_name_readable_motions(name, n_motions):
-    from omegaconf import OmegaConf
-
-    from conftest import PROJECT_ROOT, SHARED
+    from conftest import compose_app
     from motionlm.motion.readers import read_motions
 
     real()  # skip without ../shared
-    cfg = OmegaConf.create({"paths": {"shared_dir": str(SHARED)}, "data": OmegaConf.load(PROJECT_ROOT / "conf" / "data" / f"{name}.yaml")})
-    data = OmegaConf.to_container(cfg, resolve=True)["data"]
+    data = compose_app("prepare", [f"data={name}"])["data"]  # typed (RecordedData), ${paths.shared_dir} resolved
     assert data["source"] == name
     motions = read_motions(data["motions"], data["options"])
     assert len(motions) == n_motions and all(isinstance(m, Motion) for m in motions)

@@ -9,5 +9,6 @@
 - :mod:`motionlm.pipeline.reproduce`: the main job.
 
 The thin ``experiments/*.py`` apps compose the config, call :func:`motionlm.pipeline.schema.typed_config`
-and one function here. The prepare job is :func:`motionlm.prepare.run_prepare`.
+and one function here.
+- :mod:`motionlm.pipeline.prepare`: the prepare job (its stages are in :mod:`motionlm.prepare`).
 """

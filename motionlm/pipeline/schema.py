@@ -36,7 +36,8 @@ from motionlm.lm.config import MODEL_CONFIGS
 from motionlm.planning.options import PLANNER_OPTIONS
 from motionlm.planning.task import Task
 from motionlm.planning.translation import TranslationSettings
-from motionlm.prepare import PrepareConfig, RecordedData, SyntheticData
+from motionlm.pipeline.prepare import PrepareConfig
+from motionlm.prepare import RecordedData, SyntheticData
 from motionlm.study.data import CorpusSpec, CVConfig
 
 #: the environment variable that overrides the project root (where conf/, outputs/ and ../shared are)
@@ -256,7 +257,7 @@ class ReproduceApp:
 
 @dataclass(frozen=True, kw_only=True)
 class PrepareApp(PrepareConfig):
-    """experiments/prepare.py: :class:`motionlm.prepare.PrepareConfig` and the paths."""
+    """experiments/prepare.py: :class:`motionlm.pipeline.prepare.PrepareConfig` and the paths."""
 
     paths: Paths = field(default_factory=Paths)
 
