@@ -158,15 +158,16 @@ def _app(script: str, *args: str, cwd: Path | None = None, timeout: int = 300) -
 def test_apps_exit_non_zero_with_hydras_message_or_one_line(app, tmp_path):
     wrong = _app(f"{app}.py", WRONG_TYPE[app], f"hydra.run.dir={tmp_path / 'a'}")
     assert wrong.returncode != 0 and "Error merging override" in wrong.stderr
-    bad = _app(f"{app}.py", OUT_OF_RANGE[app], f"hydra.run.dir={tmp_path / 'b'}")
-    assert bad.returncode == 1
-    assert bad.stderr.strip().splitlines()[-1].startswith("configuration error: ")
-    assert not (tmp_path / "b" / "metrics.json").exists()  # refused before any work
+    for name, override in (("b", OUT_OF_RANGE[app]), ("c", UNKNOWN_KEY[app])):
+        bad = _app(f"{app}.py", override, f"hydra.run.dir={tmp_path / name}")
+        assert bad.returncode == 1
+        assert bad.stderr.strip().splitlines()[-1].startswith("configuration error: ")
+        assert not (tmp_path / name / "metrics.json").exists()  # refused before any work
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("app", APP_NAMES)
-def test_every_app_exits_non_zero_on_each_kind_of_bad_value(app, tmp_path):
+@pytest.mark.parametrize("app", sorted(set(APP_NAMES) - {"sweep", "plan", "prepare"}))
+def test_the_other_apps_exit_non_zero_on_each_kind_of_bad_value(app, tmp_path):
     for i, override in enumerate((WRONG_TYPE[app], UNKNOWN_KEY[app], OUT_OF_RANGE[app])):
         done = _app(f"{app}.py", override, f"hydra.run.dir={tmp_path / str(i)}")
         assert done.returncode != 0, (override, done.stdout[-500:])
