@@ -34,3 +34,16 @@ def test_hydra_stays_in_the_apps_layer_and_omegaconf_in_the_one_typed_checker():
     omegaconf = [p for p in _importers(("import omegaconf", "from omegaconf"))
                  if not p.startswith("motionlm/pipeline/") and p != "motionlm/_config.py"]
     assert omegaconf == [], f"OmegaConf is used through motionlm._config only: {omegaconf}"
+
+
+def test_the_ngram_command_lines_answer_help_without_loading_numpy():
+    # the usage paths import nothing heavy: motionlm.lm.ngram's names load on first use (PEP 562)
+    code = ("import sys\nfrom motionlm.lm.ngram.cli import ngram_count_main, ngram_main\n"
+            "assert ngram_main(['-help']) == 0 and ngram_count_main(['-help']) == 0\n"
+            "print(sorted(m for m in ('numpy', 'pandas', 'torch') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
+    assert out.returncode == 0, out.stderr[-1500:]
+    assert out.stdout.strip() == "[]"
+    from motionlm.lm.ngram import NgramLM, estimate  # the lazy names still import as before
+
+    assert NgramLM.__name__ == "NgramLM" and callable(estimate)
