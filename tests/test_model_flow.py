@@ -164,3 +164,14 @@ def test_a_saved_mixture_reads_back_with_its_weights_and_components(tmp_path):
     held = sents[100:]
     # ARPA files hold 7 significant digits: the read-back mixture scores within that rounding
     assert abs(perplexity(back, held).ppl - perplexity(mix, held).ppl) < 1e-4 * perplexity(mix, held).ppl
+
+
+def test_every_run_directory_is_under_the_project_root():
+    # no app or preset writes relative to the working directory (hydra.run.dir / sweep.dir)
+    import re
+
+    for path in sorted((PROJECT_ROOT / "conf").rglob("*.yaml")):
+        for line in path.read_text(encoding="utf-8").splitlines():
+            m = re.match(r"\s*dir:\s*(\S+)", line)
+            if m:
+                assert m.group(1).startswith("${paths.root_dir}/outputs/"), f"{path.relative_to(PROJECT_ROOT)}: {line.strip()}"

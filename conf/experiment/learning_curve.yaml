@@ -15,4 +15,4 @@ neural:
     progress: false
 hydra:
   run:
-    dir: outputs/learning_curve/${now:%Y-%m-%d_%H-%M-%S}
+    dir: ${paths.root_dir}/outputs/learning_curve/${now:%Y-%m-%d_%H-%M-%S}

@@ -10,4 +10,4 @@ neural:
     progress: false
 hydra:
   run:
-    dir: outputs/neural_vs_ngram/${now:%Y-%m-%d_%H-%M-%S}
+    dir: ${paths.root_dir}/outputs/neural_vs_ngram/${now:%Y-%m-%d_%H-%M-%S}
