@@ -19,10 +19,8 @@ than SRILM's.
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import hydra
-from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
 import motionlm.pipeline.schema  # noqa: F401  (the typed configs; $PROJECT_ROOT)
@@ -30,25 +28,18 @@ import motionlm.pipeline.schema  # noqa: F401  (the typed configs; $PROJECT_ROOT
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="sweep")
 def main(cfg: DictConfig) -> float:
-    from hydra.types import RunMode
-
     from motionlm._io import atomic_write_text
-    from motionlm.pipeline.jobs import app_config, exit_failed, recorded_sweep_job, tensorboard_sweep_dir
+    from motionlm.pipeline.jobs import cv_app_run, exit_failed, recorded_sweep_job
     from motionlm.study.jobs import FAILURE_ERROR, failure_kind
 
-    hc = HydraConfig.get()
-    run_dir = Path(hc.runtime.output_dir)
-    multirun = hc.mode == RunMode.MULTIRUN
-    if app_config(cfg, "sweep", run_dir=run_dir, multirun=multirun) is None:
-        print(f"{run_dir}: failed (configuration error)")
+    run = cv_app_run(cfg, "sweep")  # the HParams summary of outputs/sweep/<sweep_name> is rewritten after each job
+    if run is None:
         return math.inf
-    # the HParams summary of outputs/sweep/<sweep_name> (tensorboard --logdir that folder) is rewritten after each job
-    sweep_dir = tensorboard_sweep_dir(run_dir, Path(hc.runtime.cwd, hc.sweep.dir), multirun=multirun)
-    outcome = recorded_sweep_job(OmegaConf.to_container(cfg, resolve=True), run_dir, sweep_dir=sweep_dir)
+    outcome = recorded_sweep_job(OmegaConf.to_container(cfg, resolve=True), run.run_dir, sweep_dir=run.sweep_dir)
     if not outcome.reused:
-        atomic_write_text(run_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
-    print(f"{run_dir}: {outcome.status} pooled ppl {outcome.pooled_ppl:.4f}{' (reused)' if outcome.reused else ''}")
-    if not multirun and failure_kind(outcome.metrics) == FAILURE_ERROR:
+        atomic_write_text(run.run_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
+    run.report(outcome)
+    if not run.multirun and failure_kind(outcome.metrics) == FAILURE_ERROR:
         exit_failed(f"sweep failed: {outcome.metrics.get('error')}")  # a multirun reports at its end (SweepExitCode)
     return outcome.pooled_ppl if outcome.status == "ok" else math.inf
 

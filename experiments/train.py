@@ -12,10 +12,8 @@ Exit status 1 on a bad configuration value or a failed job (one line saying why)
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import hydra
-from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
 import motionlm.pipeline.schema  # noqa: F401  (the typed configs; $PROJECT_ROOT)
@@ -23,25 +21,18 @@ import motionlm.pipeline.schema  # noqa: F401  (the typed configs; $PROJECT_ROOT
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="train")
 def main(cfg: DictConfig) -> float:
-    from hydra.types import RunMode
-
     from motionlm._io import atomic_write_text
-    from motionlm.pipeline.jobs import app_config, exit_failed, tensorboard_sweep_dir, train_job
+    from motionlm.pipeline.jobs import cv_app_run, exit_failed, train_job
     from motionlm.study.jobs import FAILURE_ERROR, failure_kind
 
-    hc = HydraConfig.get()
-    run_dir = Path(hc.runtime.output_dir)
-    multirun = hc.mode == RunMode.MULTIRUN
-    if app_config(cfg, "train", run_dir=run_dir, multirun=multirun) is None:
-        print(f"{run_dir}: failed (configuration error)")
+    run = cv_app_run(cfg, "train")  # a multirun's folder gets the grid's HParams summary, rewritten after each job
+    if run is None:
         return math.inf
-    atomic_write_text(run_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
+    atomic_write_text(run.run_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
     plain = OmegaConf.to_container(cfg, resolve=True)
-    # a multirun's folder gets the grid's HParams summary (tensorboard --logdir <that folder>), rewritten after each job
-    sweep_dir = tensorboard_sweep_dir(run_dir, Path(hc.runtime.cwd, hc.sweep.dir), multirun=multirun)
-    outcome = train_job({k: v for k, v in plain.items() if k != "paths"}, run_dir, sweep_dir=sweep_dir)
-    print(f"{run_dir}: {outcome.status} pooled ppl {outcome.pooled_ppl:.4f}{' (reused)' if outcome.reused else ''}")
-    if not multirun and (outcome.status != "ok" or failure_kind(outcome.metrics) == FAILURE_ERROR):
+    outcome = train_job({k: v for k, v in plain.items() if k != "paths"}, run.run_dir, sweep_dir=run.sweep_dir)
+    run.report(outcome)
+    if not run.multirun and (outcome.status != "ok" or failure_kind(outcome.metrics) == FAILURE_ERROR):
         exit_failed(f"train failed: {outcome.metrics.get('error')}")
     return outcome.pooled_ppl if outcome.status == "ok" else math.inf  # the sweeper minimises pooled CV perplexity
 

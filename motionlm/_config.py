@@ -134,21 +134,32 @@ def to_real(obj: Any, *, where: str = "") -> Any:
     if real is None:
         return _real_value(obj, Any, where)
     hints = typing.get_type_hints(real)
-    names = {f.name for f in dataclasses.fields(obj)}
-    extra = sorted(set(vars(obj)) - names)  # OmegaConf sets keys added with Hydra's '+' as attributes
-    if extra:
-        key = f"{where}.{extra[0]}" if where else extra[0]
-        raise ConfigError(f"{key}: Key '{extra[0]}' not in '{real.__name__}' (known keys: {', '.join(sorted(names))})")
+    check_known(vars(obj), real, where)  # OmegaConf sets keys added with Hydra's '+' as attributes
     kwargs = {}
     for f in dataclasses.fields(obj):
         sub = f"{where}.{f.name}" if where else f.name
         kwargs[f.name] = _real_value(getattr(obj, f.name), hints.get(f.name, Any), sub)
+    return instantiate(real, kwargs, where=where)
+
+
+def check_known(keys: Any, cls: type, where: str = "") -> None:
+    """ConfigError naming the first of ``keys`` that is not a field of dataclass ``cls``."""
+    names = {f.name for f in dataclasses.fields(cls)}
+    extra = sorted(str(k) for k in keys if k not in names)
+    if extra:
+        key = f"{where}.{extra[0]}" if where else extra[0]
+        raise ConfigError(f"{key}: Key '{extra[0]}' not in '{cls.__name__}' (known keys: {', '.join(sorted(names))})")
+
+
+def instantiate(cls: type[T], kwargs: Mapping[str, Any], *, where: str = "") -> T:
+    """``cls(**kwargs)``, its checks' TypeError or ValueError turned into a ConfigError naming
+    ``where`` (the dataclass's own ConfigError passes as it is)."""
     try:
-        return real(**kwargs)
+        return cls(**kwargs)
     except ConfigError:
         raise
     except (TypeError, ValueError) as exc:
-        raise ConfigError(f"{where or real.__name__}: {exc}") from None
+        raise ConfigError(f"{where or cls.__name__}: {exc}") from None
 
 
 def schema(cls: type) -> DictConfig:
@@ -207,4 +218,4 @@ def to_plain(obj: Any) -> Any:
     return obj
 
 
-__all__ = ["twin", "schema", "build", "to_real", "to_plain", "validate", "config_error"]
+__all__ = ["twin", "schema", "build", "to_real", "to_plain", "validate", "config_error", "check_known", "instantiate"]

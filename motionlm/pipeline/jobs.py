@@ -20,12 +20,13 @@ import time
 from pathlib import Path
 from typing import Any, Callable, Mapping, NoReturn
 
+from motionlm._config import build
 from motionlm._io import atomic_write_json, provenance
 from motionlm.errors import ConfigError
 from motionlm.lm.factory import (MODEL_JSON, check_model_config, fit_saved_model, fit_scorer, load_saved_model,
                                  load_scorer, saved_model_dir)
 from motionlm.lm.scoring import Scorer
-from motionlm.planning.translation import TranslationModel, TranslationSettings
+from motionlm.planning.translation import TranslationModel, fit_translation
 from motionlm.study.compare import CompareOutputs, scan_runs, write_comparison
 from motionlm.study.data import CorpusSpec, CVConfig, load_corpus, load_corpus_and_catalogue
 from motionlm.study.jobs import (ERROR_FILE, FAILURE_ERROR, METRICS_FILE, TB_DIR, CVSettings, JobOutcome,
@@ -58,7 +59,7 @@ def _update_sweep_hparams(cfg: Mapping, sweep_dir: str | Path | None) -> None:
 
 
 def _cv_settings(cfg: Mapping) -> CVSettings:
-    cv = CVConfig(**dict(_require(cfg, "cv"))) if not isinstance(cfg.get("cv"), CVConfig) else cfg["cv"]
+    cv = build(CVConfig, _require(cfg, "cv"), where="cv")
     seed = _require(cfg, "seed")
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ConfigError(f"seed must be an integer >= 0, got {seed!r}")
@@ -119,9 +120,20 @@ def ensure_full_model(corpus, model_cfg: Mapping, run_dir: str | Path, *, spec: 
         except (OSError, ValueError):
             pass
     (progress or log.info)(f"{Path(run_dir).name}: fitting the model on all {len(corpus)} motions -> {out}")
-    fit_saved_model(model_cfg, corpus.token_lists(), out, seed=seed, fit=fit,
-                    record={"corpus": spec.to_dict(), "corpus_sha256": sha, "n_motions": len(corpus)})
+    fit_full_model(corpus, model_cfg, run_dir, spec=spec, seed=seed, fit=fit)
     return out
+
+
+def fit_full_model(corpus, model_cfg: Mapping, run_dir: str | Path, *, spec: CorpusSpec, seed: int = 0,
+                   fit: Callable | None = None) -> tuple[Scorer, dict]:
+    """Fit ``model_cfg`` on the whole ``corpus`` and save it in ``run_dir/model/``, recording the
+    corpus it was fitted on (its spec and sha256, which ``plan.py model.from_run`` checks).
+    Returns (scorer, description of the saved files)."""
+    from motionlm.study.jobs import corpus_fingerprint
+
+    return fit_saved_model(model_cfg, corpus.token_lists(), Path(run_dir) / FULL_MODEL_DIR, seed=seed, fit=fit,
+                           record={"corpus": spec.to_dict(), "corpus_sha256": corpus_fingerprint(corpus),
+                                   "n_motions": len(corpus)})
 
 
 def exit_failed(line: str, code: int = 1) -> NoReturn:
@@ -145,6 +157,38 @@ def app_config(cfg: Any, app: str, *, run_dir: str | Path | None = None, multiru
             record_job_error(Path(run_dir), exc, kind=_kind_of(cfg), config={"error": "configuration"})
             return None
         exit_failed(f"configuration error: {exc}")
+
+
+@dataclasses.dataclass(frozen=True)
+class CVAppRun:
+    """Where a job of experiments/sweep.py or train.py runs: its Hydra run directory, whether it
+    is one job of a multirun, and the folder whose HParams summary it rewrites (or None)."""
+
+    run_dir: Path
+    multirun: bool
+    sweep_dir: Path | None
+
+    def report(self, outcome: JobOutcome) -> None:
+        print(f"{self.run_dir}: {outcome.status} pooled ppl {outcome.pooled_ppl:.4f}"
+              f"{' (reused)' if outcome.reused else ''}")
+
+
+def cv_app_run(cfg: Any, app: str) -> CVAppRun | None:
+    """The start of a cross-validation app (sweep, train) inside ``@hydra.main``: its config typed
+    and checked (:func:`app_config`; None, after one line, when a multirun job's config is bad
+    and recorded as its failure) and its run and sweep folders. The HParams summary is kept in
+    Hydra's sweep folder in a multirun, or when the run lies inside it (sweep.py's single runs)."""
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+
+    hc = HydraConfig.get()
+    run_dir = Path(hc.runtime.output_dir)
+    multirun = hc.mode == RunMode.MULTIRUN
+    if app_config(cfg, app, run_dir=run_dir, multirun=multirun) is None:
+        print(f"{run_dir}: failed (configuration error)")
+        return None
+    return CVAppRun(run_dir, multirun, tensorboard_sweep_dir(run_dir, Path(hc.runtime.cwd, hc.sweep.dir),
+                                                             multirun=multirun))
 
 
 def _kind_of(cfg: Any) -> str:
@@ -227,7 +271,7 @@ class SweepExitCode:
     print a line per job of this multirun that failed and exit 1 when one failed with an error
     other than SRILM's refusal. (The jobs themselves record failures and return, so one failed job
     never stops the others.) It has every hook of ``hydra.experimental.callback.Callback`` without
-    subclassing it: the library never imports Hydra."""
+    subclassing it, so importing this module does not import Hydra."""
 
     def __init__(self) -> None:
         self.start = time.time()
@@ -361,14 +405,11 @@ def plan_inputs(cfg: Mapping) -> tuple[Scorer, TranslationModel, object | None, 
     else:
         scorer = fit_scorer(model_cfg, corpus.token_lists(), seed=int(cfg["seed"]))
         used = model_description(model_cfg, scorer)
-    tcfg = dict(cfg.get("translation") or {})
-    settings = TranslationSettings(**tcfg)
-    reps = catalogue.representatives_ if catalogue is not None else None
-    translation = TranslationModel(min_count=settings.min_count, geometric_estimate=settings.geometric_estimate).fit(
-        corpus, representatives=reps if settings.geometric_estimate else None)
+    translation = fit_translation(corpus, cfg.get("translation"),
+                                  representatives=catalogue.representatives_ if catalogue is not None else None)
     return scorer, translation, catalogue, used
 
 
 __all__ = ["sweep_job", "recorded_sweep_job", "sweep_failures", "report_sweep", "SweepExitCode", "exit_failed",
            "model_description", "train_job", "tensorboard_sweep_dir", "compare_runs", "plan_inputs", "ensure_full_model",
-           "FULL_MODEL_DIR", "app_config"]
+           "FULL_MODEL_DIR", "app_config", "fit_full_model", "CVAppRun", "cv_app_run"]

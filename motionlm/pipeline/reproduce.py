@@ -237,14 +237,12 @@ def _plans_stage(cfg, run, corpus, catalogue, best_cfg, fit, rep, summary, say, 
     """The paper's tasks planned with the best model, each by the plan app's own function
     (:func:`motionlm.pipeline.plan.run_plan`: plans/task<k>/ holds plan.md, plan.json, plan.png,
     metrics.json as a plan run does), plus the contact chart of Fig. 5."""
-    from motionlm.lm.factory import fit_saved_model
-    from motionlm.pipeline.jobs import FULL_MODEL_DIR
+    from motionlm.pipeline.jobs import fit_full_model
     from motionlm.pipeline.plan import run_plan
     from motionlm.planning.options import planner_options
     from motionlm.planning.plan import Plan
     from motionlm.planning.task import paper_task
-    from motionlm.planning.translation import TranslationModel, TranslationSettings
-    from motionlm.study.jobs import corpus_fingerprint
+    from motionlm.planning.translation import fit_translation
 
     rep.heading("Plans for the paper's three tasks (Table III, Fig. 5)")
 
@@ -256,14 +254,10 @@ def _plans_stage(cfg, run, corpus, catalogue, best_cfg, fit, rep, summary, say, 
     seed = int(cfg.get("seed", 0))
     say(f"plans: training {best_cfg['order']}-gram {best_cfg['smoothing']} on all {len(corpus)} motions")
     # saved in <run>/model/ (model.arpa, model.json): plan.py model.from_run=<run> plans with it
-    lm, desc = fit_saved_model(best_cfg, corpus.token_lists(), run / FULL_MODEL_DIR, seed=seed, fit=fit,
-                               record={"corpus": spec.to_dict(), "corpus_sha256": corpus_fingerprint(corpus),
-                                       "n_motions": len(corpus)})
+    lm, desc = fit_full_model(corpus, best_cfg, run, spec=spec, seed=seed, fit=fit)
     reps = getattr(catalogue, "representatives_", None)
     skeletons = getattr(catalogue, "skeletons_", None)
-    tset = TranslationSettings(**dict(pcfg.get("translation") or {}))
-    translation = TranslationModel(min_count=tset.min_count, geometric_estimate=tset.geometric_estimate).fit(
-        corpus, reps if tset.geometric_estimate else None)
+    translation = fit_translation(corpus, pcfg.get("translation"), representatives=reps)
     plans_dir = run / "plans"
     plans_dir.mkdir(exist_ok=True)
     summary["plans"] = {}

@@ -24,13 +24,12 @@ compose API.
 
 from __future__ import annotations
 
-import dataclasses
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
-from motionlm._config import to_real, twin
+from motionlm._config import check_known, instantiate, to_real, twin
 from motionlm.errors import ConfigError
 from motionlm.lm.config import MODEL_CONFIGS
 from motionlm.planning.options import PLANNER_OPTIONS
@@ -310,14 +309,11 @@ def typed_config(cfg: Any, app: str) -> Any:
     from motionlm._config import config_error
 
     cls = APPS[app]
-    names = {f.name for f in dataclasses.fields(cls)}
     kwargs: dict[str, Any] = {}
-    keys = list(cfg.keys()) if isinstance(cfg, DictConfig) else list(cfg)
-    unknown = sorted(str(k) for k in keys if k not in names and k != "hydra")
-    if unknown:
-        raise ConfigError(f"{unknown[0]}: Key '{unknown[0]}' not in '{cls.__name__}' (known keys: {', '.join(sorted(names))})")
+    keys = [k for k in (cfg.keys() if isinstance(cfg, DictConfig) else cfg) if k != "hydra"]
+    check_known(keys, cls)
     for key in keys:
-        if key in ("paths", "hydra"):
+        if key == "paths":
             continue
         try:
             node = cfg._get_node(key) if isinstance(cfg, DictConfig) else None
@@ -329,12 +325,7 @@ def typed_config(cfg: Any, app: str) -> Any:
         if key in kwargs and isinstance(kwargs[key], Mapping):
             raise ConfigError(f"{key}: expected a conf/{key}/ option (a typed configuration), got a plain mapping "
                               f"{dict(kwargs[key])!r}")
-    try:
-        return cls(**kwargs)
-    except ConfigError:
-        raise
-    except (TypeError, ValueError) as exc:
-        raise ConfigError(f"{app}: {exc}") from None
+    return instantiate(cls, kwargs, where=app)
 
 
 register()

@@ -125,6 +125,18 @@ class TranslationModel:
                 "estimated": [[a, b, t] for (a, b), t in self.estimated_.items()]}
 
 
+def fit_translation(corpus: PoseCorpus, settings: TranslationSettings | Mapping | None = None, *,
+                    representatives: Mapping[str, np.ndarray] | None = None) -> TranslationModel:
+    """The translation model ``settings`` (a mapping is checked: :func:`motionlm._config.build`)
+    describes, fitted on ``corpus``; the catalogue's ``representatives`` are used when
+    ``geometric_estimate`` is on."""
+    from motionlm._config import build
+
+    s = build(TranslationSettings, settings, where="translation")
+    return TranslationModel(min_count=s.min_count, geometric_estimate=s.geometric_estimate).fit(
+        corpus, representatives=representatives if s.geometric_estimate else None)
+
+
 def geometric_translation_m(origin: str, rep_origin: np.ndarray, destination: str,
                             rep_destination: np.ndarray) -> float | None:
     """Forward pelvis motion implied by the limbs in contact in both poses (None if no shared limb
