@@ -29,6 +29,9 @@ def main(cfg: DictConfig) -> None:
     outputs = compare_runs(OmegaConf.to_container(cfg, resolve=True), out_dir, root_dir=cfg.paths.root_dir)
     if outputs.table is not None:
         print(outputs.table.to_markdown())
+    for verdict in outputs.verdicts.values():
+        if verdict:
+            print(verdict)
     print(f"tables and figure written to {out_dir}")
     best = outputs.best_run
     if best is not None:

@@ -11,6 +11,7 @@ configuration as a whole failed (``CVResult.status``).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Callable, Mapping, Sequence
@@ -28,11 +29,40 @@ FitFn = Callable[[list[list[str]], Fold], Scorer]
 
 
 @dataclass(frozen=True)
+class SentenceScores:
+    """Per test sentence of one fold: its corpus index, its log10 probability (the sum over its
+    scored events, ``</s>`` included, as perplexity() sums them) and its number of scored events
+    (words + ``</s>`` - OOVs - zeroprobs: the sentence's share of the ppl denominator). What the
+    paired significance tests of ``motionlm.study.significance`` compare model against model."""
+
+    motion: tuple[int, ...]
+    logprob: tuple[float, ...]
+    scored: tuple[int, ...]
+
+    def to_dict(self) -> dict:
+        return {"motion": list(self.motion), "logprob": list(self.logprob), "scored": list(self.scored)}
+
+    @classmethod
+    def from_result(cls, motions: Sequence[int], result: PerplexityResult) -> "SentenceScores":
+        n = len(motions)
+        lp = [0.0] * n
+        parts: list[list[float]] = [[] for _ in range(n)]
+        scored = [0] * n
+        for t in result.tokens or ():
+            if t.kind == "ok":
+                parts[t.sentence].append(t.log10_prob)
+                scored[t.sentence] += 1
+        lp = [math.fsum(p) for p in parts]
+        return cls(tuple(int(m) for m in motions), tuple(lp), tuple(scored))
+
+
+@dataclass(frozen=True)
 class FoldResult:
     fold: int
     result: PerplexityResult | None
     error: str | None = None
     extra: Mapping[str, object] = field(default_factory=dict)
+    sentences: SentenceScores | None = None
 
     @property
     def ok(self) -> bool:
@@ -43,6 +73,8 @@ class FoldResult:
         if self.result is not None:
             d.update(self.result.to_dict())
         d.update(dict(self.extra))
+        if self.sentences is not None:
+            d["sentence_scores"] = self.sentences.to_dict()
         return d
 
 
@@ -140,7 +172,9 @@ def cross_validate(
         test = [sentences[i] for i in fold.test]
         try:
             model = fit(train, fold)
-            fr = FoldResult(fold.index, perplexity(model, test))
+            res = perplexity(model, test, per_token=True)
+            fr = FoldResult(fold.index, dataclasses.replace(res, tokens=None),
+                            sentences=SentenceScores.from_result(fold.test, res))
         except MotionLMError as exc:
             fr = FoldResult(fold.index, None, error=f"{type(exc).__name__}: {exc}")
         results.append(fr)
@@ -149,4 +183,4 @@ def cross_validate(
     return CVResult(tuple(results))
 
 
-__all__ = ["CVResult", "FoldResult", "cross_validate", "METRICS_SCHEMA_VERSION"]
+__all__ = ["CVResult", "FoldResult", "SentenceScores", "cross_validate", "METRICS_SCHEMA_VERSION"]

@@ -342,7 +342,8 @@ def compare_runs(cfg: Mapping, out_dir: str | Path, *, root_dir: str | Path = ".
     if cfg.get("corpus_sha256"):
         df = df[df["corpus_sha256"].fillna("").str.startswith(str(cfg["corpus_sha256"]))]
     outputs = write_comparison(df, out_dir, value=value, paper=bool(cfg.get("paper", True)),
-                               figure=bool(cfg.get("figure", True)))
+                               figure=bool(cfg.get("figure", True)), significance=bool(cfg.get("significance", True)),
+                               seed=int(cfg.get("seed") or 0))
     tab = outputs.table
     best = tab.best if tab is not None else None
     ok = df[df["status"] == "ok"].sort_values([value, "label"], kind="stable")
@@ -358,6 +359,7 @@ def compare_runs(cfg: Mapping, out_dir: str | Path, *, root_dir: str | Path = ".
         "best": ({"order": best[0], "column": best[1], "value": float(tab.values.loc[best[0], best[1]])}
                  if best else None),
         "best_run": best_run,
+        "significance": dict(outputs.verdicts),
         "files": {k: str(Path(v).name) for k, v in outputs.files.items()},
         "config": dict(cfg), "provenance": provenance(cfg.get("seed")),
     }

@@ -11,7 +11,8 @@ with the same configuration reproduces every number (timings aside).
     <run>/compare/                      table2.{md,csv,tex}, table2_heatmap.png, runs.csv
     <run>/best.arpa                     the best n-gram model, trained on the whole corpus
     <run>/plans/task<k>.{json,md}, task<k>_poses.png, task<k>_contacts.png   plans (Table III, Fig. 5)
-    <run>/neural/<kind>/metrics.json    neural CV jobs
+    <run>/neural/<kind>/seed<k>/metrics.json   neural CV jobs, one per seed (neural.seeds)
+    <run>/compare/significance.{csv,md} paired significance of every model pair
     <run>/learning_curve/n=<N>/<model>/ learning-curve jobs; learning_curve.{csv,png}
     <run>/tb/                           TensorBoard: the plans as figures
     <run>/report.md, metrics.json
@@ -19,6 +20,7 @@ with the same configuration reproduces every number (timings aside).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -34,7 +36,7 @@ from motionlm.paper import PAPER_ITERATIONS, PAPER_PLAN_DISTANCE_M
 from motionlm.prepare import table1, table1_markdown
 from motionlm.study.compare import PAPER_TABLE2, best_ngram, frame_to_markdown, model_table, scan_runs, write_comparison
 from motionlm.study.data import CorpusSpec, load_corpus, synthetic_corpus
-from motionlm.study.jobs import CVSettings, grid, job_dirname, run_cv_job, run_sweep
+from motionlm.study.jobs import CVSettings, JobSpec, grid, job_dirname, run_jobs, run_sweep
 from motionlm.study.learning_curve import curve_table, run_learning_curve, verdict
 from motionlm.study.report import Report
 from motionlm.viz.tensorboard import log_png
@@ -147,7 +149,7 @@ def run_reproduce(cfg: Mapping, run_dir: str | Path, *, fit: Callable | None = N
         run_sweep(corpus, cfgs, root_dir=run / "sweep", cv=cv, corpus_spec=spec.to_dict(), fit=fit,
                   tensorboard=tb, progress=say)
         df_sweep = scan_runs([run / "sweep"])
-        out = write_comparison(df_sweep, run / "compare", value=str(t2.get("value", "pooled_ppl")))
+        out = write_comparison(df_sweep, run / "compare", value=str(t2.get("value", "pooled_ppl")), seed=seed)
         tab = out.table
         best = best_ngram(df_sweep, value=str(t2.get("value", "pooled_ppl")))
         if best is None:
@@ -162,10 +164,12 @@ def run_reproduce(cfg: Mapping, run_dir: str | Path, *, fit: Callable | None = N
         if "table2" in stages:
             rep.heading("Table II: n-gram perplexities, 5-fold cross-validation").text(
                 f"Pooled perplexity over all {cv.n_folds} test folds (the paper's \"combined perplexities\"), "
-                "± the standard deviation of the per-fold perplexities; best in bold; the paper's value in "
+                "± the standard deviation of the per-fold perplexities; the best in bold where it is significantly "
+                "better than the second best (paired by sentence, `compare/significance.csv`); the paper's value in "
                 "parentheses; `failed` = the model could not be estimated (SRILM's reason below). The paper's "
                 "best is the 5-gram Witten-Bell model (3.7493).\n\n" + tab.to_markdown(paper=PAPER_TABLE2)
-                + f"\nBest here: **{best['label']}**, pooled ppl {best['pooled_ppl']:.4f}.")
+                + f"\nBest here: {best['label']}, pooled ppl {best['pooled_ppl']:.4f}. "
+                + (out.verdicts.get("table2") or ""))
             rep.figure(out.files["table2_png"], "Table II as a heat map (hatched: failed)")
         say(f"Table II: best {best['label']} (pooled ppl {best['pooled_ppl']:.4f})")
 
@@ -180,36 +184,53 @@ def run_reproduce(cfg: Mapping, run_dir: str | Path, *, fit: Callable | None = N
         if not neural_names:
             rep.missing("LSTM and Transformer cross-validation", "conf/model/lstm.yaml and transformer.yaml "
                         "are absent (the neural models are not installed)")
+        n_seeds = int(neural.get("seeds", 3))
+        specs = []
         for name in neural_names:
             mcfg = _neural_cfg(models[name], neural.get("overrides"))
-            say(f"neural: {name} {cv.n_folds}-fold CV ({_brief(mcfg)})")
-            o = run_cv_job(corpus, mcfg, run_dir=run / "neural" / name, cv=cv, corpus_spec=spec.to_dict(), fit=fit,
-                           tensorboard=tb, progress=say)
-            say(f"neural: {name} pooled ppl {o.pooled_ppl:.4f} ({o.metrics.get('elapsed_s')} s)")
+            say(f"neural: {name} {cv.n_folds}-fold CV x {n_seeds} seeds ({_brief(mcfg)})")
+            specs += _seed_specs(corpus, mcfg, run / "neural" / name, cv, n_seeds, spec.to_dict(), tb)
         if neural.get("mixture", True) and "lstm" in models:
             # the EM mixture of the best n-gram and the LSTM (weights on held-out training text)
             mcfg = {"kind": "mixture", "weights": "em", "heldout_every": int(neural.get("mixture_heldout_every", 5)),
                     "components": {"ngram": dict(best_cfg or models["ngram"]),
                                    "lstm": _neural_cfg(models["lstm"], neural.get("overrides"))}}
-            say(f"neural: n-gram + LSTM mixture {cv.n_folds}-fold CV (EM weights on every "
+            say(f"neural: n-gram + LSTM mixture {cv.n_folds}-fold CV x {n_seeds} seeds (EM weights on every "
                 f"{mcfg['heldout_every']}th training motion)")
-            o = run_cv_job(corpus, mcfg, run_dir=run / "neural" / "mixture", cv=cv, corpus_spec=spec.to_dict(), fit=fit,
-                           tensorboard=tb, progress=say)
-            say(f"neural: mixture pooled ppl {o.pooled_ppl:.4f} ({o.metrics.get('elapsed_s')} s)")
+            specs += _seed_specs(corpus, mcfg, run / "neural" / "mixture", cv, n_seeds, spec.to_dict(), tb)
+        workers = int(neural.get("workers", 2))
+        say(f"neural: {len(specs)} jobs in {min(workers, len(specs))} process(es)")
+        run_jobs(specs, workers=workers, fit=fit, progress=lambda m: say(f"neural: {m}"))
         dfm = scan_runs([p for p in (run / "sweep", run / "neural") if p.exists()])
-        table = model_table(dfm)
-        table.to_csv(run / "neural_vs_ngram.csv", index=False)
+        cmp = write_comparison(dfm, run / "compare", value=str(t2.get("value", "pooled_ppl")), seed=seed)
+        table = cmp.models
+        table.drop(columns=["run_dirs"]).to_csv(run / "neural_vs_ngram.csv", index=False)
         summary["neural_vs_ngram"] = {r["model"]: (None if math.isnan(r["pooled_ppl"]) else float(r["pooled_ppl"]))
                                       for _, r in table.iterrows()}
+        summary["neural_vs_ngram_seed_sd"] = {r["model"]: (None if math.isnan(r["seed_sd"]) else float(r["seed_sd"]))
+                                              for _, r in table.iterrows()}
+        summary["significance"] = {"file": "compare/significance.csv", "verdict": cmp.verdicts.get("models"),
+                                   "table2_verdict": cmp.verdicts.get("table2")}
+        sig_rows = cmp.significance
+        shown_pairs = set(table["model"])
+        sig_models = sig_rows[sig_rows["model_a"].isin(shown_pairs) & sig_rows["model_b"].isin(shown_pairs)]
+        from motionlm.study.compare import models_markdown, significance_markdown
+
         rep.heading("Neural vs n-gram").text(
             "The best n-gram configuration of Table II against the LSTM and the Transformer, and their linear "
             "mixture (the best n-gram with the LSTM, weights fitted by EM on every 5th training motion with the "
             "components refitted without it, never on the test fold), on the same folds "
-            "and with the same perplexity function (SRILM's rules: `</s>` counted, OOVs excluded). Neural "
+            "and with the same perplexity function (SRILM's rules: `</s>` counted, OOVs excluded). Models that "
+            f"draw random numbers are trained with {n_seeds} seeds: their pooled perplexity is the mean ± the "
+            "standard deviation over the seeds. The best model is bold only where its lead over the runner-up "
+            "is significant (below). Neural "
             f"settings in this run: {_brief(neural.get('overrides') or {})} (see conf/reproduce.yaml: "
             "the models' own sizes and epochs, with early stopping). The paper has no neural models.\n\n"
-            + frame_to_markdown(table, columns=["model", "pooled_ppl", "mean_ppl", "std_ppl", "pooled_ppl1", "folds",
-                                                "status"], bold_min="pooled_ppl"))
+            + models_markdown(table) + (f"\n{cmp.verdicts['models']}\n" if cmp.verdicts.get("models") else ""))
+        rep.heading("Are the differences significant?", 3).text(
+            "Paired by test sentence over the same folds (`compare/significance.csv`; every pair of the table "
+            "above, and every n-gram configuration of Table II against the best one in the same file):\n\n"
+            + significance_markdown(sig_models))
 
     # ---- learning curve ----------------------------------------------------------------------
     if "learning_curve" in stages:
@@ -226,6 +247,15 @@ def run_reproduce(cfg: Mapping, run_dir: str | Path, *, fit: Callable | None = N
     atomic_write_json(run / "metrics.json", metrics)
     say(f"report written: {report_path}")
     return ReproduceResult(run_dir=run, report_path=report_path, metrics=metrics)
+
+
+def _seed_specs(corpus, mcfg, base_dir: Path, cv: CVSettings, n_seeds: int, spec: Mapping, tb: bool) -> list[JobSpec]:
+    """The jobs of one model over ``n_seeds`` seeds: ``<base_dir>/seed<k>/``, model seed cv.seed + k."""
+    if n_seeds < 1:
+        raise ConfigError(f"neural.seeds must be >= 1, got {n_seeds}")
+    return [JobSpec(corpus=corpus, model_cfg=dict(mcfg), run_dir=base_dir / f"seed{k}",
+                    cv=dataclasses.replace(cv, seed=cv.seed + k), corpus_spec=spec, tensorboard=tb)
+            for k in range(n_seeds)]
 
 
 def _brief(cfg: Mapping) -> str:
@@ -359,8 +389,8 @@ def _learning_curve_stage(cfg, run, corpus, spec, best_cfg, models, neural, fit,
     if main_is_default and folds_at_base == int(cv_cfg.get("n_folds", 5)):
         job_dirs[(base_n, label)] = run / "sweep" / job_dirname(best_cfg)
         for name in curve_models:
-            if name != label and (run / "neural" / name / "metrics.json").exists():
-                job_dirs[(base_n, name)] = run / "neural" / name
+            if name != label and (run / "neural" / name / "seed0" / "metrics.json").exists():
+                job_dirs[(base_n, name)] = run / "neural" / name / "seed0"
 
     def corpus_spec(n: int) -> dict:
         if n == base_n and main_is_default:

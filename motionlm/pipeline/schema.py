@@ -155,6 +155,7 @@ class CompareApp:
     corpus_sha256: str | None = None
     paper: bool = True
     figure: bool = True
+    significance: bool = True  # significance.{csv,md}: paired bootstrap CI and permutation p per model pair
 
     def __post_init__(self) -> None:
         if self.value not in COMPARE_VALUES:
@@ -208,6 +209,14 @@ class NeuralStageSettings:
 
     overrides: dict[str, Any] = field(default_factory=lambda: {"progress": False, "num_threads": 1})
     mixture: bool = True
+    seeds: int = 3  # each model that draws numbers is trained with seeds seed .. seed + seeds - 1
+    workers: int = 2  # processes that train those jobs side by side (1: in the job's own process)
+
+    def __post_init__(self) -> None:
+        if self.seeds < 1:
+            raise ConfigError(f"neural.seeds must be >= 1, got {self.seeds}")
+        if self.workers < 1:
+            raise ConfigError(f"neural.workers must be >= 1, got {self.workers}")
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -11,6 +11,8 @@ neural-vs-n-gram comparison.
 
 from __future__ import annotations
 
+import dataclasses
+import itertools
 import json
 import math
 from dataclasses import dataclass, field
@@ -25,6 +27,8 @@ from motionlm.study.jobs import METRICS_FILE, flatten
 from motionlm.paper import PAPER_TABLE2  # the paper's numbers (motionlm/paper.py)
 
 MODEL_KINDS = ("ngram", "lstm", "transformer", "mixture")
+#: what makes runs one model: the same kind and settings on the same corpus and folds (seeds vary)
+GROUP_KEY = ["kind", "model_key", "corpus_sha256", "cv_key"]
 
 SMOOTHING_NAMES = {"gt": "Good-Turing", "kn": "Kneser-Ney", "wb": "Witten-Bell", "ukn": "orig. Kneser-Ney",
                    "cdiscount": "absolute discounting", "addsmooth": "additive smoothing"}
@@ -38,7 +42,7 @@ _NON_SEMANTIC = ("progress", "num_threads", "resume", "checkpoint", "from_run")
 RUN_COLUMNS = [
     "run_dir", "kind", "label", "model_key", "status", "error", "order", "smoothing", "interpolate", "cutoffs",
     "constant", "pooled_ppl", "pooled_ppl1", "mean_ppl", "std_ppl", "mean_ppl1", "folds_ok", "n_folds", "oovs",
-    "corpus_motions", "corpus_sha256", "mtime",
+    "corpus_motions", "corpus_sha256", "seed", "cv_key", "mtime",
 ]
 
 
@@ -119,6 +123,9 @@ def read_metrics_row(path: Path) -> dict | None:
         "corpus_motions": _get(cfg, "corpus.n_motions", default=(m.get("corpus") or {}).get("motions")
                                if isinstance(m.get("corpus"), Mapping) else None),
         "corpus_sha256": _get(cfg, "corpus.sha256"),
+        "seed": _get(cfg, "cv.seed", default=0),
+        "cv_key": json.dumps({k: v for k, v in sorted(cfg.items()) if k.startswith("cv.") and k != "cv.seed"},
+                             default=str),
         "mtime": path.stat().st_mtime,
     }
     if row["kind"] == "ngram":
@@ -140,7 +147,9 @@ def read_metrics_row(path: Path) -> dict | None:
 def scan_runs(roots: Iterable[str | Path]) -> pd.DataFrame:
     """Every model CV result (metrics.json) below ``roots``, one row per job (columns RUN_COLUMNS).
 
-    The same configuration on the same corpus found twice (two sweeps) keeps the newest file.
+    The same configuration on the same corpus and folds with the same seed found twice (two
+    sweeps) keeps the newest file; runs that differ only in ``cv.seed`` are kept (they are one
+    model over several seeds: :func:`model_groups`).
     """
     rows = []
     for root in roots:
@@ -156,10 +165,14 @@ def scan_runs(roots: Iterable[str | Path]) -> pd.DataFrame:
     if df.empty:
         return df
     df = df.sort_values("mtime", kind="stable")
-    df = df.drop_duplicates(subset=["kind", "model_key", "corpus_sha256"], keep="last")
+    df = df.drop_duplicates(subset=["kind", "model_key", "corpus_sha256", "cv_key", "seed"], keep="last")
     # neural runs of one kind with different settings (a grid): tell them apart by their folder
-    clash = df["kind"].ne("ngram") & df.duplicated(subset=["kind", "label"], keep=False)
-    df.loc[clash, "label"] = [f"{k} ({Path(d).name})" for k, d in zip(df.loc[clash, "kind"], df.loc[clash, "run_dir"])]
+    # (the seeds of one configuration share its label)
+    distinct = df.drop_duplicates(subset=GROUP_KEY)
+    clash_keys = distinct[distinct["kind"].ne("ngram") & distinct.duplicated(subset=["kind", "label"], keep=False)]
+    for _, r in clash_keys.iterrows():
+        sel = (df[GROUP_KEY] == r[GROUP_KEY]).all(axis=1)
+        df.loc[sel, "label"] = f"{r['kind']} ({Path(str(r['run_dir'])).name})"
     return df.sort_values(["kind", "order", "label", "run_dir"], kind="stable", na_position="last").reset_index(drop=True)
 
 
@@ -185,6 +198,9 @@ class Table2:
     spread: pd.DataFrame
     status: pd.DataFrame
     errors: Mapping[tuple[int, str], str] = field(default_factory=dict)
+    #: whether the best cell is significantly better than the second best (None: not tested);
+    #: the tables bold it only when not False
+    best_significant: bool | None = None
 
     @property
     def best(self) -> tuple[int, str] | None:
@@ -224,7 +240,7 @@ class Table2:
             cells = [str(order)]
             for col in self.values.columns:
                 text = self.cell(order, col)
-                if (order, col) == best:
+                if (order, col) == best and self.best_significant is not False:
                     text = f"**{text}**"
                 if paper is not None and (order, col) in paper:
                     text += f" (paper {paper[(order, col)]:.4f})"
@@ -245,7 +261,7 @@ class Table2:
             cells = [str(order)]
             for col in self.values.columns:
                 text = _latex_escape(self.cell(order, col)).replace("±", r"$\pm$")
-                if (order, col) == best:
+                if (order, col) == best and self.best_significant is not False:
                     text = r"\textbf{" + text + "}"
                 elif self.status.loc[order, col] == "failed":
                     text = r"\textit{failed}"
@@ -339,32 +355,149 @@ def best_ngram(df: pd.DataFrame, *, value: str = "pooled_ppl") -> pd.Series | No
     return ok.sort_values([value, "order", "label"], kind="stable").iloc[0]
 
 
-def model_table(df: pd.DataFrame, *, value: str = "pooled_ppl") -> pd.DataFrame:
-    """Neural vs n-gram: the best n-gram run and every neural run, sorted by ``value``.
-
-    Columns: model, pooled_ppl, mean_ppl, std_ppl, pooled_ppl1, folds, status, error.
-    """
+def model_groups(df: pd.DataFrame) -> pd.DataFrame:
+    """One row per model (:data:`GROUP_KEY`): the runs of one configuration over several seeds
+    (``cv.seed``) together. ``pooled_ppl``, ``mean_ppl``, ``pooled_ppl1`` are the means over the
+    seeds that finished, ``seed_sd`` the standard deviation of the pooled perplexity over them
+    (NaN for one seed), ``seeds`` how many finished, ``run_dirs`` every run (seed order)."""
     rows = []
-    best = best_ngram(df, value=value)
+    for _, g in df.groupby(GROUP_KEY, sort=False, dropna=False):
+        g = g.sort_values("seed", kind="stable")
+        ok = g[g["status"] == "ok"]
+        first = (ok if not ok.empty else g).iloc[0].copy()
+        first["seeds"] = int(len(ok))
+        first["seed_list"] = [int(x) if x == x else 0 for x in ok["seed"]]
+        first["run_dirs"] = list(ok["run_dir"]) if not ok.empty else list(g["run_dir"])
+        if not ok.empty:
+            for col in ("pooled_ppl", "mean_ppl", "pooled_ppl1", "std_ppl"):
+                first[col] = float(ok[col].astype(float).mean())
+            first["seed_sd"] = float(ok["pooled_ppl"].astype(float).std(ddof=1)) if len(ok) > 1 else math.nan
+            first["status"] = "ok" if len(ok) == len(g) else "failed"
+            if len(ok) < len(g):
+                first["error"] = "; ".join(f"seed {s}: {e}" for s, e in zip(g["seed"], g["error"]) if e)
+        else:
+            first["seed_sd"] = math.nan
+        rows.append(first)
+    return pd.DataFrame(rows).reset_index(drop=True) if rows else df.assign(seeds=[], seed_sd=[], run_dirs=[])
+
+
+MODEL_TABLE_COLUMNS = ["model", "kind", "pooled_ppl", "seed_sd", "seeds", "mean_ppl", "std_ppl", "pooled_ppl1",
+                       "folds", "status", "error", "run_dir", "run_dirs"]
+
+
+def model_table(df: pd.DataFrame, *, value: str = "pooled_ppl") -> pd.DataFrame:
+    """Neural vs n-gram: the best n-gram configuration and every neural model, sorted by ``value``.
+
+    One row per model (:func:`model_groups`): a model run with several seeds shows the mean over
+    them (``pooled_ppl``, ``mean_ppl``, ``pooled_ppl1``), ``seed_sd`` (the standard deviation of
+    the pooled ppl over the seeds) and ``seeds``. ``std_ppl`` is the spread over folds.
+    """
+    groups = model_groups(df)
+    rows = []
+    best = best_ngram(groups, value=value) if not groups.empty else None
     if best is not None:
         rows.append(best)
-    rows += [r for _, r in df[df["kind"] != "ngram"].iterrows()]
+    if not groups.empty:
+        rows += [r for _, r in groups[groups["kind"] != "ngram"].iterrows()]
     out = pd.DataFrame([{
-        "model": r["label"], "kind": r["kind"], "pooled_ppl": r["pooled_ppl"], "mean_ppl": r["mean_ppl"],
+        "model": r["label"], "kind": r["kind"], "pooled_ppl": r["pooled_ppl"], "seed_sd": r["seed_sd"],
+        "seeds": int(r["seeds"]), "mean_ppl": r["mean_ppl"],
         "std_ppl": r["std_ppl"], "pooled_ppl1": r["pooled_ppl1"], "folds": f"{r['folds_ok']}/{r['n_folds']}",
         "status": r["status"], "error": short_error(r["error"]) or None, "run_dir": r["run_dir"],
-    } for r in rows], columns=["model", "kind", "pooled_ppl", "mean_ppl", "std_ppl", "pooled_ppl1", "folds",
-                                "status", "error", "run_dir"])
+        "run_dirs": r["run_dirs"],
+    } for r in rows], columns=MODEL_TABLE_COLUMNS)
     return out.sort_values(value, kind="stable", na_position="last").reset_index(drop=True)
 
 
+def ppl_text(ppl: float, sd: float, seeds: int) -> str:
+    """'4.6311 ± 0.0123 (3 seeds)' for a model over seeds, '5.8039' for one run."""
+    if ppl != ppl:
+        return "–"
+    if seeds > 1 and sd == sd:
+        return f"{ppl:.4f} ± {sd:.4f} ({seeds} seeds)"
+    return f"{ppl:.4f}"
+
+
+def significance_table(df: pd.DataFrame, models: pd.DataFrame | None = None, *, seed: int = 0,
+                       n_boot: int | None = None, n_perm: int | None = None) -> tuple[pd.DataFrame, list[str]]:
+    """Paired significance (:mod:`motionlm.study.significance`) of the models of ``model_table``
+    (every pair of its rows) and of every other n-gram configuration against the best one.
+
+    Returns (the table, columns SIGNIFICANCE_COLUMNS; notes): a model without per-sentence scores
+    (a run from before they were recorded, or failed) is left out with a note.
+    """
+    from motionlm.study import significance as sig
+
+    groups = model_groups(df)
+    models = model_table(df) if models is None else models
+    notes: list[str] = []
+    if groups.empty or models.empty:
+        return pd.DataFrame(columns=sig.SIGNIFICANCE_COLUMNS), notes
+    tables: dict[str, sig.SentenceTable] = {}
+
+    def table_of(label: str, run_dirs: Sequence[str]):
+        if label in tables:
+            return tables[label]
+        seeds = [sig.read_job_scores(d) for d in run_dirs]
+        if not seeds or any(s is None for s in seeds):
+            notes.append(f"{label}: no per-sentence scores in its metrics.json (rerun it to include it)")
+            tables[label] = None
+        else:
+            tables[label] = sig.sentence_table(label, seeds)
+        return tables[label]
+
+    ok_models = models[models["status"] == "ok"]
+    order = [(str(r["model"]), list(r["run_dirs"])) for _, r in ok_models.iterrows()]
+    pairs = list(itertools.combinations(range(len(order)), 2))
+    best = best_ngram(groups)
+    if best is not None:
+        others = groups[(groups["kind"] == "ngram") & (groups["status"] == "ok") & (groups["label"] != best["label"])]
+        others = others.sort_values(["pooled_ppl", "label"], kind="stable")
+        bi = next(i for i, (lab, _) in enumerate(order) if lab == best["label"])
+        for _, r in others.iterrows():
+            order.append((str(r["label"]), list(r["run_dirs"])))
+            pairs.append((bi, len(order) - 1))
+    kept_tables, index = [], {}
+    for i, (label, dirs) in enumerate(order):
+        t = table_of(label, dirs)
+        if t is not None:
+            index[i] = len(kept_tables)
+            kept_tables.append(t)
+    kept_pairs = [(index[i], index[j]) for i, j in pairs if i in index and j in index]
+    kw = {"seed": seed}
+    if n_boot is not None:
+        kw["n_boot"] = n_boot
+    if n_perm is not None:
+        kw["n_perm"] = n_perm
+    rows = sig.significance_rows(kept_tables, kept_pairs, **kw)
+    return pd.DataFrame(rows, columns=sig.SIGNIFICANCE_COLUMNS), notes
+
+
+def best_is_significant(models: pd.DataFrame, sig_table: pd.DataFrame, *, value: str = "pooled_ppl") -> tuple[bool | None, str]:
+    """Whether the best model of ``models`` is significantly better than the runner-up, and why in words."""
+    from motionlm.study import significance as sig
+
+    ok = models[models["status"] == "ok"].sort_values(value, kind="stable")
+    if len(ok) < 2:
+        return None, ""
+    a, b = str(ok.iloc[0]["model"]), str(ok.iloc[1]["model"])
+    hit = sig_table[((sig_table["model_a"] == a) & (sig_table["model_b"] == b))
+                    | ((sig_table["model_a"] == b) & (sig_table["model_b"] == a))]
+    if hit.empty:
+        return None, f"No significance test for {a} vs {b} (no per-sentence scores)."
+    row = hit.iloc[0]
+    return sig.is_significant(row), sig.describe(row)
+
+
 def frame_to_markdown(df: pd.DataFrame, *, columns: Sequence[str] | None = None, digits: int = 4,
-                      bold_min: str | None = None) -> str:
-    """A small Markdown renderer (no tabulate dependency); NaN -> '–'; bold the minimum of ``bold_min``."""
+                      bold_min: str | None = None, bold_col: str | None = None) -> str:
+    """A small Markdown renderer (no tabulate dependency); NaN -> '–'; bold the minimum of
+    ``bold_min`` (in column ``bold_col``, default ``bold_min``)."""
     columns = list(columns or df.columns)
     best_idx = None
     if bold_min is not None and df[bold_min].notna().any():
         best_idx = df[bold_min].astype(float).idxmin()
+    bold_col = bold_col or bold_min
 
     def fmt(v: object) -> str:
         if v is None or (isinstance(v, float) and math.isnan(v)):
@@ -377,7 +510,7 @@ def frame_to_markdown(df: pd.DataFrame, *, columns: Sequence[str] | None = None,
     for i, idx in enumerate(df.index):
         cells = [fmt(df[c].iloc[i].item() if hasattr(df[c].iloc[i], "item") else df[c].iloc[i]) for c in columns]
         if idx == best_idx:
-            cells = [f"**{c}**" if col == bold_min else c for c, col in zip(cells, columns)]
+            cells = [f"**{c}**" if col == bold_col else c for c, col in zip(cells, columns)]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
@@ -388,33 +521,80 @@ class CompareOutputs:
     models: pd.DataFrame
     files: Mapping[str, Path]
     best_run: Mapping | None = None  # the best finished run (compare_runs): run_dir, label, kind, value, saved_model
+    significance: pd.DataFrame | None = None  # significance.csv's rows (SIGNIFICANCE_COLUMNS)
+    verdicts: Mapping[str, str] = field(default_factory=dict)  # 'models' / 'table2': the best's lead in words
+
+
+def models_markdown(models: pd.DataFrame, *, value: str = "pooled_ppl", bold: bool = True) -> str:
+    """The neural-vs-n-gram table: pooled ppl as 'mean ± sd (k seeds)' for models over seeds; the
+    best bold only when ``bold`` (its lead is significant)."""
+    shown = models.copy()
+    shown["pooled ppl"] = [ppl_text(float(p), float(sd), int(k)) for p, sd, k in
+                           zip(shown["pooled_ppl"], shown["seed_sd"], shown["seeds"])]
+    return frame_to_markdown(shown, columns=["model", "pooled ppl", "mean_ppl", "std_ppl", "pooled_ppl1", "folds",
+                                             "status", "error"],
+                             bold_min=value if bold else None, bold_col="pooled ppl")
+
+
+def significance_markdown(sig_table: pd.DataFrame, notes: Sequence[str] = ()) -> str:
+    """significance.csv in words, one line per pair, then the notes."""
+    from motionlm.study import significance as sig
+
+    if sig_table.empty:
+        return "No pair of models with per-sentence scores to compare.\n" + "".join(f"- {n}\n" for n in notes)
+    shown = sig_table.copy()
+    shown["significant"] = ["yes" if sig.is_significant(r) else "no" for _, r in sig_table.iterrows()]
+    text = frame_to_markdown(shown, columns=list(sig.SIGNIFICANCE_COLUMNS) + ["significant"])
+    text += "\n" + "\n".join(f"- {sig.describe(r)}" for _, r in sig_table.iterrows()) + "\n"
+    text += ("\nΔ = log10 P per scored token of model_a minus model_b (positive: model_a better), paired by "
+             "sentence; 95 % paired bootstrap interval (seeds resampled too); p from a paired sign-flip permutation "
+             "test (with several seeds, the larger of it and the two-level bootstrap p). Significant: p < 0.05 and "
+             "the interval excludes 0.\n")
+    return text + "".join(f"- {n}\n" for n in notes)
 
 
 def write_comparison(df: pd.DataFrame, out_dir: str | Path, *, value: str = "pooled_ppl",
-                     paper: bool = True, figure: bool = True) -> CompareOutputs:
-    """Write runs.csv, table2.{md,csv,tex}, table2_heatmap.png and models.{md,csv} into ``out_dir``."""
+                     paper: bool = True, figure: bool = True, significance: bool = True, seed: int = 0) -> CompareOutputs:
+    """Write runs.csv, table2.{md,csv,tex}, table2_heatmap.png, models.{md,csv} and (with
+    ``significance``) significance.{csv,md} into ``out_dir``. The best n-gram cell and the best
+    model are bold only where they are significantly better than the runner-up."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     files: dict[str, Path] = {}
     runs = df.drop(columns=["mtime"])
     files["runs_csv"] = atomic_write_text(out / "runs.csv", runs.to_csv(index=False))
+    models = model_table(df, value=value)
+    sig_table, notes, verdicts = None, [], {}
+    best_sig: bool | None = None
+    if significance:
+        from motionlm.study import significance as sig
+
+        sig_table, notes = significance_table(df, models, seed=seed)
+        files["significance_csv"] = atomic_write_text(out / "significance.csv", sig_table.to_csv(index=False))
+        files["significance_md"] = atomic_write_text(out / "significance.md", significance_markdown(sig_table, notes))
+        best_sig, verdicts["models"] = best_is_significant(models, sig_table, value=value)
     tab = None
     if (df["kind"] == "ngram").any():
         tab = table2(df, value=value)
-        files["table2_md"] = atomic_write_text(out / "table2.md", tab.to_markdown(paper=PAPER_TABLE2 if paper else None))
+        if sig_table is not None:
+            ng = model_groups(df[df["kind"] == "ngram"])
+            ng_models = ng[ng["status"] == "ok"].rename(columns={"label": "model"})
+            t_sig, verdicts["table2"] = best_is_significant(ng_models, sig_table, value=value)
+            tab = dataclasses.replace(tab, best_significant=t_sig)
+        files["table2_md"] = atomic_write_text(out / "table2.md", tab.to_markdown(paper=PAPER_TABLE2 if paper else None)
+                                               + (f"\n{verdicts['table2']}\n" if verdicts.get("table2") else ""))
         files["table2_csv"] = atomic_write_text(out / "table2.csv", tab.to_frame().to_csv())
         files["table2_tex"] = atomic_write_text(out / "table2.tex", tab.to_latex())
         if figure:
             from motionlm.viz.tables import table2_heatmap
 
             files["table2_png"] = table2_heatmap(tab, out / "table2_heatmap.png")
-    models = model_table(df, value=value)
-    files["models_md"] = atomic_write_text(out / "models.md", frame_to_markdown(
-        models, columns=["model", "pooled_ppl", "mean_ppl", "std_ppl", "pooled_ppl1", "folds", "status", "error"],
-        bold_min=value))
-    files["models_csv"] = atomic_write_text(out / "models.csv", models.to_csv(index=False))
-    return CompareOutputs(table=tab, models=models, files=files)
+    files["models_md"] = atomic_write_text(out / "models.md", models_markdown(models, value=value, bold=best_sig is not False)
+                                           + (f"\n{verdicts['models']}\n" if verdicts.get("models") else ""))
+    files["models_csv"] = atomic_write_text(out / "models.csv", models.drop(columns=["run_dirs"]).to_csv(index=False))
+    return CompareOutputs(table=tab, models=models, files=files, significance=sig_table, verdicts=verdicts)
 
 
-__all__ = ["scan_runs", "table2", "Table2", "model_table", "best_ngram", "write_comparison", "CompareOutputs",
+__all__ = ["scan_runs", "table2", "Table2", "model_table", "model_groups", "significance_table", "best_ngram",
+           "models_markdown", "significance_markdown", "best_is_significant", "ppl_text", "GROUP_KEY", "write_comparison", "CompareOutputs",
            "frame_to_markdown", "PAPER_TABLE2", "column_label", "read_metrics_row"]

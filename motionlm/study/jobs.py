@@ -242,6 +242,60 @@ def run_cv_job(
     return JobOutcome(run_dir=run_dir, metrics=metrics, reused=False)
 
 
+@dataclass(frozen=True, kw_only=True)
+class JobSpec:
+    """One :func:`run_cv_job` call, as :func:`run_jobs` takes it (picklable: no ``fit``)."""
+
+    corpus: PoseCorpus
+    model_cfg: Mapping
+    run_dir: Path
+    cv: CVSettings
+    corpus_spec: Mapping | None = None
+    tensorboard: bool = True
+
+
+def _run_spec(spec: JobSpec) -> JobOutcome:
+    return run_cv_job(spec.corpus, spec.model_cfg, run_dir=spec.run_dir, cv=spec.cv, corpus_spec=spec.corpus_spec,
+                      tensorboard=spec.tensorboard)
+
+
+def run_jobs(specs: Sequence[JobSpec], *, workers: int = 1, fit: ScorerFitFn | None = None,
+             progress: Callable[[str], None] | None = None) -> list[JobOutcome]:
+    """Run independent jobs (the seeds of one model, ...), in ``workers`` processes when > 1.
+
+    Each job writes its own run directory, so jobs never share a file. With a ``fit`` of the
+    caller's (tests' fakes: not picklable), or one worker, they run in this process, in order.
+    Worker processes start by ``spawn`` (a fresh interpreter: no torch thread pool inherited from
+    a fork). Returns the outcomes in the order of ``specs``.
+    """
+    if not isinstance(workers, int) or workers < 1:
+        raise ConfigError(f"workers must be an int >= 1, got {workers!r}")
+    workers = min(workers, len(specs), os.cpu_count() or 1)
+    if fit is not None or workers <= 1:
+        out = []
+        for spec in specs:
+            out.append(run_cv_job(spec.corpus, spec.model_cfg, run_dir=spec.run_dir, cv=spec.cv,
+                                  corpus_spec=spec.corpus_spec, fit=fit, tensorboard=spec.tensorboard))
+            if progress:
+                progress(f"{spec.run_dir.parent.name}/{spec.run_dir.name}: pooled ppl {out[-1].pooled_ppl:.4f}")
+        return out
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    results: dict[int, JobOutcome] = {}
+    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        futures = {pool.submit(_run_spec, spec): i for i, spec in enumerate(specs)}
+        from concurrent.futures import as_completed
+
+        for fut in as_completed(futures):
+            i = futures[fut]
+            results[i] = fut.result()
+            if progress:
+                spec = specs[i]
+                progress(f"{spec.run_dir.parent.name}/{spec.run_dir.name}: pooled ppl {results[i].pooled_ppl:.4f}")
+    return [results[i] for i in range(len(specs))]
+
+
 #: what a failed job's ``failure`` is: SRILM refused the estimation (a result) or anything else (an error)
 FAILURE_ESTIMATION, FAILURE_ERROR = "estimation", "error"
 #: where a job's error goes when its metrics.json holds another finished result (never overwritten)
@@ -573,7 +627,7 @@ def run_sweep(
     return outcomes
 
 
-__all__ = ["CVSettings", "JobOutcome", "run_cv_job", "run_sweep", "grid", "job_dirname", "job_config",
+__all__ = ["CVSettings", "JobOutcome", "JobSpec", "run_jobs", "run_cv_job", "run_sweep", "grid", "job_dirname", "job_config",
            "read_finished", "log_to_tensorboard", "job_hparams", "sweep_experiment", "sweep_jobs",
            "write_sweep_hparams", "flatten", "corpus_fingerprint", "failure_kind", "record_job_error",
            "METRICS_FILE", "ERROR_FILE", "TB_DIR", "HPARAMS_METRICS"]
