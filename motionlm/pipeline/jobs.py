@@ -25,6 +25,7 @@ from motionlm._io import atomic_write_json, provenance
 from motionlm.errors import ConfigError
 from motionlm.lm.factory import (MODEL_JSON, check_model_config, fit_saved_model, fit_scorer, load_saved_model,
                                  load_scorer, saved_model_dir)
+from motionlm.corpus import PoseCorpus
 from motionlm.lm.scoring import Scorer
 from motionlm.planning.translation import TranslationModel, fit_translation
 from motionlm.study.compare import CompareOutputs, scan_runs, write_comparison
@@ -367,9 +368,9 @@ def compare_runs(cfg: Mapping, out_dir: str | Path, *, root_dir: str | Path = ".
     return dataclasses.replace(outputs, best_run=best_run)
 
 
-def plan_inputs(cfg: Mapping) -> tuple[Scorer, TranslationModel, object | None, dict]:
-    """experiments/plan.py's inputs: (scorer, translation model, catalogue or None, the model as
-    used) for a resolved conf/plan.yaml (:func:`motionlm.pipeline.plan.run_plan` does the rest).
+def model_inputs(cfg: Mapping) -> tuple[Scorer, PoseCorpus, object | None, dict]:
+    """The model an app config names, with its corpus: (scorer, corpus, catalogue or None, the
+    model as used), for plan.py and sample.py.
 
     The model is, in this order: the model a run saved (``model.from_run``: a train, sweep-job or
     reproduce run directory); a file (``model.arpa`` / ``model.checkpoint``); or the model fitted on
@@ -407,11 +408,19 @@ def plan_inputs(cfg: Mapping) -> tuple[Scorer, TranslationModel, object | None, 
     else:
         scorer = fit_scorer(model_cfg, corpus.token_lists(), seed=int(cfg["seed"]))
         used = model_description(model_cfg, scorer)
+    return scorer, corpus, catalogue, used
+
+
+def plan_inputs(cfg: Mapping) -> tuple[Scorer, TranslationModel, object | None, dict]:
+    """experiments/plan.py's inputs: (scorer, translation model, catalogue or None, the model as
+    used) for a resolved conf/plan.yaml (:func:`motionlm.pipeline.plan.run_plan` does the rest):
+    :func:`model_inputs`, and the translation model of its corpus."""
+    scorer, corpus, catalogue, used = model_inputs(cfg)
     translation = fit_translation(corpus, cfg.get("translation"),
                                   representatives=catalogue.representatives_ if catalogue is not None else None)
     return scorer, translation, catalogue, used
 
 
 __all__ = ["sweep_job", "recorded_sweep_job", "sweep_failures", "report_sweep", "SweepExitCode", "exit_failed",
-           "model_description", "train_job", "tensorboard_sweep_dir", "compare_runs", "plan_inputs", "ensure_full_model",
+           "model_description", "train_job", "tensorboard_sweep_dir", "compare_runs", "plan_inputs", "model_inputs", "ensure_full_model",
            "FULL_MODEL_DIR", "app_config", "fit_full_model", "CVAppRun", "cv_app_run"]

@@ -136,6 +136,31 @@ class PlanApp:
         _seed(self.seed)
 
 
+@dataclass(frozen=True, kw_only=True)
+class SampleApp:
+    """experiments/sample.py: ``n`` sentences sampled from ``model`` (``model.from_run=DIR``, a file,
+    or fitted on ``corpus``) with ``seed`` and ``temperature`` (each cut at ``max_length`` poses),
+    compared with the model's corpus (motionlm.pipeline.sample)."""
+
+    paths: Paths = field(default_factory=Paths)
+    model: Any = None
+    seed: int = 0
+    corpus: CorpusSpec = field(default_factory=CorpusSpec)
+    n: int = 1000
+    temperature: float = 1.0
+    max_length: int = 200
+    figure: bool = True
+
+    def __post_init__(self) -> None:
+        _seed(self.seed)
+        if self.n < 1:
+            raise ConfigError(f"n must be >= 1, got {self.n}")
+        if not (self.temperature > 0 and self.temperature == self.temperature and self.temperature != float("inf")):
+            raise ConfigError(f"temperature must be a finite number > 0, got {self.temperature}")
+        if self.max_length < 1:
+            raise ConfigError(f"max_length must be >= 1, got {self.max_length}")
+
+
 COMPARE_VALUES = ("pooled_ppl", "mean_ppl")
 
 
@@ -272,7 +297,8 @@ class PrepareApp(PrepareConfig):
 
 #: config name -> its app schema
 APPS: dict[str, type] = {"sweep": SweepApp, "train": TrainApp, "plan": PlanApp, "compare": CompareApp,
-                         "reproduce": ReproduceApp, "prepare": PrepareApp}
+                         "reproduce": ReproduceApp, "prepare": PrepareApp,
+                         "sample": SampleApp}
 
 #: group -> {option name of its schema: dataclass}; conf/<group>/<option>.yaml starts from it
 GROUP_SCHEMAS: dict[str, dict[str, type]] = {
