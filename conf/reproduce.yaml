@@ -4,18 +4,21 @@
 #   learning curve -> report.md in the run directory (outputs/reproduce/<time>/).
 # Budget: under ten minutes on a 2-core machine.
 # Schema and defaults: motionlm.pipeline.schema.ReproduceApp:
-#   stages [table1, table2, plans, neural, learning_curve]; corpus (source default: the 140-motion
-#   synthetic corpus); cv (n_folds 5, fold_seed null: motion i in fold i % 5, the SRILM reference rule)
+#   stages [table1, table2, plans, neural, sampling, planning, learning_curve]; corpus (source default:
+#   the 140-motion synthetic corpus); cv (n_folds 5, fold_seed null: motion i in fold i % 5, the SRILM
+#   reference rule)
 #   table2: orders [2..6] x smoothing [gt, kn, wb] (interpolate / cutoffs: e.g. [false, true] to add
 #     variants), value pooled_ppl (the paper's "combined perplexities from all five rounds")
 #   plans: tasks [1, 2, 3] (motionlm/paper.py), translation.min_count 1
 #   neural: overrides {progress: false, num_threads: 1} on conf/model/lstm.yaml and transformer.yaml
-#     (their sizes and epochs, early stopping, train in seconds per fold); mixture true (the EM
-#     mixture of the best n-gram and the LSTM)
-#   learning_curve: sizes [140, 700, 1400, 7000], n_folds {140: 5, 700: 3, 1400: 3, 7000: 3} (fewer on
-#     the large corpora: the budget; not 2, since the generator alternates walking directions and
-#     i % 2 would put one direction in the test fold), neural_overrides per size (epochs 40 / 24 / 8,
-#     batch 64 at 7000). The 140-motion point reuses the Table II and neural jobs above.
+#     (their sizes and epochs, early stopping); mixture true (the EM mixture of the best n-gram and the
+#     LSTM); seeds 3 (each model trained with seeds seed..seed+2: mean ± sd); workers 2 (processes).
+#     compare/significance.csv: paired bootstrap CI and permutation p for every pair of models
+#   sampling: n 1000 sentences per model (fold 0's models) vs fold 0's held-out motions
+#   planning: the paper's tasks + n_random 12 random tasks planned with each model, judged by a
+#     held-out n-gram (judge heldout_ngram | mixture)
+#   learning_curve: sizes [140, 280, 560] (reduced: the budget), n_folds 3, seeds 2, catalogue largest
+#     (one vocabulary at every size), no epoch caps; experiment=learning_curve runs 140..7000 motions.
 # The best model is saved (model/) so that plan.py model.from_run=<this run> plans with it.
 defaults:
   - reproduce_schema

@@ -45,6 +45,7 @@ EXPECTED = {
     "compare": {},
     "reproduce": {"models": {"ngram": NgramConfig(), "lstm": LSTMConfig(), "transformer": TransformerConfig()},
                   "planner": AStarOptions()},
+    "sample": {"model": NgramConfig()},
     "prepare": {"data": SyntheticData()},  # gait_references: the real walks of ../shared, set in conf/prepare.yaml
 }
 
@@ -98,21 +99,24 @@ def test_the_paper_tasks_come_from_one_module():
 
 
 def test_corpus_and_cv_have_one_shape_in_every_app():
-    for app in ("sweep", "train", "plan", "reproduce"):
+    for app in ("sweep", "train", "plan", "reproduce", "sample"):
         cfg = compose_app(app)
         assert set(cfg["corpus"]) == {"source", "path", "seed", "n_motions"}, app
-        if app != "plan":
+        if app not in ("plan", "sample"):
             assert set(cfg["cv"]) == {"n_folds", "fold_seed"}, app
 
 
 # ---- refusals --------------------------------------------------------------------------------------
 
 WRONG_TYPE = {"sweep": "model.order=3.5", "train": "model.dropout=high", "plan": "planner.cell_m=wide",
-              "compare": "paper=maybe", "reproduce": "cv.n_folds=five", "prepare": "data.trials_per_task=true"}
+              "compare": "paper=maybe", "reproduce": "cv.n_folds=five", "prepare": "data.trials_per_task=true",
+              "sample": "n=many"}
 UNKNOWN_KEY = {"sweep": "+model.bogus=1", "train": "+model.hidden=64", "plan": "+task.bogus=1",
-               "compare": "+bogus=1", "reproduce": "+table2.order=3", "prepare": "+segmentation.support.min_s=1"}
+               "compare": "+bogus=1", "reproduce": "+table2.order=3", "prepare": "+segmentation.support.min_s=1",
+               "sample": "+temp=1"}
 OUT_OF_RANGE = {"sweep": "model.order=0", "train": "cv.n_folds=1", "plan": "task.distance_m=-3",
-                "compare": "value=median", "reproduce": "stages=[table9]", "prepare": "data.noise_std_m=0.5"}
+                "compare": "value=median", "reproduce": "stages=[table9]", "prepare": "data.noise_std_m=0.5",
+                "sample": "temperature=0"}
 
 
 @pytest.mark.parametrize("app", APP_NAMES)

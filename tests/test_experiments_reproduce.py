@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import pandas as pd
 import pytest
 
 from motionlm.corpus import PoseCorpus
@@ -110,8 +111,8 @@ def _reproduce_app(tmp_path, *overrides, timeout=600):
 
 
 MINIATURE = ["table2.orders=[2,3]", "table2.smoothing=[wb,kn]", "cv.n_folds=2", "plans.tasks=[1]",
-             "+neural.overrides.epochs=1", "learning_curve.sizes=[70,140]", "learning_curve.n_folds=2",
-             "learning_curve.neural_overrides={}"]
+             "+neural.overrides.epochs=1", "neural.seeds=2", "learning_curve.sizes=[70,140]", "learning_curve.n_folds=2",
+             "learning_curve.neural_overrides={}", "learning_curve.seeds=1", "sampling.n=100", "planning.n_random=1"]
 
 
 def test_reproduce_app_miniature_writes_report_with_every_section(tmp_path):
@@ -119,11 +120,20 @@ def test_reproduce_app_miniature_writes_report_with_every_section(tmp_path):
     assert "[00:" in proc.stdout  # progress with elapsed time
     text = (tmp_path / "report.md").read_text()
     for section in ("## Table I", "## Table II", "### Table III: plan of task 1", "## Neural vs n-gram",
-                    "## Learning curve"):
+                    "### Are the differences significant?", "## Sampling", "## Planning quality", "## Learning curve"):
         assert section in text, section
+    assert "(2 seeds)" in text  # neural models: mean ± sd over seeds
+    sig = pd.read_csv(tmp_path / "compare" / "significance.csv")
+    assert list(sig.columns) == ["model_a", "model_b", "delta_log10_prob_per_token", "ci_low", "ci_high", "p_value",
+                                 "n_sentences"] and len(sig) >= 6
+    samp = pd.read_csv(tmp_path / "sampling" / "sampling.csv")
+    best = json.loads((tmp_path / "metrics.json").read_text())["table2"]["best"]
+    assert list(samp["model"]) == [best, "lstm", "transformer", "mixture"]
+    pq = pd.read_csv(tmp_path / "planning" / "planning_quality.csv")
+    assert len(pq) == 4 and (pq["tasks"] == 4).all()
     assert "| 2Feet | LF-RF |" in text and "(paper 662)" not in text  # paper values sit in their own column
     for fig in ("compare/table2_heatmap.png", "plans/task1/plan.png", "plans/task1/contacts.png",
-                "learning_curve/learning_curve.png"):
+                "sampling/sampling.png", "learning_curve/learning_curve.png"):
         assert f"]({fig})" in text and (tmp_path / fig).exists()
     m = json.loads((tmp_path / "metrics.json").read_text())
     assert m["plans"]["task1"]["status"] == "ok" and m["plans"]["task1"]["distance_m"] >= 6.0 - 1e-6
@@ -146,5 +156,6 @@ def test_reproduce_app_reduced_run_is_repeatable(tmp_path):
     _reproduce_app(tmp_path / "a", *reduced)
     _reproduce_app(tmp_path / "b", *reduced)
     ma, mb = (json.loads((tmp_path / r / "metrics.json").read_text()) for r in ("a", "b"))
-    for key in ("corpus", "table2", "plans", "neural_vs_ngram", "learning_curve"):
+    for key in ("corpus", "table2", "plans", "neural_vs_ngram", "neural_vs_ngram_seed_sd", "sampling",
+                "planning_quality", "learning_curve"):
         assert ma[key] == mb[key], key

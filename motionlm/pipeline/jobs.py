@@ -354,8 +354,12 @@ def compare_runs(cfg: Mapping, out_dir: str | Path, *, root_dir: str | Path = ".
         model_dir = Path(str(r["run_dir"])) / FULL_MODEL_DIR
         best_run = {"run_dir": str(r["run_dir"]), "label": str(r["label"]), "kind": str(r["kind"]),
                     value: float(r[value]), "saved_model": (model_dir / MODEL_JSON).is_file()}
+    planning = None
+    if cfg.get("planning"):
+        planning = compare_planning(df, outputs.models, out_dir, cfg.get("planning_suite") or {})
     metrics = {
         "kind": "compare", "status": "ok", "n_runs": int(len(df)),
+        "planning_quality": planning,
         "n_failed": int((df["status"] != "ok").sum()),
         "best": ({"order": best[0], "column": best[1], "value": float(tab.values.loc[best[0], best[1]])}
                  if best else None),
@@ -366,6 +370,63 @@ def compare_runs(cfg: Mapping, out_dir: str | Path, *, root_dir: str | Path = ".
     }
     atomic_write_json(Path(out_dir) / "metrics.json", metrics)
     return dataclasses.replace(outputs, best_run=best_run)
+
+
+def _unflatten(flat: Mapping[str, object], prefix: str) -> dict:
+    """{'model.order': 3, 'model.components.ngram.order': 4} -> {'order': 3, 'components': {'ngram': {'order': 4}}}."""
+    out: dict = {}
+    for key, value in flat.items():
+        if not key.startswith(prefix):
+            continue
+        parts = key[len(prefix):].split(".")
+        node = out
+        for part in parts[:-1]:
+            node = node.setdefault(part, {})
+        node[parts[-1]] = value
+    return out
+
+
+def compare_planning(df, models, out_dir: str | Path, settings: Mapping) -> dict:
+    """compare.py planning=true: the models of the comparison (the best n-gram and every neural
+    model, each by its configuration) refitted on fold 0's training motions of their corpus and
+    planned on the suite (:func:`motionlm.study.planning_quality.planning_quality`);
+    planning_quality.{csv,md} in ``out_dir``. Returns its summary for metrics.json."""
+    from motionlm.study.compare import frame_to_markdown
+    from motionlm.study.jobs import read_finished
+    from motionlm.study.options import PlanningQualitySettings
+    from motionlm.study.planning_quality import planning_quality
+
+    st = build(PlanningQualitySettings, dict(settings), where="planning_suite")
+    ok = models[models["status"] == "ok"]
+    if ok.empty:
+        raise ConfigError("compare planning=true: no finished model to plan with")
+    cfgs, specs = {}, set()
+    for _, r in ok.iterrows():
+        m = read_finished(r["run_dir"]) or {}
+        flat = dict(m.get("config") or {})
+        cfgs[str(r["model"])] = {k: v for k, v in _unflatten(flat, "model.").items()
+                                 if k not in ("from_run", "checkpoint", "resume")}
+        specs.add(tuple(sorted((k, v) for k, v in _unflatten(flat, "corpus.").items() if k != "sha256")))
+    if len(specs) != 1:
+        raise ConfigError(f"compare planning=true: the models were fitted on {len(specs)} different corpora; "
+                          "compare one corpus at a time (corpus_sha256=<prefix>)")
+    spec = CorpusSpec.from_mapping({k: v for k, v in next(iter(specs)) if k in ("source", "path", "seed", "n_motions")})
+    corpus, catalogue = load_corpus_and_catalogue(spec)
+    mixture = None
+    if st.judge == "mixture":
+        ng = next((c for c in cfgs.values() if c.get("kind") == "ngram"), None)
+        lstm = next((c for c in cfgs.values() if c.get("kind") == "lstm"), None)
+        if ng is None or lstm is None:
+            raise ConfigError("planning_suite.judge=mixture: the comparison needs an n-gram and an LSTM run")
+        mixture = {"kind": "mixture", "weights": "em", "components": {"ngram": ng, "lstm": lstm}}
+    table, _plans = planning_quality(corpus, catalogue, cfgs, out_dir, settings=st, judge_mixture=mixture,
+                                     progress=lambda s: log.info("%s", s))
+    from motionlm._io import atomic_write_text
+
+    atomic_write_text(Path(out_dir) / "planning_quality.md", frame_to_markdown(table) +
+                      f"\nJudge: {table.attrs['judge']}. Tasks: planning_tasks.csv; every plan: planning_plans.csv.\n")
+    return {"file": "planning_quality.csv", "judge": table.attrs["judge"],
+            "rows": json.loads(table.to_json(orient="records"))}
 
 
 def model_inputs(cfg: Mapping) -> tuple[Scorer, PoseCorpus, object | None, dict]:

@@ -21,6 +21,7 @@ with the same configuration reproduces every number (timings aside).
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import time
 from dataclasses import dataclass, field
@@ -41,7 +42,7 @@ from motionlm.study.learning_curve import curve_table, run_learning_curve, verdi
 from motionlm.study.report import Report
 from motionlm.viz.tensorboard import log_png
 
-STAGES = ("table1", "table2", "plans", "neural", "learning_curve")
+STAGES = ("table1", "table2", "plans", "neural", "sampling", "planning", "learning_curve")
 
 
 class Progress:
@@ -232,6 +233,10 @@ def run_reproduce(cfg: Mapping, run_dir: str | Path, *, fit: Callable | None = N
             "above, and every n-gram configuration of Table II against the best one in the same file):\n\n"
             + significance_markdown(sig_models))
 
+    # ---- sampling and planning quality (fold 0's models) -------------------------------------
+    if "sampling" in stages or "planning" in stages:
+        _fold0_stages(cfg, run, corpus, catalogue, best_cfg, models, neural, fit, rep, summary, say, stages)
+
     # ---- learning curve ----------------------------------------------------------------------
     if "learning_curve" in stages:
         _learning_curve_stage(cfg, run, corpus, spec, best_cfg, models, neural, fit, rep, summary, say, tb,
@@ -256,6 +261,79 @@ def _seed_specs(corpus, mcfg, base_dir: Path, cv: CVSettings, n_seeds: int, spec
     return [JobSpec(corpus=corpus, model_cfg=dict(mcfg), run_dir=base_dir / f"seed{k}",
                     cv=dataclasses.replace(cv, seed=cv.seed + k), corpus_spec=spec, tensorboard=tb)
             for k in range(n_seeds)]
+
+
+def _fold0_stages(cfg, run, corpus, catalogue, best_cfg, models, neural, fit, rep, summary, say, stages) -> None:
+    """Sampling (samples of each model vs fold 0's held-out motions) and planning quality (the task
+    suite planned with each model, judged), both with the models fitted on fold 0's training part."""
+    from motionlm.pipeline.sample import sample_models
+    from motionlm.study.compare import frame_to_markdown
+    from motionlm.study.options import PlanningQualitySettings
+    from motionlm.study.planning_quality import fold0_models, planning_quality
+
+    if best_cfg is None:
+        raise ConfigError("reproduce: the sampling and planning stages need the table2 stage (the best n-gram)")
+    seed = int(cfg.get("seed", 0))
+    cv_cfg = dict(cfg.get("cv") or {})
+    n_folds = int(cv_cfg.get("n_folds", 5))
+    label = f"{best_cfg['order']}-gram {best_cfg['smoothing']}"
+    cfgs = {label: dict(best_cfg)}
+    for name in models:
+        if name != "ngram":
+            cfgs[name] = _neural_cfg(models[name], neural.get("overrides"))
+    mixture = None
+    if neural.get("mixture", True) and "lstm" in cfgs:
+        mixture = {"kind": "mixture", "weights": "em", "heldout_every": int(neural.get("mixture_heldout_every", 5)),
+                   "components": {"ngram": dict(best_cfg), "lstm": cfgs["lstm"]}}
+        cfgs["mixture"] = mixture
+    fitted = fold0_models(corpus, cfgs, n_folds=n_folds, seed=seed, fit=fit, progress=say)
+    fold = corpus.folds(n_folds)[0]
+    sents = corpus.token_lists()
+    train, heldout = [sents[i] for i in fold.train], [sents[i] for i in fold.test]
+    if "sampling" in stages:
+        sc = dict(cfg.get("sampling") or {})
+        n = int(sc.get("n", 1000))
+        say(f"sampling: {n} sentences from each of {len(fitted)} models")
+        table = sample_models(fitted, heldout, train, run / "sampling", n=n, seed=seed,
+                              temperature=float(sc.get("temperature", 1.0)), max_length=int(sc.get("max_length", 200)),
+                              reference_label=f"held-out fold 0 ({len(heldout)} motions)")
+        summary["sampling"] = json.loads(table.to_json(orient="records"))
+        rep.heading("Sampling: do the models' sentences look like real motion?").text(
+            f"{n} sentences sampled from each model fitted on fold 0's {len(train)} training motions (temperature "
+            f"{float(sc.get('temperature', 1.0)):g}, seed {seed}), against fold 0's {len(heldout)} held-out motions. "
+            "JS: Jensen-Shannon divergence (bits) of the support-pose and shape-pose distributions; unseen: "
+            "transitions the training motions never show; impossible: a hand released while a hand grasps in one "
+            "step, both feet lifted at once, a support pose never seen, or no support.\n\n"
+            + (run / "sampling" / "sampling.md").read_text(encoding="utf-8"))
+        rep.figure(run / "sampling" / "sampling.png", "Sampled vs held-out sentences: support poses and lengths")
+    if "planning" in stages:
+        st = build_settings(PlanningQualitySettings, {**dict(cfg.get("planning") or {}), "n_folds": n_folds})
+        say(f"planning quality: 3 paper tasks + {st.n_random} random tasks with each of {len(fitted)} models")
+        table, _plans = planning_quality(corpus, catalogue, cfgs, run / "planning", settings=st, fit=fit,
+                                         judge_mixture=mixture, fitted=fitted, progress=say)
+        summary["planning_quality"] = json.loads(table.to_json(orient="records"))
+        ppl = summary.get("neural_vs_ngram") or {}
+        def pooled(m: str) -> float:
+            if m == label:
+                return (summary.get("table2") or {}).get("best_pooled_ppl", math.nan)
+            hit = [v for k, v in ppl.items() if k == m or (m == "mixture" and k.startswith("mixture"))]
+            return hit[0] if hit and hit[0] is not None else math.nan
+
+        shown = table.assign(pooled_ppl=[pooled(m) for m in table["model"]])
+        rep.heading("Planning quality: does lower perplexity mean better plans?").text(
+            f"The paper's three tasks and {st.n_random} random feasible tasks (4-12 m, 0-3 support windows per hand, "
+            f"seed {st.seed}; `planning/planning_tasks.csv`) planned with each model fitted on fold 0's training "
+            "motions (n-grams: exact A*; the others: beam, width "
+            f"{st.beam_width}); every plan validated. Judge: {table.attrs['judge']}; its log10 P(plan) is comparable "
+            "across models. Beside it the pooled CV perplexity of the same configuration (5 folds).\n\n"
+            + frame_to_markdown(shown, columns=["model", "pooled_ppl", "tasks", "success_rate", "judge_log10_prob_mean",
+                                                "hand_support_share", "overshoot_m_mean", "iterations_median"]))
+
+
+def build_settings(cls, mapping: Mapping):
+    from motionlm._config import build
+
+    return build(cls, dict(mapping), where=cls.__name__)
 
 
 def _brief(cfg: Mapping) -> str:
@@ -352,8 +430,10 @@ def _plan_figures(p, task, task_dir: Path, k) -> list[tuple[Path, str]]:
 
 def _learning_curve_stage(cfg, run, corpus, spec, best_cfg, models, neural, fit, rep, summary, say, tb,
                           generator=None) -> None:
+    from motionlm.study.learning_curve import nested_subset
+
     lc = dict(cfg.get("learning_curve") or {})
-    sizes = [int(s) for s in lc.get("sizes", [140, 700, 1400, 7000])]
+    sizes = [int(s) for s in lc.get("sizes", [140, 280, 560])]
     if best_cfg is None:
         raise ConfigError("reproduce: the learning_curve stage needs the table2 stage (the best n-gram)")
     label = f"{best_cfg['order']}-gram {best_cfg['smoothing']}"
@@ -361,64 +441,87 @@ def _learning_curve_stage(cfg, run, corpus, spec, best_cfg, models, neural, fit,
     for name in models:
         if name != "ngram":
             curve_models[name] = _neural_cfg(models[name], neural.get("overrides"))
-    folds_cfg = lc.get("n_folds", 5)
+    folds_cfg = lc.get("n_folds", 3)
     n_folds = {int(k): int(v) for k, v in folds_cfg.items()} if isinstance(folds_cfg, Mapping) else int(folds_cfg)
     overrides = {int(n): {m: dict(v) for m, v in (per or {}).items()}
                  for n, per in (lc.get("neural_overrides") or {}).items()}
+    n_seeds, workers = int(lc.get("seeds", 2)), int(lc.get("workers", 2))
+    catalogue_mode = str(lc.get("catalogue", "largest"))
     base_n = len(corpus)
     seed = int(spec.seed)
+    largest = max(sizes)
     cache: dict[int, PoseCorpus] = {}
 
     def corpus_for_size(n: int) -> PoseCorpus:
         if n not in cache:
-            say(f"learning curve: generating {n} motions")
             if generator is not None:
                 cache[n] = generator(n)
-            elif n == base_n and spec.source == "default":
-                cache[n] = corpus
+            elif catalogue_mode == "largest":
+                if largest not in cache:
+                    say(f"learning curve: generating {largest} motions (one catalogue for every size)")
+                    cache[largest] = (corpus if largest == base_n and spec.source == "default"
+                                      else synthetic_corpus(largest, seed=seed))
+                cache[n] = nested_subset(cache[largest], n)
             else:
-                cache[n] = synthetic_corpus(n, seed=seed)
+                say(f"learning curve: generating {n} motions")
+                cache[n] = corpus if n == base_n and spec.source == "default" else synthetic_corpus(n, seed=seed)
         return cache[n]
 
-    # the point of the main corpus is the Table II / neural job already done: reuse it
     cv_cfg = dict(cfg.get("cv") or {})
     fold_seed = cv_cfg.get("fold_seed")
     main_is_default = generator is None and spec.source == "default"
+    same_tokens = catalogue_mode == "per_size" or largest == base_n
     job_dirs = {}
     folds_at_base = n_folds.get(base_n) if isinstance(n_folds, Mapping) else n_folds
-    if main_is_default and folds_at_base == int(cv_cfg.get("n_folds", 5)):
+    if main_is_default and same_tokens and folds_at_base == int(cv_cfg.get("n_folds", 5)):
+        # the point of the main corpus is the Table II / neural job already done: reuse it
         job_dirs[(base_n, label)] = run / "sweep" / job_dirname(best_cfg)
         for name in curve_models:
             if name != label and (run / "neural" / name / "seed0" / "metrics.json").exists():
                 job_dirs[(base_n, name)] = run / "neural" / name / "seed0"
 
     def corpus_spec(n: int) -> dict:
-        if n == base_n and main_is_default:
+        if n == base_n and main_is_default and same_tokens:
             return spec.to_dict()
-        return {"source": "synthetic", "path": None, "seed": seed, "n_motions": n}
+        out = {"source": "synthetic", "path": None, "seed": seed, "n_motions": n}
+        if catalogue_mode == "largest" and generator is None:
+            out["catalogue_of_n_motions"] = largest
+        return out
 
     df = run_learning_curve(corpus_for_size, sizes, curve_models, root_dir=run / "learning_curve",
                             n_folds=n_folds, seed=int(cfg.get("seed", 0)), fold_seed=fold_seed,
                             corpus_spec=corpus_spec, job_dirs=job_dirs, size_overrides=overrides,
-                            fit=fit, tensorboard=tb, progress=say)
+                            fit=fit, tensorboard=tb, progress=say, seeds=n_seeds, workers=workers)
     df.to_csv(run / "learning_curve" / "learning_curve.csv", index=False)
     from motionlm.viz.tables import learning_curve_figure
 
     fig = learning_curve_figure(df, run / "learning_curve" / "learning_curve.png")
     tab = curve_table(df)
+    sd = df.pivot(index="n_motions", columns="model", values="seed_sd").reindex(columns=list(tab.columns))
+    shown = tab.copy().astype(object)
+    for n in tab.index:
+        for m in tab.columns:
+            v, e = tab.loc[n, m], sd.loc[n, m]
+            shown.loc[n, m] = "–" if v != v else (f"{v:.4f} ± {e:.4f}" if e == e else f"{v:.4f}")
     sizes_info = df.groupby("n_motions")[["n_tokens", "vocabulary", "n_folds"]].first()
-    tab = pd.concat([sizes_info, tab], axis=1).reset_index()
+    shown = pd.concat([sizes_info, shown], axis=1).reset_index()
     text = verdict(df, baseline=label) if len(curve_models) > 1 else ""
     summary["learning_curve"] = {f"{int(r['n_motions'])}/{r['model']}": (None if math.isnan(r["pooled_ppl"])
                                                                           else float(r["pooled_ppl"]))
                                  for _, r in df.iterrows()}
+    cat_text = (f"every corpus tokenised by one catalogue, fitted on the largest ({largest} motions; the smaller "
+                "corpora are its nested subsets, so the vocabulary is the same at every size)"
+                if catalogue_mode == "largest" else "each corpus tokenised by its own catalogue")
     rep.heading("Learning curve: do neural models overtake n-grams?").text(
         f"Corpora of {', '.join(map(str, sizes))} generated motions (the generator of the default corpus, seed "
-        f"{seed}); the best Table II n-gram configuration ({label}) and both neural models at each size. "
-        f"Folds per size: {n_folds}; per-size neural caps: {overrides or 'none'} (the budget of the main job; "
-        "see conf/reproduce.yaml). Pooled CV perplexity:\n\n"
-        + frame_to_markdown(tab, columns=list(tab.columns)) + (f"\n{text}\n" if text else ""))
-    rep.figure(fig, "Learning curve: pooled CV perplexity against corpus size (error bars: std over folds)")
+        f"{seed}), {cat_text}; the best Table II n-gram configuration ({label}) and both neural models at each "
+        f"size, the neural models trained to early-stopping convergence (no epoch cap: per-size settings "
+        f"{overrides or 'none'}) with {n_seeds} seeds each (mean ± sd over seeds). Folds per size: {n_folds}. "
+        "The main job runs this reduced curve; `python experiments/reproduce.py experiment=learning_curve` the "
+        "full one (140 to 7000 motions). Pooled CV perplexity:\n\n"
+        + frame_to_markdown(shown, columns=list(shown.columns)) + (f"\n{text}\n" if text else ""))
+    rep.figure(fig, "Learning curve: pooled CV perplexity against corpus size (error bars: sd over seeds for the "
+                    "neural models, over folds for the n-gram)")
 
 
 __all__ = ["run_reproduce", "ReproduceResult", "Progress", "STAGES"]

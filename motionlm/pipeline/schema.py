@@ -32,6 +32,7 @@ from typing import Any, Mapping
 from motionlm._config import check_known, instantiate, to_real, twin
 from motionlm.errors import ConfigError
 from motionlm.lm.config import MODEL_CONFIGS
+from motionlm.study.options import PlanningQualitySettings
 from motionlm.planning.options import PLANNER_OPTIONS
 from motionlm.planning.task import Task
 from motionlm.planning.translation import TranslationSettings
@@ -181,6 +182,8 @@ class CompareApp:
     paper: bool = True
     figure: bool = True
     significance: bool = True  # significance.{csv,md}: paired bootstrap CI and permutation p per model pair
+    planning: bool = False  # planning_quality.csv: each model's plans of a seeded task suite, judged
+    planning_suite: PlanningQualitySettings = field(default_factory=PlanningQualitySettings)
 
     def __post_init__(self) -> None:
         if self.value not in COMPARE_VALUES:
@@ -189,7 +192,7 @@ class CompareApp:
             raise ConfigError("runs: give at least one folder to scan")
 
 
-REPRODUCE_STAGES = ("table1", "table2", "plans", "neural", "learning_curve")
+REPRODUCE_STAGES = ("table1", "table2", "plans", "neural", "sampling", "planning", "learning_curve")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -245,17 +248,40 @@ class NeuralStageSettings:
 
 
 @dataclass(frozen=True, kw_only=True)
-class LearningCurveSettings:
-    """The learning curve: corpus sizes, folds per size and per-size caps on neural training."""
+class SamplingSettings:
+    """The sampling stage: ``n`` sentences per model (fold 0's models), ``temperature``, cut at
+    ``max_length`` poses, compared with fold 0's held-out motions."""
 
-    sizes: tuple[int, ...] = (140, 700, 1400, 7000)
-    n_folds: Any = field(default_factory=lambda: {140: 5, 700: 3, 1400: 3, 7000: 3})  # {size: k} or one k
-    neural_overrides: dict[int, Any] = field(default_factory=lambda: {
-        700: {"lstm": {"epochs": 40}, "transformer": {"epochs": 40}},
-        1400: {"lstm": {"epochs": 24}, "transformer": {"epochs": 24}},
-        7000: {"lstm": {"epochs": 8, "batch_size": 64}, "transformer": {"epochs": 8, "batch_size": 64}}})
+    n: int = 1000
+    temperature: float = 1.0
+    max_length: int = 200
 
     def __post_init__(self) -> None:
+        if self.n < 1 or self.max_length < 1 or not self.temperature > 0:
+            raise ConfigError(f"sampling: n and max_length must be >= 1 and temperature > 0, got {self}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class LearningCurveSettings:
+    """The learning curve: corpus sizes, folds per size, seeds per neural model, per-size settings
+    of the neural models (none by default: every point trains to early-stopping convergence),
+    worker processes, and the catalogue: ``largest`` (fitted once on the largest corpus, the
+    smaller ones its nested subsets: one vocabulary at every size) or ``per_size`` (each corpus
+    tokenised by its own catalogue, as a lab with that much data would). The main job's default is
+    a reduced curve (its 10-minute budget); ``experiment=learning_curve`` runs the full one."""
+
+    sizes: tuple[int, ...] = (140, 280, 560)
+    n_folds: Any = 3  # {size: k} or one k
+    neural_overrides: dict[int, Any] = field(default_factory=dict)
+    seeds: int = 2
+    workers: int = 2
+    catalogue: str = "largest"
+
+    def __post_init__(self) -> None:
+        if self.seeds < 1 or self.workers < 1:
+            raise ConfigError(f"learning_curve.seeds and workers must be >= 1, got {self.seeds}, {self.workers}")
+        if self.catalogue not in ("largest", "per_size"):
+            raise ConfigError(f"learning_curve.catalogue must be largest or per_size, got {self.catalogue!r}")
         if not self.sizes or any(n < 2 for n in self.sizes):
             raise ConfigError(f"learning_curve.sizes must be corpus sizes >= 2, got {list(self.sizes)}")
         folds = self.n_folds if isinstance(self.n_folds, Mapping) else {"every size": self.n_folds}
@@ -280,6 +306,8 @@ class ReproduceApp:
     plans: PlansSettings = field(default_factory=PlansSettings)
     neural: NeuralStageSettings = field(default_factory=NeuralStageSettings)
     learning_curve: LearningCurveSettings = field(default_factory=LearningCurveSettings)
+    sampling: SamplingSettings = field(default_factory=SamplingSettings)
+    planning: PlanningQualitySettings = field(default_factory=PlanningQualitySettings)
 
     def __post_init__(self) -> None:
         _seed(self.seed)

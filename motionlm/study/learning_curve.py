@@ -11,6 +11,7 @@ import math
 from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
+import numpy as np
 import pandas as pd
 
 from motionlm._io import json_float
@@ -19,8 +20,24 @@ from motionlm.errors import ConfigError
 from motionlm.study.compare import short_error
 from motionlm.study.jobs import CVSettings, run_cv_job
 
-CURVE_COLUMNS = ["n_motions", "model", "kind", "status", "pooled_ppl", "mean_ppl", "std_ppl", "n_folds",
-                 "n_tokens", "vocabulary", "elapsed_s", "reused", "error"]
+CURVE_COLUMNS = ["n_motions", "model", "kind", "status", "pooled_ppl", "seed_sd", "seeds", "mean_ppl", "std_ppl",
+                 "n_folds", "n_tokens", "vocabulary", "elapsed_s", "reused", "error"]
+
+
+def nested_subset(corpus: PoseCorpus, n: int) -> PoseCorpus:
+    """The first ``n`` motions as :func:`motionlm.prepare.default_corpus` would pick them for a
+    corpus of ``n`` (trials 0..ceil(n / tasks) - 1 of every task, task by task, the first n kept),
+    taken from a larger corpus of the same generator: its tokens, its catalogue. A corpus without
+    the generator's ``task``/``trial`` metadata gives its first n motions."""
+    if n > len(corpus):
+        raise ConfigError(f"learning curve: a subset of {n} motions from a corpus of {len(corpus)}")
+    metas = [s.meta for s in corpus.sentences]
+    if not all("task" in m and "trial" in m for m in metas):
+        return corpus.subset(range(n))
+    tasks = list(dict.fromkeys(str(m["task"]) for m in metas))
+    per = math.ceil(n / len(tasks))
+    picked = [i for i, m in enumerate(metas) if int(m["trial"]) < per][:n]
+    return corpus.subset(picked)
 
 
 def run_learning_curve(
@@ -38,6 +55,8 @@ def run_learning_curve(
     fit: Callable | None = None,
     tensorboard: bool = True,
     progress: Callable[[str], None] | None = None,
+    seeds: int = 1,
+    workers: int = 1,
 ) -> pd.DataFrame:
     """Cross-validate every model of ``models`` (name -> model config) at every corpus size.
 
@@ -49,38 +68,61 @@ def run_learning_curve(
         ``{"n_motions_requested": n}``).
     job_dirs: (size, model) -> run directory of a job done elsewhere with the same configuration
         (e.g. the Table II job of the best n-gram), reused instead of recomputed.
+    seeds: every model that draws numbers (not an n-gram) is trained with seeds seed .. seed +
+        seeds - 1 (``<root>/n=<size>/<model>/seed<k>/``); its row holds the mean pooled ppl over
+        them and their standard deviation (``seed_sd``).
+    workers: processes the jobs run in side by side (:func:`motionlm.study.jobs.run_jobs`).
     Returns one row per (size, model), columns CURVE_COLUMNS.
     """
     if not sizes:
         raise ConfigError("learning_curve.sizes is empty; give corpus sizes such as [140, 700, 1400, 7000]")
     if not models:
         raise ConfigError("learning_curve.models is empty; give at least one model configuration")
-    rows = []
+    from motionlm.study.jobs import JobSpec, run_jobs
+
+    specs: list[JobSpec] = []
+    where: list[tuple[int, str, int]] = []
+    info: dict[int, tuple[int, int, int]] = {}
     for n in sizes:
         corpus = corpus_for_size(int(n))
         k = int(n_folds[n]) if isinstance(n_folds, Mapping) else int(n_folds)
-        cv = CVSettings(n_folds=k, seed=seed, fold_seed=fold_seed)
+        info[int(n)] = (k, corpus.n_tokens, len(corpus.vocabulary()))
         spec = dict(corpus_spec(int(n))) if corpus_spec is not None else {"n_motions_requested": int(n)}
         for name, base in models.items():
             cfg = {**dict(base), **dict((size_overrides or {}).get(n, {}).get(name, {}))}
-            if progress:
-                progress(f"learning curve: n={n} motions, {name} ({k}-fold)")
-            run_dir = Path((job_dirs or {}).get((n, name)) or Path(root_dir) / f"n={n}" / name)
-            out = run_cv_job(corpus, cfg, run_dir=run_dir, cv=cv, corpus_spec=spec, fit=fit, tensorboard=tensorboard)
-            m = out.metrics
-            ok = m.get("status") == "ok"
+            n_seeds = 1 if str(cfg.get("kind")) == "ngram" else int(seeds)  # an n-gram draws no numbers
+            for s in range(n_seeds):
+                default_dir = Path(root_dir) / f"n={n}" / name / (f"seed{s}" if n_seeds > 1 else "")
+                run_dir = Path((job_dirs or {}).get((n, name)) or default_dir) if s == 0 else default_dir
+                specs.append(JobSpec(corpus=corpus, model_cfg=cfg, run_dir=run_dir,
+                                     cv=CVSettings(n_folds=k, seed=seed + s, fold_seed=fold_seed), corpus_spec=spec,
+                                     tensorboard=tensorboard))
+                where.append((int(n), name, s))
+    if progress:
+        progress(f"learning curve: {len(specs)} jobs ({len(sizes)} sizes x {len(models)} models, neural models x "
+                 f"{seeds} seeds) in {max(1, min(workers, len(specs)))} process(es)")
+    outcomes = run_jobs(specs, workers=workers, fit=fit,
+                        progress=(lambda m: progress(f"learning curve: {m}")) if progress else None)
+    rows = []
+    for n in sizes:
+        k, n_tokens, vocab = info[int(n)]
+        for name in models:
+            outs = [o for (nn, mm, _), o in zip(where, outcomes) if nn == int(n) and mm == name]
+            ok = [o for o in outs if o.metrics.get("status") == "ok"]
+            ppl = [o.pooled_ppl for o in ok]
+            m0 = outs[0].metrics
             rows.append({
-                "n_motions": int(n), "model": name, "kind": m.get("kind"), "status": m.get("status"),
-                "pooled_ppl": out.pooled_ppl if ok else math.nan,
-                "mean_ppl": json_float(m.get("mean_ppl")) if ok else math.nan,
-                "std_ppl": json_float(m.get("std_ppl")) if ok else math.nan,
-                "n_folds": k, "n_tokens": corpus.n_tokens, "vocabulary": len(corpus.vocabulary()),
-                "elapsed_s": json_float(m.get("elapsed_s")), "reused": out.reused,
-                "error": short_error(m.get("error")) or None,
+                "n_motions": int(n), "model": name, "kind": m0.get("kind"),
+                "status": "ok" if len(ok) == len(outs) else "failed",
+                "pooled_ppl": float(np.mean(ppl)) if ppl else math.nan,
+                "seed_sd": float(np.std(ppl, ddof=1)) if len(ppl) > 1 else math.nan, "seeds": len(ok),
+                "mean_ppl": float(np.mean([json_float(o.metrics.get("mean_ppl")) for o in ok])) if ok else math.nan,
+                "std_ppl": float(np.mean([json_float(o.metrics.get("std_ppl")) for o in ok])) if ok else math.nan,
+                "n_folds": k, "n_tokens": n_tokens, "vocabulary": vocab,
+                "elapsed_s": float(sum(json_float(o.metrics.get("elapsed_s"), 0.0) for o in outs)),
+                "reused": all(o.reused for o in outs),
+                "error": "; ".join(short_error(o.metrics.get("error")) for o in outs if o.metrics.get("error")) or None,
             })
-            if progress:
-                shown = f"{out.pooled_ppl:.4f}" if ok else f"FAILED ({short_error(m.get('error'))})"
-                progress(f"    pooled ppl {shown}{' (reused)' if out.reused else ''}")
     return pd.DataFrame(rows, columns=CURVE_COLUMNS)
 
 
@@ -109,4 +151,4 @@ def verdict(df: pd.DataFrame, *, baseline: str, value: str = "pooled_ppl") -> st
     return " ".join(lines)
 
 
-__all__ = ["run_learning_curve", "curve_table", "verdict", "CURVE_COLUMNS"]
+__all__ = ["run_learning_curve", "nested_subset", "curve_table", "verdict", "CURVE_COLUMNS"]

@@ -71,7 +71,9 @@ def table2_heatmap(table: Table2Like, path: str | Path, *, title: str = "cross-v
 
 def learning_curve_figure(df: pd.DataFrame, path: str | Path, *, value: str = "pooled_ppl",
                           title: str = "Perplexity against corpus size") -> Path:
-    """One line per model over ``df``'s ``n_motions`` (log x), error bars = std over folds.
+    """One line per model over ``df``'s ``n_motions`` (log x), error bars = the sd over seeds for a
+    model trained with several seeds (``seed_sd``, ``seeds``), else the sd over folds; the legend
+    says which.
 
     df: rows of ``motionlm.study.learning_curve`` (columns n_motions, model, pooled_ppl, std_ppl, status).
     Failed points are drawn as red crosses on the x axis.
@@ -82,9 +84,11 @@ def learning_curve_figure(df: pd.DataFrame, path: str | Path, *, value: str = "p
     for model, g in df.groupby("model", sort=False):
         g = g.sort_values("n_motions")
         ok = g[g["status"] == "ok"]
-        yerr = ok["std_ppl"].to_numpy(dtype=float)
+        seeded = "seed_sd" in ok and int(ok.get("seeds", pd.Series([1])).max()) > 1
+        yerr = ok["seed_sd" if seeded else "std_ppl"].to_numpy(dtype=float)
         yerr = np.where(np.isfinite(yerr), yerr, 0.0)
-        ax.errorbar(ok["n_motions"], ok[value], yerr=yerr, marker="o", capsize=3, label=str(model))
+        how = f"± sd over {int(ok['seeds'].max())} seeds" if seeded else "± sd over folds"
+        ax.errorbar(ok["n_motions"], ok[value], yerr=yerr, marker="o", capsize=3, label=f"{model} ({how})")
         bad = g[g["status"] != "ok"]
         if len(bad):
             ax.scatter(bad["n_motions"], [ax.get_ylim()[0]] * len(bad), marker="x", color="red")
