@@ -1,12 +1,14 @@
 """Neural pose LM benchmark: training time per CV fold (default sizes) and logprobs throughput.
 
-    python benchmarks/neural_bench.py [--corpus default|PATH] [--folds 5] [--seeds 0 1 2]
+    python benchmarks/neural_bench.py [--corpus default|PATH] [--folds 5] [--seeds 0 1 2] [--devices-only]
 
 Prints, for conf/model/lstm.yaml and conf/model/transformer.yaml: seconds per fold (5-fold CV),
 epochs run, pooled CV perplexity; then ``logprobs`` rows per second at batch 1 and batch 64,
 cold (every state new: one network step per call, from the cached parent) and warm (states
 already cached), next to the n-gram scorer's (motionlm.lm.ngram.estimate, order 2 and 3) in
-the same run. Not collected by pytest; prints the machine load so the figures can be judged.
+the same run; last, per device (the CPU, and CUDA where torch sees a GPU) and precision (float32,
+mixed), the training time of fold 0 and the logprobs throughput of its model, side by side.
+Not collected by pytest; prints the machine load so the figures can be judged.
 """
 
 from __future__ import annotations
@@ -93,12 +95,17 @@ def main() -> None:
     ap.add_argument("--corpus", default="default")
     ap.add_argument("--folds", type=int, default=5)
     ap.add_argument("--seeds", type=int, nargs="+", default=[0], help="training seeds (spread over seeds)")
+    ap.add_argument("--devices-only", action="store_true", help="only the CPU-vs-GPU section")
     args = ap.parse_args()
     args.seed = args.seeds[0]
     corpus, source = load_corpus(args.corpus, 0)
     print(f"corpus: {source}: {len(corpus)} motions, {corpus.n_tokens} tokens, {len(corpus.vocabulary())} types")
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"load average {os.getloadavg()[0]:.2f} at start; torch {torch.__version__}")
+
+    if args.devices_only:
+        device_section(corpus, args)
+        return
 
     print(f"\n== training: {args.folds}-fold CV, default sizes (conf/model/*.yaml), seeds {args.seeds} ==")
     print(f"{'model':12s} {'seed':>4s} {'s/fold mean':>11s} {'min':>6s} {'max':>6s} {'epochs per fold':>22s} "
@@ -170,7 +177,39 @@ def main() -> None:
         # sanity: the same tokens are scored by every model
         r = perplexity(base, [sents[i] for i in fold.test])
         print(f"{'':14s} fold-0 test: ppl {r.ppl:.3f}, {r.oovs} OOVs, denominator {r.denominator}")
+    device_section(corpus, args)
     print(f"\nload average at end {os.getloadavg()[0]:.2f}")
+
+
+def device_section(corpus: PoseCorpus, args) -> None:
+    """Fold 0 trained and scored per device (cpu; cuda where available) and precision (amp off/on)."""
+    devices = ["cpu"] + (["cuda"] if torch.cuda.is_available() else [])
+    gpu = torch.cuda.get_device_name(0) if torch.cuda.is_available() else "none (torch.cuda.is_available() is False)"
+    print(f"\n== devices: fold 0 of {args.folds}, seed {args.seed}; GPU: {gpu} ==")
+    fold = corpus.folds(args.folds)[0]
+    sents = corpus.token_lists()
+    train = [sents[i] for i in fold.train]
+    test = [sents[i] for i in fold.test]
+    print(f"{'model':12s} {'device':6s} {'amp':>5s} {'train s':>8s} {'epochs':>6s} {'test ppl':>9s} "
+          f"{'rows/s b64 cold':>16s} {'whole-sentence tok/s':>21s}")
+    base_time: dict[str, float] = {}
+    for kind in ("lstm", "transformer"):
+        for device in devices:
+            for amp in (False, True):
+                cfg = {**model_cfg(kind), "device": device, "amp": amp}
+                t0 = time.perf_counter()
+                scorer = fit_from_config(cfg, train, seed=args.seed, run_dir=None)
+                secs = time.perf_counter() - t0
+                epochs = scorer.fit_summary["epochs_run"]
+                ppl = perplexity(scorer, test).ppl
+                cold, _ = throughput(scorer, test, 64)
+                seqs = [[scorer.vocab.get(t, scorer.vocab.unk_id) for t in x] + [scorer.vocab.eos_id] for x in test]
+                t0 = time.perf_counter()
+                scorer.sentence_log10_probs(seqs)
+                whole = sum(map(len, seqs)) / (time.perf_counter() - t0)
+                base = base_time.setdefault(kind, secs)
+                print(f"{kind:12s} {device:6s} {str(amp):>5s} {secs:8.2f} {epochs:6d} {ppl:9.3f} {cold:16.0f} "
+                      f"{whole:21.0f}   ({secs / base:.2f}x the cpu float32 time)")
 
 
 if __name__ == "__main__":

@@ -255,3 +255,61 @@ def test_train_app_runs_as_a_hydra_multirun_grid(tmp_path):
     kinds = sorted(json.loads(p.read_text())["kind"] for p in runs)
     assert kinds == ["lstm", "lstm", "transformer", "transformer"]
     assert all((p.parent / "config.yaml").exists() and (p.parent / "fold1" / "model.pt").exists() for p in runs)
+
+
+# ---- devices and precision ---------------------------------------------------------------------------
+
+def test_device_auto_is_the_cpu_here_and_cuda_without_a_gpu_is_refused(sentences):
+    from motionlm.errors import ConfigError
+    from motionlm.lm.neural.model import resolve_device
+
+    assert resolve_device("auto").type == ("cuda" if torch.cuda.is_available() else "cpu")
+    assert resolve_device("cpu") == torch.device("cpu")
+    with pytest.raises(ConfigError, match="model.device"):
+        NeuralConfig(kind="lstm", device="gpu")
+    if not torch.cuda.is_available():
+        with pytest.raises(ConfigError, match="no CUDA device"):
+            train(sentences, tiny("lstm", device="cuda", epochs=1), seed=0)
+
+
+def test_cpu_training_is_deterministic_with_and_without_mixed_precision(sentences):
+    for amp in (False, True):
+        w = [train(sentences, tiny("transformer", epochs=2, device="cpu", amp=amp), seed=0).model.embedding.weight
+             for _ in range(2)]
+        assert torch.equal(w[0], w[1]), amp
+    plain = train(sentences, tiny("lstm", epochs=2, device="cpu"), seed=0).model.embedding.weight
+    mixed = train(sentences, tiny("lstm", epochs=2, device="cpu", amp=True), seed=0).model.embedding.weight
+    assert not torch.equal(plain, mixed)  # bfloat16 autocast changes the arithmetic
+    # the device is where it runs, not what it learns: auto and cpu share one resume fingerprint here
+    assert tiny("lstm", device="auto").semantic_dict() == tiny("lstm", device="cpu").semantic_dict()
+
+
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="no CUDA device (torch.cuda.is_available() is False)")
+@pytest.mark.parametrize("kind", KINDS)
+def test_cuda_training_and_scoring_match_the_cpu_closely(sentences, tmp_path, kind):
+    cfg = tiny(kind, epochs=3)
+    cpu = fit_from_config({**cfg.to_dict(), "device": "cpu"}, sentences, seed=0, run_dir=None)
+    gpu = fit_from_config({**cfg.to_dict(), "device": "cuda"}, sentences, seed=0, run_dir=tmp_path / "g")
+    assert next(gpu.model.parameters()).device.type == "cuda"
+    from motionlm.lm.scoring import perplexity
+
+    a, b = perplexity(cpu, sentences[:10]).ppl, perplexity(gpu, sentences[:10]).ppl
+    assert a == pytest.approx(b, rel=0.05)
+    loaded = load_scorer(tmp_path / "g" / "model.pt")  # a GPU checkpoint reads back (weights saved on the CPU)
+    assert perplexity(loaded, sentences[:10]).ppl == pytest.approx(b, rel=1e-6)
+    amp = fit_from_config({**cfg.to_dict(), "device": "cuda", "amp": True}, sentences, seed=0, run_dir=None)
+    assert math.isfinite(perplexity(amp, sentences[:10]).ppl)
+
+
+def test_a_training_cache_gives_the_same_model_without_training_again(sentences, tmp_path):
+    cfg = tiny("lstm", epochs=3, cache_dir=str(tmp_path / "cache"))
+    first = train(sentences, cfg, seed=2)
+    assert len(list((tmp_path / "cache").glob("*.pt"))) == 1
+    again = train(sentences, cfg, seed=2, run_dir=tmp_path / "run")
+    a, b = first.model.state_dict(), again.model.state_dict()
+    assert all(torch.equal(a[k], b[k]) for k in a)
+    assert again.metrics() == first.metrics()  # the same epochs, losses and seconds as trained
+    assert (tmp_path / "run" / "model.pt").exists()  # the run directory holds its model as if trained
+    other = train(sentences, cfg, seed=3)  # another seed is another fingerprint: trained, cached
+    assert not torch.equal(other.model.embedding.weight, first.model.embedding.weight)
+    assert len(list((tmp_path / "cache").glob("*.pt"))) == 2

@@ -181,6 +181,9 @@ def run_reproduce(cfg: Mapping, run_dir: str | Path, *, fit: Callable | None = N
     # ---- neural ------------------------------------------------------------------------------
     neural_names = [k for k in models if k != "ngram"]
     neural = dict(cfg.get("neural") or {})
+    # every neural model of this run keeps its trained weights in train_cache/ by fingerprint: the
+    # mixture's full-fold LSTM is the LSTM job's fold model, fold 0's refits are the jobs' fold 0
+    neural["overrides"] = {**dict(neural.get("overrides") or {}), "cache_dir": str(run / "train_cache")}
     if "neural" in stages:
         if not neural_names:
             rep.missing("LSTM and Transformer cross-validation", "conf/model/lstm.yaml and transformer.yaml "
@@ -199,6 +202,10 @@ def run_reproduce(cfg: Mapping, run_dir: str | Path, *, fit: Callable | None = N
             say(f"neural: n-gram + LSTM mixture {cv.n_folds}-fold CV x {n_seeds} seeds (EM weights on every "
                 f"{mcfg['heldout_every']}th training motion)")
             specs += _seed_specs(corpus, mcfg, run / "neural" / "mixture", cv, n_seeds, spec.to_dict(), tb)
+        # the LSTM jobs first, then the mixture (whose full-fold LSTMs are theirs, from the cache),
+        # then the rest
+        rank = {"lstm": 0, "mixture": 1}
+        specs.sort(key=lambda j: rank.get(str(j.model_cfg.get("kind")), 2))
         workers = int(neural.get("workers", 2))
         say(f"neural: {len(specs)} jobs in {min(workers, len(specs))} process(es)")
         run_jobs(specs, workers=workers, fit=fit, progress=lambda m: say(f"neural: {m}"))
@@ -433,7 +440,7 @@ def _learning_curve_stage(cfg, run, corpus, spec, best_cfg, models, neural, fit,
     from motionlm.study.learning_curve import nested_subset
 
     lc = dict(cfg.get("learning_curve") or {})
-    sizes = [int(s) for s in lc.get("sizes", [140, 280, 560])]
+    sizes = [int(s) for s in lc.get("sizes", [140, 280, 420])]
     if best_cfg is None:
         raise ConfigError("reproduce: the learning_curve stage needs the table2 stage (the best n-gram)")
     label = f"{best_cfg['order']}-gram {best_cfg['smoothing']}"
@@ -510,7 +517,8 @@ def _learning_curve_stage(cfg, run, corpus, spec, best_cfg, models, neural, fit,
                                                                           else float(r["pooled_ppl"]))
                                  for _, r in df.iterrows()}
     cat_text = (f"every corpus tokenised by one catalogue, fitted on the largest ({largest} motions; the smaller "
-                "corpora are its nested subsets, so the vocabulary is the same at every size)"
+                "corpora are its nested subsets, so a pose has the same token at every size; the vocabulary "
+                "column counts the shape poses a corpus shows)"
                 if catalogue_mode == "largest" else "each corpus tokenised by its own catalogue")
     rep.heading("Learning curve: do neural models overtake n-grams?").text(
         f"Corpora of {', '.join(map(str, sizes))} generated motions (the generator of the default corpus, seed "

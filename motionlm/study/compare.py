@@ -37,7 +37,7 @@ _SMOOTHING_ORDER = ("gt", "kn", "wb", "ukn", "cdiscount", "addsmooth")
 _CONSTANT = {"cdiscount": "D", "addsmooth": "δ"}
 
 #: model settings that do not change the trained model (ignored when telling runs apart)
-_NON_SEMANTIC = ("progress", "num_threads", "resume", "checkpoint", "from_run")
+_NON_SEMANTIC = ("progress", "num_threads", "resume", "checkpoint", "from_run", "device", "cache_dir")
 
 RUN_COLUMNS = [
     "run_dir", "kind", "label", "model_key", "status", "error", "order", "smoothing", "interpolate", "cutoffs",

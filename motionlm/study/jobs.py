@@ -125,11 +125,21 @@ def corpus_fingerprint(corpus: PoseCorpus) -> str:
     return hashlib.sha256(corpus.to_srilm_text().encode("utf-8")).hexdigest()
 
 
+def _identity(model_cfg: Mapping) -> dict:
+    out = {}
+    for k, v in dict(model_cfg).items():
+        if (k == "from_run" and v is None) or k == "cache_dir":
+            continue
+        out[k] = _identity(v) if isinstance(v, Mapping) else v
+    return out
+
+
 def job_config(model_cfg: Mapping, *, cv: CVSettings, corpus: PoseCorpus, corpus_spec: Mapping | None = None) -> dict:
     """The flattened configuration that identifies a job (what resuming compares)."""
     cfg = {
-        # from_run is a planning pointer (null in every CV job): not part of what identifies a job
-        "model": {k: v for k, v in dict(model_cfg).items() if not (k == "from_run" and v is None)},
+        # from_run is a planning pointer (null in every CV job), cache_dir where trained models are
+        # kept: neither is part of what identifies a job
+        "model": _identity(model_cfg),
         "cv": {"n_folds": cv.n_folds, "fold_seed": cv.fold_seed, "seed": cv.seed},
         "corpus": {**dict(corpus_spec or {}), "n_motions": len(corpus), "sha256": corpus_fingerprint(corpus)},
     }

@@ -14,7 +14,7 @@ from typing import Mapping, Sequence
 from motionlm.errors import CheckpointError
 from motionlm.lm.neural.checkpoint import checkpoint_config, checkpoint_vocab, load_weights, read_checkpoint
 from motionlm.lm.neural.config import NeuralConfig
-from motionlm.lm.neural.model import build_model
+from motionlm.lm.neural.model import build_model, resolve_device
 from motionlm.lm.neural.scorer import NeuralScorer
 from motionlm.lm.neural.training import build_vocabulary, check_sentences, make_logit_mask, train
 
@@ -31,7 +31,7 @@ def load_scorer(checkpoint_path: str | Path) -> NeuralScorer:
     vocab = checkpoint_vocab(obj, path)
     model = build_model(config, len(vocab), make_logit_mask(vocab, open_vocab=config.open_vocab))
     load_weights(model, obj["state_dict"], path)
-    return NeuralScorer(model.eval(), vocab, config)
+    return NeuralScorer(model.to(resolve_device(config.device)).eval(), vocab, config)
 
 
 def fit_from_config(model_cfg: Mapping, train_sentences: Sequence[Sequence[str]], *, seed: int,

@@ -20,7 +20,9 @@ KINDS = ("lstm", "transformer")
 
 #: Settings that change neither the trained weights nor the architecture (excluded from the
 #: resume fingerprint, so a resumed run may switch its progress bar off or its thread count).
-NON_SEMANTIC_KEYS = ("progress", "resume", "checkpoint", "num_threads", "from_run")
+NON_SEMANTIC_KEYS = ("progress", "resume", "checkpoint", "num_threads", "from_run", "device", "cache_dir")
+#: where a model trains and scores: auto (CUDA when torch sees a GPU, else the CPU), cpu, cuda, cuda:N
+DEVICES = ("auto", "cpu", "cuda")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -45,6 +47,17 @@ class NeuralConfig:
     checkpoint: load this checkpoint instead of training (see ``fit_from_config``).
     resume: continue from ``run_dir/last.pt`` when it exists and belongs to the same run.
     progress: show a tqdm bar.  num_threads: torch threads while training (0: leave as is).
+    device: auto (CUDA when available, else CPU) | cpu | cuda | cuda:N: where the model trains and
+        scores (the CPU is deterministic: the same seed gives the same weights; CUDA kernels need
+        not be). A checkpoint loads onto ``device`` too.
+    cache_dir: a folder of trained models by fingerprint (everything that determines the weights:
+        the semantic settings, vocabulary, seed, training and validation sentences): a training whose
+        fingerprint is there loads that model instead of training again (a mixture's component,
+        a fold-0 refit of a model a cross-validation job already trained); each finished training
+        is added to it. None: no cache.
+    amp: mixed precision while training (torch.autocast: float16 with a gradient scaler on CUDA,
+        bfloat16 on the CPU, where the LSTM recurrence itself stays float32: torch's CPU LSTM
+        kernel has no bfloat16 path); scoring always runs in float64.
     """
 
     kind: str
@@ -68,6 +81,9 @@ class NeuralConfig:
     progress: bool = True
     num_threads: int = 1
     from_run: str | None = None
+    device: str = "auto"
+    amp: bool = False
+    cache_dir: str | None = None
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -90,6 +106,8 @@ class NeuralConfig:
                               f"{self.weight_decay} and {self.clip_grad_norm}")
         if not 0.0 <= self.min_lr_ratio <= 1.0:
             raise ConfigError(f"model.min_lr_ratio: must be in [0, 1], got {self.min_lr_ratio}")
+        if not (self.device in DEVICES or (self.device.startswith("cuda:") and self.device[5:].isdigit())):
+            raise ConfigError(f"model.device: must be auto, cpu, cuda or cuda:N, got {self.device!r}")
         if self.kind == "transformer" and self.d_model % self.n_heads:
             raise ConfigError(f"model.d_model={self.d_model} must be a multiple of model.n_heads={self.n_heads}")
 

@@ -62,7 +62,12 @@ class LSTMLM(nn.Module):
         if state is None:
             state = self.initial_state(tokens.shape[0])
         x = self.dropout(self.embedding(tokens))  # (B, T, D)
-        out, new_state = self.lstm(x, state)  # (B, T, D)
+        if x.device.type == "cpu" and torch.is_autocast_enabled("cpu"):
+            # torch's CPU LSTM kernel has no bfloat16 path: the recurrence stays float32 under autocast
+            with torch.autocast("cpu", enabled=False):
+                out, new_state = self.lstm(x.float(), tuple(s.float() for s in state))
+        else:
+            out, new_state = self.lstm(x, state)  # (B, T, D)
         logits = self.decoder(self.dropout(out)) + self.logit_mask  # (B, T, V)
         return logits, new_state
 
@@ -195,6 +200,23 @@ def build_model(config: NeuralConfig, vocab_size: int, logit_mask: torch.Tensor)
     """The network ``config.kind`` names. Its initial weights come from torch's global generator:
     seed it (``torch.manual_seed``) or run inside ``torch.random.fork_rng`` first."""
     return _ARCHITECTURES[config.kind](vocab_size, config, logit_mask)
+
+
+def resolve_device(name: str) -> torch.device:
+    """``model.device`` as a torch device: auto -> cuda when torch sees a GPU, else cpu. Asking for
+    CUDA where there is none raises ConfigError (never a silent fall-back to the CPU)."""
+    from motionlm.errors import ConfigError
+
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    if name.startswith("cuda"):
+        if not torch.cuda.is_available():
+            raise ConfigError(f"model.device={name}: torch sees no CUDA device (torch.cuda.is_available() is False: "
+                              "no GPU, or a CPU build of torch); use model.device=auto or cpu")
+        index = int(name[5:]) if name.startswith("cuda:") else 0
+        if index >= torch.cuda.device_count():
+            raise ConfigError(f"model.device={name}: only {torch.cuda.device_count()} CUDA device(s)")
+    return torch.device(name)
 
 
 @contextlib.contextmanager

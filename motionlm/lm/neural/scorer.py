@@ -75,6 +75,7 @@ class NeuralScorer:
         self.dtype = dtype
         self.max_batch = max_batch
         self.model = copy.deepcopy(model).to(dtype=dtype).eval()
+        self.device = next(self.model.parameters()).device
         self.max_cache_mb = max_cache_mb
         self._cache: dict[tuple[int, ...], _Entry] = {}
         self._cache_bytes = 0
@@ -127,10 +128,11 @@ class NeuralScorer:
                     if s:
                         inputs[i, : len(s)] = torch.tensor([bos] + s[:-1], dtype=torch.long)
                         targets[i, : len(s)] = torch.tensor(s, dtype=torch.long)
-                logits, _ = self.model(inputs)  # (B, T, V)
-                log10 = (torch.log_softmax(logits, dim=-1) / LN_10).gather(2, targets.unsqueeze(2)).squeeze(2)
+                logits, _ = self.model(inputs.to(self.device))  # (B, T, V)
+                log10 = (torch.log_softmax(logits, dim=-1) / LN_10).gather(2, targets.to(self.device).unsqueeze(2)).squeeze(2)
+                log10 = log10.to(torch.float64).cpu()
                 for i, s in enumerate(chunk):
-                    out.append(log10[i, : len(s)].to(torch.float64).numpy().copy())
+                    out.append(log10[i, : len(s)].numpy().copy())
         return out
 
     def flat_log10_probs(self, flat: NDArray[np.int64], lengths: NDArray[np.int64]) -> NDArray[np.float64]:
@@ -207,11 +209,11 @@ class NeuralScorer:
         else:
             parent_state = self.model.stack_states([self._cache[p[:-1]].net_state for p in prefixes])
             last = [p[-1] for p in prefixes]
-        tokens = torch.tensor(last, dtype=torch.long).unsqueeze(1)  # (B, 1)
+        tokens = torch.tensor(last, dtype=torch.long, device=self.device).unsqueeze(1)  # (B, 1)
         if parent_state is None:
             parent_state = self.model.initial_state(len(prefixes))
         logits, new_state = self.model(tokens, parent_state)  # (B, 1, V)
-        rows = (torch.log_softmax(logits[:, -1], dim=-1) / LN_10).to(torch.float64).numpy()  # (B, V)
+        rows = (torch.log_softmax(logits[:, -1], dim=-1) / LN_10).to(torch.float64).cpu().numpy()  # (B, V)
         for p, net_state, row in zip(prefixes, self.model.unstack_state(new_state), rows):
             row = row.copy()
             row.flags.writeable = False

@@ -45,7 +45,7 @@ from tqdm.auto import tqdm
 from motionlm.errors import CheckpointError, InvalidRecordError, MotionLMError
 from motionlm.lm.neural.checkpoint import load_weights, read_checkpoint, save_checkpoint
 from motionlm.lm.neural.config import NeuralConfig
-from motionlm.lm.neural.model import build_model, torch_threads
+from motionlm.lm.neural.model import build_model, resolve_device, torch_threads
 from motionlm.lm.scoring import BOS, EOS, Vocabulary
 
 IGNORE_INDEX = -100
@@ -187,6 +187,8 @@ def corpus_nll_nats(model: torch.nn.Module, ids: Sequence[Sequence[int]], vocab:
     total, count = 0.0, 0
     for start in range(0, len(ids), batch_size):
         inputs, targets = make_batch(ids[start:start + batch_size], vocab, ignore_ids=ignore_ids)
+        device = next(model.parameters()).device
+        inputs, targets = inputs.to(device), targets.to(device)
         logits, _ = model(inputs)
         total += float(F.cross_entropy(logits.reshape(-1, logits.shape[-1]).double(), targets.reshape(-1),
                                        ignore_index=IGNORE_INDEX, reduction="sum"))
@@ -253,15 +255,31 @@ def train(
     steps_per_epoch = math.ceil(len(fit_ids) / config.batch_size)
     total_steps = steps_per_epoch * config.epochs
 
+    cached = Path(config.cache_dir) / f"{fingerprint[:40]}.pt" if config.cache_dir else None
     with torch_threads(config.num_threads), torch.random.fork_rng(devices=[]):
         torch.manual_seed(seed)
-        model = build_model(config, len(vocab), mask)
+        model = build_model(config, len(vocab), mask).to(resolve_device(config.device))
         if run_dir is not None and config.resume and (run_dir / FINAL_CHECKPOINT).exists():
             return _finished_run(run_dir / FINAL_CHECKPOINT, model, vocab, config, fingerprint)
-        return _train_loop(model, vocab, config, seed=seed, fingerprint=fingerprint, run_dir=run_dir,
-                           fit_ids=fit_ids, val_ids=val_ids if use_val else [], ignore_ids=ignore_ids,
-                           steps_per_epoch=steps_per_epoch, total_steps=total_steps,
-                           on_epoch_end=on_epoch_end)
+        if cached is not None and cached.exists():
+            # the model as trained (not a resumed run): the same history, metrics and weights
+            result = dataclasses.replace(_finished_run(cached, model, vocab, config, fingerprint), resumed_from_epoch=None)
+            if run_dir is not None:  # the run directory holds its model as if it had trained it
+                run_dir.mkdir(parents=True, exist_ok=True)
+                save_checkpoint(run_dir / FINAL_CHECKPOINT, read_checkpoint(cached))
+                result = dataclasses.replace(result, checkpoint_path=run_dir / FINAL_CHECKPOINT)
+            return result
+        result = _train_loop(model, vocab, config, seed=seed, fingerprint=fingerprint, run_dir=run_dir,
+                             fit_ids=fit_ids, val_ids=val_ids if use_val else [], ignore_ids=ignore_ids,
+                             steps_per_epoch=steps_per_epoch, total_steps=total_steps,
+                             on_epoch_end=on_epoch_end)
+        if cached is not None:
+            cached.parent.mkdir(parents=True, exist_ok=True)
+            save_checkpoint(cached, {"kind": "final", "config": config.to_dict(), "vocab": list(vocab.tokens),
+                                     "fingerprint": fingerprint, "state_dict": _cpu(result.model.state_dict()),
+                                     "history": [h.to_dict() for h in result.history], "metrics": result.metrics(),
+                                     "seed": seed})
+        return result
 
 
 def _check_fingerprint(obj: dict, path: Path, fingerprint: str) -> None:
@@ -292,6 +310,9 @@ def _train_loop(model, vocab: Vocabulary, config: NeuralConfig, *, seed: int, fi
     optimizer = torch.optim.AdamW([{"params": decay, "weight_decay": config.weight_decay},
                                    {"params": no_decay, "weight_decay": 0.0}], lr=config.lr, betas=(0.9, 0.99))
     order_rng = torch.Generator().manual_seed(seed)
+    device = next(model.parameters()).device
+    amp_dtype = torch.float16 if device.type == "cuda" else torch.bfloat16
+    scaler = torch.amp.GradScaler(device.type, enabled=config.amp and device.type == "cuda")
     history: list[EpochStats] = []
     best_loss: float | None = None
     best_epoch = 0
@@ -335,17 +356,21 @@ def _train_loop(model, vocab: Vocabulary, config: NeuralConfig, *, seed: int, fi
             for b in range(0, len(perm), config.batch_size):
                 inputs, targets = make_batch([fit_ids[i] for i in perm[b:b + config.batch_size]], vocab,
                                              ignore_ids=ignore_ids)
+                inputs, targets = inputs.to(device), targets.to(device)
                 lr = lr_at(step, total_steps, config)
                 for group in optimizer.param_groups:
                     group["lr"] = lr
-                logits, _ = model(inputs)  # (B, T, V)
-                loss_sum = F.cross_entropy(logits.reshape(-1, logits.shape[-1]), targets.reshape(-1),
+                with torch.autocast(device.type, dtype=amp_dtype, enabled=config.amp):
+                    logits, _ = model(inputs)  # (B, T, V)
+                loss_sum = F.cross_entropy(logits.float().reshape(-1, logits.shape[-1]), targets.reshape(-1),
                                            ignore_index=IGNORE_INDEX, reduction="sum")
                 n_tok = int((targets != IGNORE_INDEX).sum())
                 optimizer.zero_grad(set_to_none=True)
-                (loss_sum / max(n_tok, 1)).backward()
+                scaler.scale(loss_sum / max(n_tok, 1)).backward()
+                scaler.unscale_(optimizer)
                 torch.nn.utils.clip_grad_norm_(model.parameters(), config.clip_grad_norm)
-                optimizer.step()
+                scaler.step(optimizer)
+                scaler.update()
                 step += 1
                 total_nats += float(loss_sum.detach())
                 n_targets += n_tok
@@ -374,11 +399,11 @@ def _train_loop(model, vocab: Vocabulary, config: NeuralConfig, *, seed: int, fi
             if last_path is not None:
                 save_checkpoint(last_path, {
                     "kind": "last", "config": config.to_dict(), "vocab": list(vocab.tokens),
-                    "fingerprint": fingerprint, "state_dict": model.state_dict(),
+                    "fingerprint": fingerprint, "state_dict": _cpu(model.state_dict()),
                     "optimizer": optimizer.state_dict(), "order_rng_state": order_rng.get_state(),
                     "torch_rng_state": torch.get_rng_state(), "history": [h.to_dict() for h in history],
                     "best_loss": best_loss, "best_epoch": best_epoch, "bad_epochs": bad_epochs, "step": step,
-                    "best_state": best_state, "elapsed_s": elapsed_s})
+                    "best_state": _cpu(best_state), "elapsed_s": elapsed_s})
             if on_epoch_end is not None:
                 on_epoch_end(stats)
     finally:
@@ -396,7 +421,7 @@ def _train_loop(model, vocab: Vocabulary, config: NeuralConfig, *, seed: int, fi
     if run_dir is not None:
         final = run_dir / FINAL_CHECKPOINT
         save_checkpoint(final, {"kind": "final", "config": config.to_dict(), "vocab": list(vocab.tokens),
-                                "fingerprint": fingerprint, "state_dict": model.state_dict(),
+                                "fingerprint": fingerprint, "state_dict": _cpu(model.state_dict()),
                                 "history": [h.to_dict() for h in history], "metrics": result.metrics(),
                                 "seed": seed})
         result = dataclasses.replace(result, checkpoint_path=final)
@@ -404,6 +429,11 @@ def _train_loop(model, vocab: Vocabulary, config: NeuralConfig, *, seed: int, fi
         _log_final(writer, result, seed)
         writer.close()
     return result
+
+
+def _cpu(state):
+    """A state dict with its tensors on the CPU (checkpoints load on any machine)."""
+    return None if state is None else {k: v.detach().cpu() for k, v in state.items()}
 
 
 def _writer(run_dir: Path | None):
