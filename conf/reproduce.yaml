@@ -17,7 +17,7 @@
 #   sampling: n 1000 sentences per model (fold 0's models) vs fold 0's held-out motions
 #   planning: the paper's tasks + n_random 12 random tasks planned with each model, judged by a
 #     held-out n-gram (judge heldout_ngram | mixture)
-#   learning_curve: sizes [140, 280, 420] (reduced: the budget), n_folds 3, seeds 2, catalogue largest
+#   learning_curve: sizes [140, 280] (reduced: the budget), n_folds 3, seeds 2, catalogue largest
 #     (one vocabulary at every size), no epoch caps; experiment=learning_curve runs 140..7000 motions.
 # The best model is saved (model/) so that plan.py model.from_run=<this run> plans with it.
 defaults:

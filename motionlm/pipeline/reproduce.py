@@ -440,7 +440,7 @@ def _learning_curve_stage(cfg, run, corpus, spec, best_cfg, models, neural, fit,
     from motionlm.study.learning_curve import nested_subset
 
     lc = dict(cfg.get("learning_curve") or {})
-    sizes = [int(s) for s in lc.get("sizes", [140, 280, 420])]
+    sizes = [int(s) for s in lc.get("sizes", [140, 280])]
     if best_cfg is None:
         raise ConfigError("reproduce: the learning_curve stage needs the table2 stage (the best n-gram)")
     label = f"{best_cfg['order']}-gram {best_cfg['smoothing']}"

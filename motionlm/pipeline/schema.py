@@ -270,7 +270,7 @@ class LearningCurveSettings:
     tokenised by its own catalogue, as a lab with that much data would). The main job's default is
     a reduced curve (its 10-minute budget); ``experiment=learning_curve`` runs the full one."""
 
-    sizes: tuple[int, ...] = (140, 280, 420)
+    sizes: tuple[int, ...] = (140, 280)
     n_folds: Any = 3  # {size: k} or one k
     neural_overrides: dict[int, Any] = field(default_factory=dict)
     seeds: int = 2
