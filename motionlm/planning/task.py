@@ -207,6 +207,13 @@ class Task:
             end_token=tok if self.end_token == NEUTRAL else self.end_token)
 
     # ---- config I/O -----------------------------------------------------------------------
+    def __reduce__(self):
+        """Pickle by value (``max_hold_m`` is a read-only mapping proxy, which pickle refuses), so
+        a task travels to worker processes."""
+        kw = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        kw["max_hold_m"] = dict(kw["max_hold_m"])
+        return (_rebuild_task, (kw,))
+
     @classmethod
     def from_config(cls, cfg: Mapping) -> "Task":
         """Build from a mapping (conf/task/*.yaml, whose schema this class is): windows as a list
@@ -256,6 +263,10 @@ def neutral_token(representatives: Mapping[str, object]) -> str:
     if best is None:
         raise TaskError("start_token/end_token 'neutral': the catalogue has no LFRF shape pose to stand in")
     return best[1]
+
+
+def _rebuild_task(kw: dict) -> "Task":
+    return Task(**kw)
 
 
 def paper_task(number: int, representatives: Mapping[str, object] | None = None) -> Task:

@@ -23,6 +23,7 @@ class PlanningQualitySettings:
     beam_width: int = 16
     time_limit_s: float = 20.0
     n_folds: int = 5
+    workers: int = 2  # processes planning the models side by side (1: in this process)
 
     def __post_init__(self) -> None:
         if self.n_random < 0:
@@ -35,6 +36,8 @@ class PlanningQualitySettings:
             raise ConfigError(f"planning.beam_width must be >= 1, got {self.beam_width}")
         if not self.time_limit_s > 0:
             raise ConfigError(f"planning.time_limit_s must be > 0, got {self.time_limit_s}")
+        if self.workers < 1:
+            raise ConfigError(f"planning.workers must be >= 1, got {self.workers}")
         if self.n_folds < 2:
             raise ConfigError(f"planning.n_folds must be >= 2, got {self.n_folds}")
 

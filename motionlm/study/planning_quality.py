@@ -26,6 +26,7 @@ the same for every model.
 from __future__ import annotations
 
 import math
+import os
 import statistics
 import time
 from pathlib import Path
@@ -121,6 +122,16 @@ def plan_suite(label: str, scorer: Scorer, cfg: Mapping, tasks: Sequence[Task], 
     return rows
 
 
+def _lean(scorer: Scorer) -> Scorer:
+    """The scorer with its state caches emptied (a neural scorer may hold hundreds of MB of them),
+    before it is sent to a worker process; the scores do not depend on the cache."""
+    for s in [scorer, *getattr(scorer, "components", ())]:
+        clear = getattr(s, "clear_cache", None)
+        if clear is not None:
+            clear()
+    return scorer
+
+
 def summarise(plans: pd.DataFrame) -> pd.DataFrame:
     """planning_quality.csv from the per-plan rows of :func:`plan_suite`."""
     out = []
@@ -197,10 +208,23 @@ def planning_quality(corpus: PoseCorpus, catalogue, models: Mapping[str, Mapping
     first = next(iter(fitted.values()))
     tasks = planning_suite(first, translation, reps, n_random=settings.n_random, seed=settings.seed)
     rows = []
-    for label, scorer in fitted.items():
+    workers = min(settings.workers, len(fitted), os.cpu_count() or 1)
+    if workers > 1:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
         if progress:
-            progress(f"planning quality: {label}: {len(tasks)} tasks")
-        rows += plan_suite(label, scorer, models[label], tasks, translation, judge, settings)
+            progress(f"planning quality: {len(fitted)} models x {len(tasks)} tasks in {workers} processes")
+        with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+            futures = [pool.submit(plan_suite, label, _lean(scorer), models[label], tasks, translation, judge, settings)
+                       for label, scorer in fitted.items()]
+            for fut in futures:  # in the models' order: the table does not depend on which finished first
+                rows += fut.result()
+    else:
+        for label, scorer in fitted.items():
+            if progress:
+                progress(f"planning quality: {label}: {len(tasks)} tasks")
+            rows += plan_suite(label, scorer, models[label], tasks, translation, judge, settings)
     plans = pd.DataFrame(rows)
     table = summarise(plans)
     out = Path(out_dir)
