@@ -73,3 +73,21 @@ def test_settings_are_checked():
         PlanningQualitySettings(judge="oracle")
     with pytest.raises(ConfigError, match="n_random"):
         PlanningQualitySettings(n_random=-1)
+
+
+def test_compare_planning_true_writes_planning_quality_beside_perplexity(default, tmp_path):
+    from motionlm.pipeline.jobs import compare_runs
+    from motionlm.study.data import CorpusSpec
+    from motionlm.study.jobs import CVSettings, run_sweep
+
+    corpus, _ = default
+    run_sweep(corpus, [{"kind": "ngram", "order": o, "smoothing": "wb"} for o in (2, 3)], root_dir=tmp_path / "sweep",
+              cv=CVSettings(n_folds=5), corpus_spec=CorpusSpec().to_dict(), tensorboard=False)
+    out = compare_runs({"runs": [str(tmp_path / "sweep")], "planning": True, "figure": False,
+                        "planning_suite": {"n_random": 1, "workers": 1}}, tmp_path / "cmp")
+    table = pd.read_csv(tmp_path / "cmp" / "planning_quality.csv")
+    assert list(table.columns) == PLANNING_COLUMNS
+    assert len(table) == 1 and table["tasks"].iloc[0] == 4  # the best n-gram of the comparison, 3 + 1 tasks
+    md = (tmp_path / "cmp" / "planning_quality.md").read_text()
+    assert "pooled_ppl" in md and "held-out" in md
+    assert out.significance is not None and (tmp_path / "cmp" / "significance.csv").exists()

@@ -423,8 +423,12 @@ def compare_planning(df, models, out_dir: str | Path, settings: Mapping) -> dict
                                      progress=lambda s: log.info("%s", s))
     from motionlm._io import atomic_write_text
 
-    atomic_write_text(Path(out_dir) / "planning_quality.md", frame_to_markdown(table) +
-                      f"\nJudge: {table.attrs['judge']}. Tasks: planning_tasks.csv; every plan: planning_plans.csv.\n")
+    ppl = {str(r["model"]): r["pooled_ppl"] for _, r in ok.iterrows()}
+    shown = table.assign(pooled_ppl=[ppl.get(str(m)) for m in table["model"]])
+    atomic_write_text(Path(out_dir) / "planning_quality.md", frame_to_markdown(
+        shown, columns=["model", "pooled_ppl", *[c for c in table.columns if c != "model"]]) +
+        f"\nJudge: {table.attrs['judge']}. pooled_ppl: the model's cross-validated perplexity (mean over its "
+        "seeds). Tasks: planning_tasks.csv; every plan: planning_plans.csv.\n")
     return {"file": "planning_quality.csv", "judge": table.attrs["judge"],
             "rows": json.loads(table.to_json(orient="records"))}
 
