@@ -22,7 +22,6 @@ import time
 from pathlib import Path
 
 import torch
-import yaml
 
 from motionlm.corpus import PoseCorpus
 from motionlm.lm.crossval import cross_validate
@@ -47,7 +46,10 @@ def load_corpus(spec: str, seed: int) -> tuple[PoseCorpus, str]:
 
 
 def model_cfg(kind: str) -> dict:
-    cfg = yaml.safe_load((ROOT / "conf" / "model" / f"{kind}.yaml").read_text())
+    """The defaults of conf/model/<kind>.yaml: its schema's (the file holds no values of its own)."""
+    from motionlm.lm.neural.config import LSTMConfig, TransformerConfig
+
+    cfg = (LSTMConfig() if kind == "lstm" else TransformerConfig()).to_dict()
     cfg["progress"] = False
     return cfg
 

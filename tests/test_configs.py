@@ -98,18 +98,18 @@ def test_launcher_presets_name_an_importable_launcher(launcher):
     assert cls.__name__.endswith("Launcher")
 
 
-def test_reproduce_budget_keeps_neural_training_small():
+def test_reproduce_budget_reduces_the_curve_not_the_training():
     cfg = _resolved(_compose("reproduce"))
-    # the 140-motion models train at their own sizes and epochs; the larger corpora are capped
+    # every model trains at its own sizes and epochs (early stopping): no caps anywhere
     overrides = cfg["neural"]["overrides"]
     for name in ("lstm", "transformer"):
-        default_epochs = cfg["models"][name]["epochs"]
-        assert overrides.get("epochs", default_epochs) <= default_epochs
-        for size in (700, 1400, 7000):
-            assert cfg["learning_curve"]["neural_overrides"][size][name]["epochs"] < default_epochs
-    assert cfg["learning_curve"]["sizes"] == [140, 700, 1400, 7000]
-    assert set(cfg["learning_curve"]["n_folds"]) == {140, 700, 1400, 7000}
-    assert cfg["models"]["ngram"]["kind"] == "ngram"
+        assert "epochs" not in overrides and "patience" not in overrides
+    lc = cfg["learning_curve"]
+    assert lc["neural_overrides"] == {}
+    assert lc["sizes"] == [140, 280] and lc["seeds"] >= 2 and lc["catalogue"] == "largest"
+    assert cfg["neural"]["seeds"] == 3 and cfg["models"]["ngram"]["kind"] == "ngram"
+    full = _resolved(_compose("reproduce", ["experiment=learning_curve"]))["learning_curve"]
+    assert full["sizes"] == [140, 700, 1400, 7000] and full["seeds"] == 3 and full["neural_overrides"] == {}
 
 
 def test_misspelt_override_fails_at_compose_time():

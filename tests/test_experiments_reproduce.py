@@ -151,8 +151,8 @@ def test_reproduce_app_miniature_writes_report_with_every_section(tmp_path):
 
 @pytest.mark.slow
 def test_reproduce_app_reduced_run_is_repeatable(tmp_path):
-    reduced = ["+neural.overrides.epochs=5", "learning_curve.sizes=[140,280]", "learning_curve.n_folds=3",
-               "learning_curve.neural_overrides={}"]
+    reduced = ["+neural.overrides.epochs=5", "neural.seeds=2", "learning_curve.sizes=[70,140]", "learning_curve.n_folds=3",
+               "learning_curve.neural_overrides={}", "learning_curve.seeds=2", "sampling.n=200", "planning.n_random=2"]
     _reproduce_app(tmp_path / "a", *reduced)
     _reproduce_app(tmp_path / "b", *reduced)
     ma, mb = (json.loads((tmp_path / r / "metrics.json").read_text()) for r in ("a", "b"))
