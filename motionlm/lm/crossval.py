@@ -45,7 +45,6 @@ class SentenceScores:
     @classmethod
     def from_result(cls, motions: Sequence[int], result: PerplexityResult) -> "SentenceScores":
         n = len(motions)
-        lp = [0.0] * n
         parts: list[list[float]] = [[] for _ in range(n)]
         scored = [0] * n
         for t in result.tokens or ():

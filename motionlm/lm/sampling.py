@@ -45,13 +45,11 @@ def sample(scorer: Scorer, n: int, *, seed: int = 0, temperature: float = 1.0, m
         states: list = [scorer.initial_state() for _ in range(m)]
         sents: list[list[str]] = [[] for _ in range(m)]
         active = list(range(m))
-        for _ in range(max_length + 1):
+        for _ in range(max_length):  # every active sentence has the same length: the step count
             if not active:
                 break
             rows = np.asarray(scorer.logprobs([states[i] for i in active]), dtype=np.float64)
             rows[:, banned] = -np.inf
-            if len(sents[active[0]]) >= max_length:  # every active sentence has the same length
-                break
             choice = _draw(rows, temperature, rng)
             still = []
             for i, tok in zip(active, choice.tolist()):

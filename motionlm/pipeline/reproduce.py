@@ -273,6 +273,7 @@ def _seed_specs(corpus, mcfg, base_dir: Path, cv: CVSettings, n_seeds: int, spec
 def _fold0_stages(cfg, run, corpus, catalogue, best_cfg, models, neural, fit, rep, summary, say, stages) -> None:
     """Sampling (samples of each model vs fold 0's held-out motions) and planning quality (the task
     suite planned with each model, judged), both with the models fitted on fold 0's training part."""
+    from motionlm._config import build
     from motionlm.pipeline.sample import sample_models
     from motionlm.study.compare import frame_to_markdown
     from motionlm.study.options import PlanningQualitySettings
@@ -314,7 +315,7 @@ def _fold0_stages(cfg, run, corpus, catalogue, best_cfg, models, neural, fit, re
             + (run / "sampling" / "sampling.md").read_text(encoding="utf-8"))
         rep.figure(run / "sampling" / "sampling.png", "Sampled vs held-out sentences: support poses and lengths")
     if "planning" in stages:
-        st = build_settings(PlanningQualitySettings, {**dict(cfg.get("planning") or {}), "n_folds": n_folds})
+        st = build(PlanningQualitySettings, {**dict(cfg.get("planning") or {}), "n_folds": n_folds}, where="planning")
         say(f"planning quality: 3 paper tasks + {st.n_random} random tasks with each of {len(fitted)} models")
         table, _plans = planning_quality(corpus, catalogue, cfgs, run / "planning", settings=st, fit=fit,
                                          judge_mixture=mixture, fitted=fitted, progress=say)
@@ -335,12 +336,6 @@ def _fold0_stages(cfg, run, corpus, catalogue, best_cfg, models, neural, fit, re
             "across models. Beside it the pooled CV perplexity of the same configuration (5 folds).\n\n"
             + frame_to_markdown(shown, columns=["model", "pooled_ppl", "tasks", "success_rate", "judge_log10_prob_mean",
                                                 "hand_support_share", "overshoot_m_mean", "iterations_median"]))
-
-
-def build_settings(cls, mapping: Mapping):
-    from motionlm._config import build
-
-    return build(cls, dict(mapping), where=cls.__name__)
 
 
 def _brief(cfg: Mapping) -> str:

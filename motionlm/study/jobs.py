@@ -264,9 +264,9 @@ class JobSpec:
     tensorboard: bool = True
 
 
-def _run_spec(spec: JobSpec) -> JobOutcome:
+def _run_spec(spec: JobSpec, fit: ScorerFitFn | None = None) -> JobOutcome:
     return run_cv_job(spec.corpus, spec.model_cfg, run_dir=spec.run_dir, cv=spec.cv, corpus_spec=spec.corpus_spec,
-                      tensorboard=spec.tensorboard)
+                      fit=fit, tensorboard=spec.tensorboard)
 
 
 def run_jobs(specs: Sequence[JobSpec], *, workers: int = 1, fit: ScorerFitFn | None = None,
@@ -284,19 +284,16 @@ def run_jobs(specs: Sequence[JobSpec], *, workers: int = 1, fit: ScorerFitFn | N
     if fit is not None or workers <= 1:
         out = []
         for spec in specs:
-            out.append(run_cv_job(spec.corpus, spec.model_cfg, run_dir=spec.run_dir, cv=spec.cv,
-                                  corpus_spec=spec.corpus_spec, fit=fit, tensorboard=spec.tensorboard))
+            out.append(_run_spec(spec, fit))
             if progress:
                 progress(f"{spec.run_dir.parent.name}/{spec.run_dir.name}: pooled ppl {out[-1].pooled_ppl:.4f}")
         return out
     import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
+    from concurrent.futures import ProcessPoolExecutor, as_completed
 
     results: dict[int, JobOutcome] = {}
     with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
         futures = {pool.submit(_run_spec, spec): i for i, spec in enumerate(specs)}
-        from concurrent.futures import as_completed
-
         for fut in as_completed(futures):
             i = futures[fut]
             results[i] = fut.result()
