@@ -23,7 +23,15 @@ assumptions, validated against the force plates of the OpenSim walk (see docs/se
   offset (a free hand). Sole points that are exact (the synthetic generator,
   MMM kinematics) get an offset of about zero;
 - speed is the norm of the central-difference velocity, smoothed by a centred moving average over
-  ``speed_window_s``.
+  ``speed_window_s``;
+- *planted rule* (hands by default, ``planted_hold_s`` > 0): a hand in contact may turn about its
+  contact point (a cartwheel, a roll, a hand stand), so its centre moves faster than the speed
+  limits while the palm rests. A point within ``enter_distance_m`` of a ``planted_surfaces``
+  surface (the floor by default) for at least ``planted_hold_s`` that moves at most
+  ``planted_radius_m`` horizontally from its median position over that time is in contact
+  whatever its speed. A point that is never slow then takes its resting offset from all its
+  frames. Handrails and tables are left to the speed rule (a hand sliding along a rail is not
+  planted), so the synthetic corpus's contacts are unchanged.
 
 Everything is vectorised over frames; the only loops run over limbs, points and surfaces.
 """
@@ -46,7 +54,13 @@ HANDS: tuple[str, ...] = ("LH", "RH")
 
 @dataclass(frozen=True, kw_only=True)
 class LimbContactConfig:
-    """Thresholds for one kind of limb (feet or hands)."""
+    """Thresholds for one kind of limb (feet or hands).
+
+    planted_hold_s, planted_radius_m, planted_surfaces: the planted rule (module docstring): a
+    point that stays within ``enter_distance_m`` of a ``planted_surfaces`` surface for at least
+    ``planted_hold_s`` while moving at most ``planted_radius_m`` along it is in contact whatever
+    its speed (0 s: off).
+    """
 
     surfaces: tuple[str, ...]
     enter_distance_m: float
@@ -54,9 +68,19 @@ class LimbContactConfig:
     enter_speed_m_s: float
     leave_speed_m_s: float
     max_offset_m: float
+    planted_hold_s: float = 0.0
+    planted_radius_m: float = 0.10
+    planted_surfaces: tuple[str, ...] = ("floor",)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "surfaces", tuple(self.surfaces))
+        object.__setattr__(self, "planted_surfaces", tuple(self.planted_surfaces))
+        bad = [s for s in self.planted_surfaces if s not in SURFACE_KINDS]
+        if bad:
+            raise ConfigError(f"planted_surfaces {bad} are not surface kinds; choose from {SURFACE_KINDS}")
+        if self.planted_hold_s < 0 or self.planted_radius_m < 0:
+            raise ConfigError(f"planted_hold_s ({self.planted_hold_s}) and planted_radius_m ({self.planted_radius_m}) "
+                              "must be >= 0 (planted_hold_s 0 turns the planted rule off)")
         bad = [s for s in self.surfaces if s not in SURFACE_KINDS]
         if bad:
             raise ConfigError(f"contact surfaces {bad} are not surface kinds; choose from {SURFACE_KINDS}")
@@ -79,7 +103,7 @@ def _default_feet() -> LimbContactConfig:
 def _default_hands() -> LimbContactConfig:
     return LimbContactConfig(surfaces=("handrail", "table", "floor"), enter_distance_m=0.04,
                              leave_distance_m=0.07, enter_speed_m_s=0.3, leave_speed_m_s=0.6,
-                             max_offset_m=0.15)
+                             max_offset_m=0.15, planted_hold_s=0.15)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -282,6 +306,22 @@ def point_speed_m_s(p_world_m: NDArray[np.float64], times_s: NDArray[np.float64]
     return speed
 
 
+def planted(p_world_m: NDArray[np.float64], near: NDArray[np.bool_], times_s: NDArray[np.float64], *,
+            hold_s: float, radius_m: float) -> NDArray[np.bool_]:
+    """(T,) bool: the runs of ``near`` (a point close to a surface) lasting at least ``hold_s``
+    during which the point stays within ``radius_m`` horizontally of its median position there
+    (a hand turning about its planted palm), whatever its speed. p_world_m: (T, 3)."""
+    out = np.zeros(near.shape, dtype=bool)
+    cum = np.concatenate([[0.0], np.cumsum(_frame_durations_s(times_s))])
+    for s, e, v in _runs(near):
+        if not v or cum[e] - cum[s] < hold_s - 1e-9:
+            continue
+        xy = p_world_m[s:e, :2]
+        if np.max(np.linalg.norm(xy - np.median(xy, axis=0), axis=1)) <= radius_m:
+            out[s:e] = True
+    return out
+
+
 def limb_points(motion: Motion, limb: str) -> list[str]:
     """The contact points of a limb: ``limb`` itself and every ``limb/<what>``, sorted."""
     return [limb] + sorted(n for n in motion.points_world_m if n.startswith(limb + "/"))
@@ -324,6 +364,8 @@ def detect_contacts(motion: Motion, cfg: ContactConfig | None = None) -> Contact
                 offset = 0.0
                 if cfg.calibrate_offsets and lc.max_offset_m > 0:
                     slow = speed < lc.enter_speed_m_s
+                    if not np.any(slow) and lc.planted_hold_s > 0:
+                        slow[:] = True  # never slow (a hand turning about its planted palm): it rests where lowest
                     if np.any(slow):
                         rest = float(np.percentile(d[slow], cfg.offset_percentile))
                         # a point resting far beyond any marker offset is not resting on a surface
@@ -334,6 +376,10 @@ def detect_contacts(motion: Motion, cfg: ContactConfig | None = None) -> Contact
                 enter = (d < lc.enter_distance_m) & (speed < lc.enter_speed_m_s)
                 leave = (d > lc.leave_distance_m) | (speed > lc.leave_speed_m_s)
                 on = hysteresis(enter, leave)
+                if lc.planted_hold_s > 0:
+                    plantable = np.array([s.kind in lc.planted_surfaces for s in surfaces])[nearest]
+                    on |= planted(p, (d < lc.enter_distance_m) & plantable, times,
+                                  hold_s=lc.planted_hold_s, radius_m=lc.planted_radius_m)
                 closer = on & (d < best_d)
                 best_d = np.where(closer, d, best_d)
                 best_s = np.where(closer, nearest, best_s)

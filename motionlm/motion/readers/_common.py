@@ -17,7 +17,14 @@ from motionlm.errors import MotionFormatError
 from motionlm.motion.com import WINTER_SEGMENTS, winter_com  # noqa: F401 - the readers' CoM, shared with the generator
 
 MM_PER_M = 1000.0
-LENGTH_UNITS_M: dict[str, float] = {"mm": 1e-3, "cm": 1e-2, "dm": 0.1, "m": 1.0, "in": 0.0254}
+LENGTH_UNITS_M: dict[str, float] = {"mm": 1e-3, "cm": 1e-2, "dm": 0.1, "m": 1.0, "in": 0.0254, "ft": 0.3048}
+
+#: Unit inference (:func:`infer_length_unit`): the body extent (:func:`body_extent`) of a typical
+#: adult, and the range of extents a human recording can have (a small child to a tall adult with
+#: raised arms). The nearest candidate units differ by 2.54x (cm, in), so the estimate may be off by
+#: a factor 1.5 either way and still pick the right unit.
+TYPICAL_BODY_EXTENT_M = 1.7
+PLAUSIBLE_BODY_EXTENT_M: tuple[float, float] = (0.6, 3.0)
 
 #: A y-up file (OpenSim, BVH, DeepMimic) to the world frame: x_w = x, y_w = -z, z_w = y.
 R_WORLD_YUP: NDArray[np.float64] = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
@@ -38,6 +45,46 @@ def length_scale_m(path: str | os.PathLike, units: str, where: str) -> float:
     if key not in LENGTH_UNITS_M:
         raise fail(path, where, f"unknown length unit {units!r}; expected one of {sorted(LENGTH_UNITS_M)}")
     return LENGTH_UNITS_M[key]
+
+
+def body_extent(p: NDArray[np.float64]) -> float:
+    """A pose-robust size of a body, in the points' own units: the 95th percentile over frames of
+    each frame's largest distance between two of its points (joints or markers).
+
+    p: (T, P, 3) (or (P, 3) for one pose, e.g. a BVH rest pose); NaN points (marker gaps) are
+    ignored. A standing or lying adult measures about its height; a clip that crouches throughout
+    measures less (about 0.7x), which :func:`infer_length_unit` tolerates.
+    """
+    p = np.asarray(p, dtype=np.float64)
+    if p.ndim == 2:
+        p = p[None]
+    extents = []
+    for frame in p:
+        pts = frame[np.all(np.isfinite(frame), axis=1)]
+        if len(pts) >= 2:
+            extents.append(float(np.max(np.linalg.norm(pts[:, None, :] - pts[None, :, :], axis=-1))))
+    return float(np.percentile(extents, 95)) if extents else 0.0
+
+
+def infer_length_unit(extent: float, *, path: str | os.PathLike, what: str = "the body") -> str:
+    """The length unit of a file that does not name one, from the body's size in file units.
+
+    extent: :func:`body_extent` of the body in file units. Returns the unit of
+    ``LENGTH_UNITS_M`` whose implied extent in metres is nearest to ``TYPICAL_BODY_EXTENT_M`` in
+    log scale, among those inside ``PLAUSIBLE_BODY_EXTENT_M``.
+    Raises MotionFormatError (naming the file and the sizes each unit implies) where no unit
+    gives a human size: a wrong unit that runs is worse than a crash.
+
+    Good: infer_length_unit(body_extent(rest_pose), path=p)   # 67 -> "in" (1.70 m)
+    """
+    fits = {u: extent * s for u, s in LENGTH_UNITS_M.items()
+            if PLAUSIBLE_BODY_EXTENT_M[0] <= extent * s <= PLAUSIBLE_BODY_EXTENT_M[1]}
+    if not np.isfinite(extent) or extent <= 0 or not fits:
+        implied = ", ".join(f"{u}: {extent * s:.3g} m" for u, s in LENGTH_UNITS_M.items())
+        raise fail(path, None, f"cannot infer the length unit: {what} measures {extent:.6g} file units, which is no "
+                               f"human size in any unit ({implied}; plausible {PLAUSIBLE_BODY_EXTENT_M[0]}-"
+                               f"{PLAUSIBLE_BODY_EXTENT_M[1]} m); pass units= explicitly")
+    return min(fits, key=lambda u: abs(np.log(fits[u] / TYPICAL_BODY_EXTENT_M)))
 
 
 def yup_to_world(p: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -3,9 +3,29 @@
 ``HIERARCHY``: ``ROOT``/``JOINT`` name ``{ OFFSET x y z  CHANNELS n ... }`` and ``End Site``
 blocks (named ``<parent>_End`` here); ``MOTION``: ``Frames: N``, ``Frame Time: dt``, then N rows
 of the channel values in hierarchy order. A joint's pose is
-``T_world_parent @ Trans(offset + position channels) @ R_c1 @ R_c2 @ R_c3`` with the rotation
-channels in the order the file lists them (degrees). Lengths are in ``units`` (default ``cm``);
-``up_axis="y"`` (the BVH convention) is converted to z up (x_w = x, y_w = -z, z_w = y).
+``T_world_parent @ Trans(translation) @ R_c1 @ R_c2 @ R_c3`` with the rotation channels in the
+order the file lists them (degrees). ``up_axis="y"`` (the BVH convention) is converted to z up
+(x_w = x, y_w = -z, z_w = y).
+
+Root offsets (``position_channels="absolute"``, the default): a position channel *is* the joint's
+translation (the root's: its position in the file's world) and the OFFSET is that translation's
+rest value, so an axis with a position channel takes the channel's value and an axis without one
+keeps the OFFSET; a joint without position channels (every joint of most files) is translated by
+its OFFSET. This is how the common tools read and write BVH: Blender's importer
+(``io_anim_bvh/import_bvh.py``) poses a bone with ``Translation(channel - rest_head_local)`` on
+top of its rest head, so the final position is exactly the channel; Blender's exporter writes the
+rest head as OFFSET and the animated position into the channels; MotionBuilder-style files that
+give every joint 6 channels write the bone vector itself into the position channels (adding it to
+the OFFSET would double every bone). CMU's BVH conversions have a zero root OFFSET, where both
+readings agree. ``position_channels="relative"`` adds the channels to the OFFSET (the literal
+Biovision reading, for files whose channels are displacements from the rest pose).
+
+Units: BVH files do not name their length unit. ``units="auto"`` (the default) infers it from the
+rest pose (the OFFSETs, zero rotations: independent of the clip's poses) with
+``_common.infer_length_unit``: the unit among mm, cm, dm, m, in, ft whose implied body extent is
+human and nearest a typical adult's (``meta["units"]``, ``meta["units_inferred"] = True``); a
+file whose size is human in no unit raises MotionFormatError. An explicit ``units`` is applied as
+given (``meta["units_inferred"] = False``).
 
 mapping: point name -> joint name. ``LF``, ``RF`` (soles; the ankle/foot joint by default),
 ``LH``, ``RH`` (hands), ``pelvis`` are required; any other key adds a point, e.g.
@@ -28,8 +48,8 @@ from numpy.typing import NDArray
 
 from motionlm.errors import ConfigError
 from motionlm.motion.readers._common import (
-    ROT_BY_AXIS, fail, frame_from_left, heading_frame, is_number, length_scale_m, read_text, readonly, resolve,
-    yup_to_world,
+    ROT_BY_AXIS, body_extent, fail, frame_from_left, heading_frame, infer_length_unit, is_number, length_scale_m,
+    read_text, readonly, resolve, yup_to_world,
 )
 from motionlm.motion.record import Motion, Skeleton, floor
 
@@ -203,8 +223,18 @@ def read_bvh_data(path: str | os.PathLike) -> BvhData:
     return BvhData(joints=tuple(joints), frame_time_s=dt, values=values)
 
 
-def bvh_forward_kinematics(data: BvhData) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Joint positions (T, J, 3) in file units and rotations (T, J, 3, 3), file axes; vectorised over frames."""
+POSITION_CHANNELS = ("absolute", "relative")
+
+
+def bvh_forward_kinematics(data: BvhData, *, position_channels: str = "absolute") -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Joint positions (T, J, 3) in file units and rotations (T, J, 3, 3), file axes; vectorised over frames.
+
+    position_channels: "absolute" (a position channel is the joint's translation from its parent,
+    the root's is its position in the file's world; the OFFSET is only the rest value of that
+    translation and is replaced) or "relative" (added to the OFFSET); see the module docstring.
+    """
+    if position_channels not in POSITION_CHANNELS:
+        raise ConfigError(f"position_channels must be one of {POSITION_CHANNELS}, got {position_channels!r}")
     T = data.values.shape[0]
     J = len(data.joints)
     pos = np.empty((T, J, 3))
@@ -218,7 +248,8 @@ def bvh_forward_kinematics(data: BvhData) -> tuple[NDArray[np.float64], NDArray[
             c += 1
             axis = ch[0].lower()
             if ch.endswith("position"):
-                trans[:, "xyz".index(axis)] += v
+                k = "xyz".index(axis)
+                trans[:, k] = v if position_channels == "absolute" else trans[:, k] + v
             else:
                 R = R @ ROT_BY_AXIS[axis](np.deg2rad(v))
         if jt.parent < 0:
@@ -235,16 +266,26 @@ def read_bvh(
     path: str | os.PathLike,
     *,
     mapping: Mapping[str, str] | None = None,
-    units: str = "cm",
+    units: str = "auto",
     up_axis: str = "y",
     facing_axis: str | None = None,
     floor_height_m: float = 0.0,
+    position_channels: str = "absolute",
 ) -> Motion:
-    """A BVH file as a Motion; see the module docstring for the mapping, units and frames."""
+    """A BVH file as a Motion; see the module docstring for the mapping, units, root offset and frames.
+
+    units: "auto" (inferred from the rest pose's size; ``meta["units_inferred"]`` is True) or a
+    unit of ``LENGTH_UNITS_M`` ("cm", "in", "m", ...). position_channels: "absolute" (default,
+    as Blender and MotionBuilder read them) or "relative" (added to the OFFSET).
+    """
     path = resolve(path)
     if up_axis not in ("y", "z"):
         raise ConfigError(f"up_axis must be 'y' or 'z', got {up_axis!r}")
-    scale = length_scale_m(path, units, "option units")
+    if position_channels not in POSITION_CHANNELS:
+        raise ConfigError(f"position_channels must be one of {POSITION_CHANNELS}, got {position_channels!r}")
+    if units != "auto":
+        length_scale_m(path, units, "option units")
+        units = units.strip().lower()
     data = read_bvh_data(path)
     names = [j.name for j in data.joints]
     chosen: dict[str, str] = {}
@@ -259,7 +300,15 @@ def read_bvh(
     missing = [k for k in REQUIRED if k not in chosen]
     if missing:
         raise fail(path, "HIERARCHY", f"no joint for {missing}; pass mapping={{point: joint}} using the file's joints {names}")
-    pos, rot = bvh_forward_kinematics(data)
+    if units == "auto":
+        rest = BvhData(joints=data.joints, frame_time_s=data.frame_time_s, values=np.zeros((1, data.values.shape[1])))
+        units = infer_length_unit(body_extent(bvh_forward_kinematics(rest, position_channels="relative")[0]),
+                                  path=path, what="the rest pose (OFFSETs)")
+        inferred = True
+    else:
+        inferred = False
+    scale = length_scale_m(path, units, "option units")
+    pos, rot = bvh_forward_kinematics(data, position_channels=position_channels)
     pos = pos * scale
     if up_axis == "y":
         pos = yup_to_world(pos)
@@ -294,7 +343,8 @@ def read_bvh(
         com = pts["pelvis"].copy()
     skeleton = Skeleton(names=tuple(names), parents=tuple(parents), p_world_m=pos)
     meta = {"source": str(path), "format": "bvh", "frame_rate_hz": 1.0 / data.frame_time_s, "mapping": chosen,
-            "units_in_file": units, "up_axis": up_axis, "body_frame": frame_how, "subject_height_m": None,
+            "units_in_file": units, "units": units, "units_inferred": inferred, "position_channels": position_channels,
+            "up_axis": up_axis, "body_frame": frame_how, "subject_height_m": None,
             "com_method": "bone midpoints weighted by bone length (crude)"}
     return Motion(times_s=times, points_world_m=pts, com_world_m=com, R_world_body=R, surfaces=(floor(floor_height_m),),
                   skeleton=skeleton, meta=meta)

@@ -149,7 +149,8 @@ def read_deepmimic(path: str | os.PathLike, *, knee_contacts: bool = True, floor
     skeleton = Skeleton(names=names, parents=parents, p_world_m=np.stack([pts[n] for n in names], axis=1))
     meta = {"source": str(path), "format": "deepmimic", "loop": doc.get("Loop"),
             "frame_rate_hz": float((len(times) - 1) / (times[-1] - times[0])), "hand_radius_m": HAND_RADIUS_M,
-            "knee_contacts": knee_contacts, "com_method": "winter segments over the FK bones", "subject_height_m": None}
+            "knee_contacts": knee_contacts, "com_method": "winter segments over the FK bones", "subject_height_m": None,
+            "units": "m", "units_inferred": False}
     return Motion(times_s=times, points_world_m=pts, com_world_m=com, R_world_body=R,
                   surfaces=(floor(floor_height_m),), skeleton=skeleton, meta=meta)
 

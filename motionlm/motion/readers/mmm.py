@@ -313,7 +313,7 @@ def read_mmm(
         "source": str(path), "format": layout, "model": body.source, "motion_name": mel.get("name"),
         "subject_height_m": height_m, "subject_mass_kg": mass_kg, "joint_names": list(names),
         "frame_rate_hz": float((T - 1) / (times[-1] - times[0])), "objects_ignored": notes,
-        "com_method": "MMM model segment masses and CoMs",
+        "com_method": "MMM model segment masses and CoMs", "units": "mm", "units_inferred": False,
     }
     return Motion(times_s=times, points_world_m=pts, com_world_m=com, R_world_body=R, surfaces=tuple(surfaces),
                   skeleton=skeleton, meta=meta)

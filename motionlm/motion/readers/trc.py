@@ -287,6 +287,7 @@ def read_trc(
     skel_names, skel_parents, skel_pts = _skeleton(m, pts)
     meta: dict[str, object] = {
         "source": str(path), "format": "trc", "frame_rate_hz": data.frame_rate_hz, "units_in_file": data.units,
+        "units": data.units.strip().lower(), "units_inferred": False,
         "markers": sorted(data.markers_world_m), "marker_roles": roles, "body_frame": body_frame,
         "com_method": "winter segments over markers (estimate)", "subject_height_m": subject_height_m,
     }
@@ -368,7 +369,7 @@ def _read_export(path, data: TrcData, *, grf, grf_threshold_n: float, body_frame
     parents = export_skeleton_parents(joints)
     meta: dict[str, object] = {
         "source": str(path), "format": "trc", "layout": "motionlm-export", "frame_rate_hz": data.frame_rate_hz,
-        "units_in_file": data.units, "up_axis_in_file": data.up_axis, "markers": list(mk), "body_frame": used_frame,
+        "units_in_file": data.units, "units": data.units.strip().lower(), "units_inferred": False, "up_axis_in_file": data.up_axis, "markers": list(mk), "body_frame": used_frame,
         "com_method": "the file's com marker", "subject_height_m": subject_height_m,
         "skeleton_parents": _parents_method(joints),
         "joints_with_gaps": with_gaps,
