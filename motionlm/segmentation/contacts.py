@@ -296,7 +296,8 @@ def detect_contacts(motion: Motion, cfg: ContactConfig | None = None) -> Contact
     """Per-limb contact tracks of ``motion`` (see the module docstring for the rule).
 
     Surfaces come from ``motion.surfaces``; a limb kind whose allowed surfaces are all absent from
-    the motion is never in contact. Returns :class:`ContactTracks` with, per limb, the (T,) bool
+    the motion is never in contact, nor is a limb in ``motion.meta["untracked_limbs"]`` (the
+    stand-in hands of a lower-body marker file, see ``motionlm.motion.readers.trc``). Returns :class:`ContactTracks` with, per limb, the (T,) bool
     track and the name of the surface touched.
     """
     cfg = cfg or ContactConfig()
@@ -308,9 +309,10 @@ def detect_contacts(motion: Motion, cfg: ContactConfig | None = None) -> Contact
     tracks: dict[str, NDArray[np.bool_]] = {}
     surface_of: dict[str, NDArray[np.str_]] = {}
     offsets: dict[str, float] = {}
+    untracked = set(motion.meta.get("untracked_limbs", ()))  # stand-in points (a lower-body marker set)
     for limb in LIMBS:
         lc = cfg.for_limb(limb)
-        surfaces = [s for s in motion.surfaces if s.kind in lc.surfaces]
+        surfaces = [s for s in motion.surfaces if s.kind in lc.surfaces] if limb not in untracked else []
         limb_on = np.zeros(T, dtype=bool)
         best_d = np.full(T, np.inf)
         best_s = np.full(T, -1, dtype=np.int64)

@@ -6,6 +6,7 @@
 | ``PathFileType`` (TRC markers)               | ``trc.read_trc``   | grf (a MOT file), markers, up_axis, ...   |
 | ``HIERARCHY`` (BVH)                          | ``bvh.read_bvh``   | mapping, units, up_axis, facing_axis      |
 | ``{`` ... ``"Frames"`` (DeepMimic JSON)      | ``deepmimic.read_deepmimic`` | knee_contacts                  |
+| bytes ``?? 50`` (C3D: block no., key 0x50)   | ``c3d.read_c3d``   | markers, up_axis, hands_tracked, ...      |
 
 Anything else raises MotionFormatError naming the file and what was expected. Every reader
 raises MotionFormatError (file, line or element, expectation) for malformed input and never
@@ -19,8 +20,9 @@ import os
 from pathlib import Path
 
 from motionlm.errors import ConfigError, MotionFormatError
-from motionlm.motion.readers import bvh, deepmimic, mmm, trc
+from motionlm.motion.readers import bvh, c3d, deepmimic, mmm, trc
 from motionlm.motion.readers.bvh import read_bvh
+from motionlm.motion.readers.c3d import read_c3d
 from motionlm.motion.readers.deepmimic import read_deepmimic
 from motionlm.motion.readers.mmm import read_mmm
 from motionlm.motion.readers.mmm_model import BodyModel, read_body_model
@@ -29,7 +31,7 @@ from motionlm.motion.record import Motion
 
 __all__ = [
     "read_motion", "detect_format", "read_mmm", "read_trc", "read_grf", "plate_stance_intervals",
-    "contact_truth_from_grf", "read_bvh", "read_deepmimic", "read_body_model", "BodyModel", "READERS", "read_motions",
+    "contact_truth_from_grf", "read_bvh", "read_deepmimic", "read_c3d", "read_body_model", "BodyModel", "READERS", "read_motions",
 ]
 
 #: format name -> (sniffer over the first 4 KiB of text, reader)
@@ -38,6 +40,7 @@ READERS = {
     "trc": (trc.sniff, read_trc),
     "bvh": (bvh.sniff, read_bvh),
     "deepmimic": (deepmimic.sniff, read_deepmimic),
+    "c3d": (c3d.sniff, read_c3d),
 }
 _SNIFF_BYTES = 4096
 

@@ -37,7 +37,7 @@ from __future__ import annotations
 import os
 import re
 from dataclasses import dataclass
-from typing import Mapping, Sequence
+from typing import Callable, Mapping, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -54,25 +54,23 @@ from motionlm.motion.readers._common import (
     winter_com,
     yup_to_world,
 )
+from motionlm.motion.readers.markersets import (  # noqa: F401 - REQUIRED_ROLES re-exported
+    MARKER_SETS,
+    REQUIRED_ROLES,
+    ROLES,
+    MarkerSetMatch,
+    missing_markers_message,
+    rank_marker_sets,
+)
 from motionlm.motion.record import Motion, Skeleton, floor, true_runs
 
-#: Default marker roles for the Rajagopal / OpenSim full-body marker set. Each entry may list
-#: alternatives; the first present in the file is used.
+#: Every candidate name per role, over all recognised marker sets (``markersets.MARKER_SETS``,
+#: in their order); ``markersets`` decides which set a file uses.
 DEFAULT_MARKERS: dict[str, tuple[str, ...]] = {
-    "L.Heel": ("L.Heel", "LHEE", "L_Heel"), "R.Heel": ("R.Heel", "RHEE", "R_Heel"),
-    "L.Toe": ("L.Toe", "LTOE", "L_Toe"), "R.Toe": ("R.Toe", "RTOE", "R_Toe"),
-    "L.MT5": ("L.MT5", "LMT5", "L_MT5"), "R.MT5": ("R.MT5", "RMT5", "R_MT5"),
-    "L.Ankle": ("L.Ankle", "LANK", "L_Ankle"), "R.Ankle": ("R.Ankle", "RANK", "R_Ankle"),
-    "L.Knee": ("L.Knee", "LKNE", "L_Knee"), "R.Knee": ("R.Knee", "RKNE", "R_Knee"),
-    "L.Wrist": ("L.Wrist", "LWRA", "L_Wrist"), "R.Wrist": ("R.Wrist", "RWRA", "R_Wrist"),
-    "L.Elbow": ("L.Elbow", "LELB", "L_Elbow"), "R.Elbow": ("R.Elbow", "RELB", "R_Elbow"),
-    "L.Shoulder": ("L.Shoulder", "LSHO", "L_Shoulder"), "R.Shoulder": ("R.Shoulder", "RSHO", "R_Shoulder"),
-    "L.ASIS": ("L.ASIS", "LASI", "L_ASIS"), "R.ASIS": ("R.ASIS", "RASI", "R_ASIS"),
-    "L.PSIS": ("L.PSIS", "LPSI", "L_PSIS"), "R.PSIS": ("R.PSIS", "RPSI", "R_PSIS"),
+    role: tuple(dict.fromkeys(c for s in MARKER_SETS for c in s.roles.get(role, ()))) for role in ROLES
 }
-#: Which markers the Motion needs at all (the others are optional refinements).
-REQUIRED_ROLES = ("L.Heel", "R.Heel", "L.Toe", "R.Toe", "L.Wrist", "R.Wrist", "L.ASIS", "R.ASIS")
-
+#: How far beside the pelvis the stand-in hands of a file without hand markers sit.
+UNTRACKED_HAND_SIDE_M = 0.2
 #: Distance from the wrist marker to the hand centre, along the elbow -> wrist direction.
 HAND_OFFSET_M = 0.08
 GRF_THRESHOLD_N = 20.0
@@ -193,31 +191,28 @@ def read_trc_data(path: str | os.PathLike, *, up_axis: str = "y") -> TrcData:
                    data_start_line=first_line, up_axis=up_axis)
 
 
-def _roles(path, data: TrcData, markers: Mapping[str, Sequence[str] | str] | None) -> dict[str, str]:
-    table = dict(DEFAULT_MARKERS)
-    if markers:
-        for role, names in markers.items():
-            if role not in DEFAULT_MARKERS:
-                raise ConfigError(f"markers: unknown role {role!r}; roles are {sorted(DEFAULT_MARKERS)}")
-            table[role] = (names,) if isinstance(names, str) else tuple(names)
-    found: dict[str, str] = {}
-    for role, alts in table.items():
-        for a in alts:
-            if a in data.markers_world_m:
-                found[role] = a
-                break
-    missing = [r for r in REQUIRED_ROLES if r not in found]
-    if missing:
-        raise fail(path, "line 4", f"no marker for role(s) {missing}; looked for {[table[r] for r in missing]}; "
-                   f"pass markers={{role: name}} to map this file's markers {sorted(data.markers_world_m)[:12]}...")
-    for role, name in found.items():
-        arr = data.markers_world_m[name]
-        bad = ~np.isfinite(arr).all(axis=1)
-        if np.any(bad):
-            k = int(np.flatnonzero(bad)[0])
-            raise fail(path, f"line {data.data_start_line + k} (marker {name})",
-                       f"marker {name!r} (role {role}) has a gap or NaN at frame {k}; expected a complete trajectory (fill gaps first)")
-    return found
+def _role_overrides(markers: Mapping[str, Sequence[str] | str] | None) -> dict[str, tuple[str, ...]]:
+    """A ``markers={role: name or [names]}`` option as role -> candidates; unknown roles raise ConfigError."""
+    out: dict[str, tuple[str, ...]] = {}
+    for role, names in (markers or {}).items():
+        if role not in ROLES:
+            raise ConfigError(f"markers: unknown role {role!r}; roles are {sorted(ROLES)}")
+        out[role] = (names,) if isinstance(names, str) else tuple(names)
+    return out
+
+
+def _roles(path, names: Sequence[str], markers: Mapping[str, Sequence[str] | str] | None, *,
+           hands_tracked: bool | None, where: str) -> MarkerSetMatch:
+    """The marker set of the file's marker ``names`` with its roles filled (``markers=`` first).
+
+    Raises MotionFormatError at ``where`` naming every role no marker fills, the closest names in
+    the file and the sets considered (``markersets.missing_markers_message``).
+    """
+    overrides = _role_overrides(markers)
+    best = rank_marker_sets(names, overrides, hands=hands_tracked)[0]
+    if not best.complete:
+        raise fail(path, where, missing_markers_message(best, list(names), overrides))
+    return best
 
 
 def read_trc(
@@ -231,21 +226,16 @@ def read_trc(
     floor_height_m: float = 0.0,
     subject_height_m: float | None = None,
     up_axis: str = "auto",
+    hands_tracked: bool | None = None,
 ) -> Motion:
     """A TRC marker file as a Motion (metres, z up), optionally with force-plate contact truth.
 
     up_axis: "auto" (z for a motionlm export, y otherwise), "y" or "z"; see the module docstring.
     A motionlm export (its marker set, no ``markers=`` mapping) is read by its markers directly
-    (module docstring); ``hand_offset_m`` does not apply to it. Otherwise:
-
-    Points: ``LF``/``RF`` the sole centre (mean of heel, toe and, where present, MT5 markers),
-    with contact points ``LF/heel``, ``LF/toe``, ``LF/mt5``; ``LH``/``RH`` the hand centre,
-    ``hand_offset_m`` beyond the wrist marker along elbow -> wrist (the wrist itself where there
-    is no elbow marker), with ``LH/wrist``; ``pelvis`` the mean of the ASIS (and PSIS) markers.
-    Every marker is also kept as ``marker/<name>``.
-    body_frame: "pelvis" (left = L.ASIS - R.ASIS) or "walking" (the mean horizontal pelvis velocity).
-    grf: a MOT force-plate file of the same trial; see the module docstring for the truth tracks.
-    CoM: Winter's segment masses over marker-defined segments (an estimate, about +-3 cm).
+    (module docstring); ``hand_offset_m`` does not apply to it. Any other file is read through
+    marker roles (:func:`motion_from_markers`): its marker set is recognised by the names
+    (``markersets``), ``markers={role: name}`` maps the rest. grf: a MOT force-plate file of the
+    same trial; see the module docstring for the truth tracks.
     """
     path = resolve(path)
     if body_frame not in ("pelvis", "walking"):
@@ -254,10 +244,72 @@ def read_trc(
     if markers is None and is_motionlm_export(data.markers_world_m):
         return _read_export(path, data, grf=grf, grf_threshold_n=grf_threshold_n, body_frame=body_frame,
                             floor_height_m=floor_height_m, subject_height_m=subject_height_m)
-    roles = _roles(path, data, markers)
-    m = {role: data.markers_world_m[name] for role, name in roles.items()}
-    T = len(data.times_s)
+    meta = {"source": str(path), "format": "trc", "frame_rate_hz": data.frame_rate_hz, "units_in_file": data.units}
+    truth = _grf_truth(grf, data.times_s, grf_threshold_n, meta)
+    return motion_from_markers(
+        path, data.times_s, data.markers_world_m, meta=meta, contacts_truth=truth, markers=markers,
+        names_where="line 4", frame_where=lambda k: f"line {data.data_start_line + k}",
+        body_frame=body_frame, hand_offset_m=hand_offset_m, floor_height_m=floor_height_m,
+        subject_height_m=subject_height_m, hands_tracked=hands_tracked)
+
+
+def motion_from_markers(
+    path: str | os.PathLike,
+    times_s: NDArray[np.float64],
+    markers_world_m: Mapping[str, NDArray[np.float64]],
+    *,
+    meta: Mapping[str, object],
+    names_where: str,
+    frame_where: Callable[[int], str],
+    contacts_truth: Mapping[str, NDArray[np.bool_]] | None = None,
+    markers: Mapping[str, Sequence[str] | str] | None = None,
+    body_frame: str = "pelvis",
+    hand_offset_m: float = HAND_OFFSET_M,
+    floor_height_m: float = 0.0,
+    subject_height_m: float | None = None,
+    hands_tracked: bool | None = None,
+) -> Motion:
+    """A Motion from named marker trajectories (metres, world frame z up): the part TRC and C3D share.
+
+    times_s (T,); markers_world_m: name -> (T, 3), NaN where the file has a gap; meta: the
+    reader's keys (source, format, frame_rate_hz, units_in_file, ...), extended here.
+    names_where / frame_where(k): how an error names the place of the marker names and of frame k.
+    markers: role -> name (or names, first present wins; ``"A+B"`` = midpoint), over the
+    recognised marker set's (``markersets``). hands_tracked: None (as the marker set says), True
+    (wrist markers required), False (read without hands).
+
+    Points: ``LF``/``RF`` the sole centre (mean of heel, toe and, where present, MT5 markers),
+    with contact points ``LF/heel``, ``LF/toe``, ``LF/mt5``; ``LH``/``RH`` the hand centre,
+    ``hand_offset_m`` beyond the wrist marker along elbow -> wrist (the wrist itself where there
+    is no elbow marker), with ``LH/wrist``; ``pelvis`` the mean of the ASIS (and PSIS) markers.
+    Every gap-free marker is also kept as ``marker/<name>``; a gap in a marker a role uses raises
+    MotionFormatError. body_frame: "pelvis" (left = L.ASIS - R.ASIS) or "walking" (the mean
+    horizontal pelvis velocity). CoM: Winter's segment masses over marker-defined segments (an
+    estimate, about +-3 cm).
+
+    Without hands (a lower-body marker set, or ``hands_tracked=False``): ``LH``/``RH`` are
+    stand-ins 0.2 m left/right of the pelvis (so shape vectors stay finite and constant), with no
+    ``LH/wrist`` point; ``meta["hands_tracked"] = False`` and ``meta["untracked_limbs"] =
+    ("LH", "RH")``, which the contact detector reads: those limbs are never in contact. The CoM
+    then hangs the arms straight down from the shoulders.
+    """
+    if body_frame not in ("pelvis", "walking"):
+        raise ConfigError(f"body_frame must be 'pelvis' or 'walking', got {body_frame!r}")
+    names = list(markers_world_m)
+    match = _roles(path, names, markers, hands_tracked=hands_tracked, where=names_where)
+    for role, used in match.roles.items():
+        for name in used:
+            _require_complete(path, markers_world_m[name], name, f"(role {role})", frame_where, " (fill gaps first)")
+    m = {role: (markers_world_m[used[0]] if len(used) == 1 else np.mean([markers_world_m[n] for n in used], axis=0))
+         for role, used in match.roles.items()}
+    hands = match.hands
+    T = len(times_s)
     pts: dict[str, NDArray] = {}
+    pelvis = np.mean([m["L.ASIS"], m["R.ASIS"]] + [m[k] for k in ("L.PSIS", "R.PSIS") if k in m], axis=0)
+    if body_frame == "pelvis":
+        R = frame_from_left(m["L.ASIS"] - m["R.ASIS"])
+    else:
+        R = heading_frame(np.broadcast_to(pelvis[-1] - pelvis[0], (T, 3)))
     for side in "LR":
         foot = [m[f"{side}.Heel"], m[f"{side}.Toe"]] + ([m[f"{side}.MT5"]] if f"{side}.MT5" in m else [])
         pts[f"{side}F"] = np.mean(foot, axis=0)
@@ -265,6 +317,10 @@ def read_trc(
         pts[f"{side}F/toe"] = m[f"{side}.Toe"]
         if f"{side}.MT5" in m:
             pts[f"{side}F/mt5"] = m[f"{side}.MT5"]
+        if not hands:
+            sign = 1.0 if side == "L" else -1.0
+            pts[f"{side}H"] = pelvis + sign * UNTRACKED_HAND_SIDE_M * R[:, :, 1]
+            continue
         wrist = m[f"{side}.Wrist"]
         if f"{side}.Elbow" in m:
             d = wrist - m[f"{side}.Elbow"]
@@ -273,29 +329,26 @@ def read_trc(
         else:
             pts[f"{side}H"] = wrist
         pts[f"{side}H/wrist"] = wrist
-    pelvis_markers = [m["L.ASIS"], m["R.ASIS"]] + [m[k] for k in ("L.PSIS", "R.PSIS") if k in m]
-    pts["pelvis"] = np.mean(pelvis_markers, axis=0)
-    if body_frame == "pelvis":
-        R = frame_from_left(m["L.ASIS"] - m["R.ASIS"])
-    else:
-        v = pts["pelvis"][-1] - pts["pelvis"][0]
-        R = heading_frame(np.broadcast_to(v, (T, 3)))
-    for name, arr in data.markers_world_m.items():
+    pts["pelvis"] = pelvis
+    for name, arr in markers_world_m.items():
         if np.all(np.isfinite(arr)):
             pts[f"marker/{name}"] = arr
-    com = _marker_com(m, pts)
-    skel_names, skel_parents, skel_pts = _skeleton(m, pts)
-    meta: dict[str, object] = {
-        "source": str(path), "format": "trc", "frame_rate_hz": data.frame_rate_hz, "units_in_file": data.units,
-        "markers": sorted(data.markers_world_m), "marker_roles": roles, "body_frame": body_frame,
-        "com_method": "winter segments over markers (estimate)", "subject_height_m": subject_height_m,
+    com = _marker_com(m, pts, hands=hands)
+    skel_names, skel_parents, skel_pts = _skeleton(m, pts, hands=hands)
+    meta = {
+        **dict(meta), "markers": sorted(markers_world_m), "marker_set": match.name,
+        "marker_roles": {role: "+".join(used) for role, used in match.roles.items()},
+        "hands_tracked": hands, "body_frame": body_frame,
+        "com_method": "winter segments over markers (estimate)" + ("" if hands else "; arms assumed hanging"),
+        "subject_height_m": subject_height_m,
     }
-    truth = _grf_truth(grf, data.times_s, grf_threshold_n, meta)
+    if not hands:
+        meta["untracked_limbs"] = ("LH", "RH")
     return Motion(
-        times_s=data.times_s, points_world_m=pts, com_world_m=com, R_world_body=R,
+        times_s=times_s, points_world_m=pts, com_world_m=com, R_world_body=R,
         surfaces=(floor(floor_height_m),),
         skeleton=Skeleton(names=skel_names, parents=skel_parents, p_world_m=skel_pts),
-        contacts_truth=truth, meta=meta,
+        contacts_truth=contacts_truth, meta=meta,
     )
 
 
@@ -348,11 +401,7 @@ def _read_export(path, data: TrcData, *, grf, grf_threshold_n: float, body_frame
     """A motionlm export (module docstring): its markers are the Motion's points, CoM and joints."""
     mk = data.markers_world_m
     for name in EXPORT_MARKERS:
-        bad = ~np.isfinite(mk[name]).all(axis=1)
-        if np.any(bad):
-            k = int(np.flatnonzero(bad)[0])
-            raise fail(path, f"line {data.data_start_line + k} (marker {name})",
-                       f"marker {name!r} of a motionlm export has a gap or NaN at frame {k}; expected a complete trajectory")
+        _require_complete(path, mk[name], name, "of a motionlm export", lambda k: f"line {data.data_start_line + k}")
     pts = {n: mk[n] for n in EXPORT_MARKERS if n != "com"}
     joints = [n for n in mk if n not in EXPORT_POINT_MARKERS]
     with_gaps = [n for n in joints if not np.all(np.isfinite(mk[n]))]
@@ -382,6 +431,15 @@ def _read_export(path, data: TrcData, *, grf, grf_threshold_n: float, body_frame
     )
 
 
+def _require_complete(path, arr: NDArray, name: str, what: str, frame_where: Callable[[int], str], hint: str = "") -> None:
+    """Raise MotionFormatError at the first frame where the (T, 3) trajectory of marker ``name`` has a gap."""
+    bad = ~np.isfinite(arr).all(axis=1)
+    if np.any(bad):
+        k = int(np.flatnonzero(bad)[0])
+        raise fail(path, f"{frame_where(k)} (marker {name})",
+                   f"marker {name!r} {what} has a gap or NaN at frame {k}; expected a complete trajectory{hint}")
+
+
 def _all_finite(*arrs: NDArray) -> bool:
     return all(bool(np.all(np.isfinite(a))) for a in arrs)
 
@@ -395,7 +453,9 @@ def _parents_method(joints: Sequence[str]) -> str:
     return "star on pelvis" if not others & known else "synthetic SKELETON_PARENTS where known, else star on pelvis"
 
 
-def _marker_com(m: Mapping[str, NDArray], pts: Mapping[str, NDArray]) -> NDArray:
+def _marker_com(m: Mapping[str, NDArray], pts: Mapping[str, NDArray], *, hands: bool = True) -> NDArray:
+    """Winter's segment-mass CoM (T, 3) over marker-defined segments; without hands the arms hang
+    straight down from the shoulders (upper arm 0.30 m, forearm 0.27 m)."""
     pelvis = pts["pelvis"]
     segs = []
     have_sh = "L.Shoulder" in m and "R.Shoulder" in m
@@ -412,13 +472,19 @@ def _marker_com(m: Mapping[str, NDArray], pts: Mapping[str, NDArray]) -> NDArray
             knee = 0.5 * (hip + ankle)
         segs += [("thigh", hip, knee), ("shank", knee, ankle), ("foot", pts[f"{s}F/heel"], pts[f"{s}F/toe"])]
         sh = m.get(f"{s}.Shoulder", shoulders)
-        wrist = pts[f"{s}H/wrist"]
-        elbow = m.get(f"{s}.Elbow", 0.5 * (sh + wrist))
-        segs += [("upper_arm", sh, elbow), ("forearm", elbow, wrist), ("hand", pts[f"{s}H"], pts[f"{s}H"])]
+        if hands:
+            wrist = pts[f"{s}H/wrist"]
+            elbow = m.get(f"{s}.Elbow", 0.5 * (sh + wrist))
+            hand = pts[f"{s}H"]
+        else:
+            elbow = sh + np.array([0.0, 0.0, -0.30])
+            wrist = elbow + np.array([0.0, 0.0, -0.27])
+            hand = wrist + np.array([0.0, 0.0, -HAND_OFFSET_M])
+        segs += [("upper_arm", sh, elbow), ("forearm", elbow, wrist), ("hand", hand, hand)]
     return winter_com(segs)
 
 
-def _skeleton(m, pts):
+def _skeleton(m, pts, *, hands: bool = True):
     names: list[str] = ["pelvis"]
     parents: list[int] = [-1]
     arrs: list[NDArray] = [pts["pelvis"]]
@@ -441,6 +507,8 @@ def _skeleton(m, pts):
         add("neck", 0.5 * (m["L.Shoulder"] + m["R.Shoulder"]), "pelvis")
         for s in "LR":
             add(f"{s}_shoulder", m[f"{s}.Shoulder"], "neck")
+            if not hands:
+                continue
             if f"{s}.Elbow" in m:
                 add(f"{s}_elbow", m[f"{s}.Elbow"], f"{s}_shoulder")
                 add(f"{s}_wrist", pts[f"{s}H/wrist"], f"{s}_elbow")
