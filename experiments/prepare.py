@@ -2,10 +2,12 @@
 
     python experiments/prepare.py                  (default synthetic corpus, seed 0)
     python experiments/prepare.py data=kit_mmm     (real recordings)
+    python experiments/prepare.py data=folder data.path=DIR   (every recording in a folder)
 
 Writes corpus.txt, corpus.json, catalogue.json, translations.csv, table1.md/.csv, metrics.json,
 catalogue.png, timeline.png, config.yaml (resolved), provenance.json, motions/ (every motion as TRC +
-JSON, and index.csv), gait.csv, holds.csv, gait.md and gait.png into its run directory.
+JSON, and index.csv), gait.csv, holds.csv, gait.md, gait.png, plausibility.csv (printed) and
+skipped.csv into its run directory.
 All logic is in motionlm.pipeline.prepare.run_prepare. Plan on this corpus with
 ``python experiments/plan.py corpus.source=prepare corpus.path=<run dir>``.
 """
@@ -26,6 +28,7 @@ def main(cfg: DictConfig) -> None:
     from motionlm._io import atomic_write_text
     from motionlm.pipeline.jobs import app_config
     from motionlm.pipeline.prepare import run_prepare
+    from motionlm.prepare import plausibility_text
 
     app_config(cfg, "prepare")
     run_dir = Path(HydraConfig.get().runtime.output_dir)
@@ -33,6 +36,9 @@ def main(cfg: DictConfig) -> None:
     plain = OmegaConf.to_container(cfg, resolve=True)
     result = run_prepare({k: v for k, v in plain.items() if k != "paths"}, run_dir)
     s = result.summary
+    print(plausibility_text(result.plausibility), end="")
+    for k in result.skipped:
+        print(f"skipped {k.relative_path}: {k.reason}")
     print(f"{run_dir}: {s['motions']} motions, {s['support_poses']} support poses, {s['shape_poses']} shape poses, "
           f"{s['transitions']} transitions ({result.timings_s['total_s']:.1f} s)")
     failed = [c["name"] for c in s.get("gait_acceptance", []) if c.get("ok") is False]

@@ -3,16 +3,19 @@
 The stages (the prepare job that writes them all into a run directory, ``experiments/prepare.py``,
 is :func:`motionlm.pipeline.prepare.run_prepare`):
 
-- :func:`load_motions`: the motions a ``data`` config names (the synthetic generator, or files
-  read with :func:`motionlm.motion.readers.read_motions`);
+- :func:`load_motions` / :func:`open_motions`: the motions a ``data`` config names (the synthetic
+  generator, files read with :func:`motionlm.motion.readers.read_motions`, or a folder:
+  :func:`motionlm.motion.readers.scan_folder`), and the files a folder skipped;
 - :func:`segment_and_sample` / :func:`segment_motions`: contacts, support intervals and shape
   samples per motion (:func:`motionlm.segmentation.segment_motion`, then the samples);
 - :func:`build_corpus`: fit the catalogue on the shape samples and tokenise every motion into a
   :class:`~motionlm.corpus.PoseSentence` (tokens, CoM at each interval's middle frame, times, meta);
 - :func:`default_corpus`: the default 140-motion synthetic corpus and its catalogue;
 - :func:`table1`: the paper's Table I of a corpus beside the paper's own numbers;
-- the typed ``data`` and ``segmentation`` configs: :class:`SyntheticData`, :class:`RecordedData`
-  (:func:`data_config`), :class:`SegmentationSettings`.
+- :func:`plausibility_rows`: the plausibility report's row of each motion
+  (:mod:`motionlm.motion.plausibility`, with the share of flight found by the segmentation);
+- the typed ``data`` and ``segmentation`` configs: :class:`SyntheticData`, :class:`RecordedData`,
+  :class:`FolderData` (:func:`data_config`), :class:`SegmentationSettings`.
 
 The catalogue of the default corpus is fitted on all its motions, as the paper built its shape
 poses from its whole data set; the cross-validation stages refit nothing, they work on the tokens.
@@ -24,6 +27,7 @@ import dataclasses
 import itertools
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Iterable, Iterator, Mapping, Sequence
 
 import numpy as np
@@ -31,13 +35,14 @@ import pandas as pd
 
 from motionlm._config import build
 from motionlm.corpus import PoseCorpus, PoseSentence
-from motionlm.errors import ConfigError
+from motionlm.errors import ConfigError, InvalidRecordError, MotionFormatError
 from motionlm.motion.record import LIMBS, Motion
 from motionlm.motion.synthetic import SyntheticConfig, generate_motions
 from motionlm.segmentation.contacts import ContactConfig, ContactTracks
 from motionlm.segmentation.shapes import CatalogueParams, ShapePoseCatalogue, ShapeSample, samples_from_motion
 from motionlm.segmentation.support import SupportInterval, SupportSettings, segment_motion
-from motionlm.segmentation.taxonomy import PAPER_TABLE1, PAPER_TOTALS, TABLE1_GROUPS, mirror_support
+from motionlm.segmentation.taxonomy import (FLIGHT, PAPER_TABLE1, PAPER_TOTALS, TABLE1_GROUPS, TOKEN_CLASSES, mirror_support,
+                                            support_class, support_label)
 
 #: The catalogue is fitted on the samples of at most this many motions (spread evenly over the
 #: corpus); the medoid search is quadratic in a code's sample count. The default corpus (140)
@@ -99,28 +104,71 @@ class MotionFile:
 @dataclass(frozen=True, kw_only=True)
 class RecordedData:
     """conf/data/<recordings>.yaml (kit_mmm, opensim, deepmimic, ...): ``motions`` read with
-    :func:`motionlm.motion.readers.read_motions`, ``options`` going to every file."""
+    :func:`motionlm.motion.readers.read_motions` (a folder among them expands like
+    ``data=folder``), ``options`` going to every file. strict: a motion outside the plausible
+    ranges (:mod:`motionlm.motion.plausibility`) is an error, not a warning."""
 
     source: str
     motions: tuple[MotionFile, ...] = ()
     options: dict[str, Any] = field(default_factory=dict)
+    strict: bool = False
 
     def __post_init__(self) -> None:
-        if self.source == "synthetic":
-            raise ConfigError("data.source=synthetic takes the generator's parameters (conf/data/synthetic.yaml)")
+        if self.source in ("synthetic", "folder"):
+            raise ConfigError(f"data.source={self.source} has its own data config (conf/data/{self.source}.yaml)")
         if not self.motions:
             raise ConfigError(f"data: source {self.source!r} needs a 'motions' list of files (see conf/data/kit_mmm.yaml)")
 
 
-def data_config(data: Mapping[str, Any] | SyntheticData | RecordedData) -> SyntheticData | RecordedData:
+@dataclass(frozen=True, kw_only=True)
+class FolderData:
+    """conf/data/folder.yaml: every recording in the folder ``path`` (recursive, formats found by
+    content; :func:`motionlm.motion.readers.scan_folder`). A relative path is taken from the
+    working directory.
+
+    options: reader options, each given to the readers that take it. options_by_pattern: ``{glob:
+    {option: value}}`` for the files whose path relative to the folder matches (later patterns
+    win; an option the file's reader does not take is an error). mmm_model: the MMM reference
+    model for every MMM motion (default: the model file beside it). skip_unreadable: a motion file
+    that fails to read is listed as skipped instead of stopping the run. strict: a motion outside
+    the plausible ranges is an error, not a warning.
+    """
+
+    source: str = "folder"
+    path: str
+    options: dict[str, Any] = field(default_factory=dict)
+    options_by_pattern: dict[str, dict[str, Any]] = field(default_factory=dict)
+    mmm_model: str | None = None
+    skip_unreadable: bool = False
+    strict: bool = False
+
+    def __post_init__(self) -> None:
+        if self.source != "folder":
+            raise ConfigError(f"data.source: the folder data config has source 'folder', got {self.source!r}")
+        if not self.path:
+            raise ConfigError("data.path: give the folder of recordings, e.g. data=folder data.path=recordings/")
+
+
+def data_config(data: Mapping[str, Any] | SyntheticData | RecordedData | FolderData) -> SyntheticData | RecordedData | FolderData:
     """The typed ``data`` config: :class:`SyntheticData` for ``source: synthetic`` (the default),
-    else :class:`RecordedData`."""
-    if isinstance(data, (SyntheticData, RecordedData)):
+    :class:`FolderData` for ``source: folder``, else :class:`RecordedData`. ``motions`` given as
+    a string is refused (a list is expected); plain paths in the list become ``{path: ...}``."""
+    if isinstance(data, (SyntheticData, RecordedData, FolderData)):
         return data
     if not isinstance(data, Mapping):
         raise ConfigError(f"data: expected a mapping (conf/data/*.yaml), got {data!r}")
-    cls = SyntheticData if data.get("source", "synthetic") == "synthetic" else RecordedData
-    return build(cls, data, where="data")
+    source = data.get("source", "synthetic")
+    if source == "synthetic":
+        return build(SyntheticData, data, where="data")
+    if source == "folder":
+        return build(FolderData, data, where="data")
+    motions = data.get("motions")
+    if isinstance(motions, (str, Path)):
+        raise ConfigError(f"data.motions: expected a list of files or folders, got the string {str(motions)!r}; "
+                          f"write data.motions=[{motions}] or use data=folder data.path={motions}")
+    if isinstance(motions, (list, tuple)):
+        data = {**data, "motions": [{"path": str(m)} if isinstance(m, (str, Path)) else m for m in motions]}
+    return build(RecordedData, data, where="data")
 
 
 # --------------------------------------------------------------------------------------------
@@ -128,24 +176,61 @@ def data_config(data: Mapping[str, Any] | SyntheticData | RecordedData) -> Synth
 # --------------------------------------------------------------------------------------------
 
 
+@dataclass(frozen=True, eq=False, kw_only=True)
+class LoadedMotions:
+    """The motions of a ``data`` config as they stream (:func:`open_motions`): ``motions`` yields
+    each one; ``total`` is their number where known in advance; ``skipped`` lists the files of a
+    folder that were not read (:class:`motionlm.motion.readers.SkippedFile`), and grows while
+    ``motions`` runs when ``data.skip_unreadable`` records a file that failed to read."""
+
+    motions: Iterator[Motion]
+    total: int | None
+    skipped: list[Any]
+
+
+def open_motions(data: Mapping[str, Any], *, seed: int = 0) -> LoadedMotions:
+    """The motions a ``data`` config names, streamed (see :func:`load_motions`), with the files
+    skipped. A folder is scanned here (its errors come before any motion is read)."""
+    data = dict(data)
+    typed = data_config(data)
+    if isinstance(typed, SyntheticData):
+        cfg, n_motions = _synthetic_config(data)
+        return LoadedMotions(motions=itertools.islice(generate_motions(cfg, seed=seed), n_motions),
+                             total=n_motions or cfg.trials_per_task * len(cfg.tasks), skipped=[])
+    from motionlm.motion.readers import SkippedFile, read_found, read_motions, scan_folder
+
+    if isinstance(typed, RecordedData):
+        return LoadedMotions(motions=iter(read_motions(data["motions"], data.get("options") or {})),
+                             total=None, skipped=[])
+    scan = scan_folder(typed.path, options=typed.options, options_by_pattern=typed.options_by_pattern,
+                       mmm_model=typed.mmm_model)
+    skipped = list(scan.skipped)
+
+    def read_all() -> Iterator[Motion]:
+        for found in scan.motions:
+            try:
+                motion = read_found(found)
+            except (MotionFormatError, InvalidRecordError) as exc:
+                if not typed.skip_unreadable:
+                    raise type(exc)(f"{exc} (data.skip_unreadable=true lists such a file as skipped and goes on)") from exc
+                skipped.append(SkippedFile(relative_path=found.relative_path, reason=f"unreadable: {exc}"))
+                continue
+            yield motion
+
+    return LoadedMotions(motions=read_all(), total=len(scan.motions), skipped=skipped)
+
+
 def load_motions(data: Mapping[str, Any], *, seed: int = 0) -> Iterator[Motion]:
     """The motions a ``data`` config names.
 
     ``source: synthetic`` (conf/data/synthetic.yaml): the generator, every other key a generator
     parameter; ``n_motions`` (optional) sets trials_per_task = ceil(n / tasks) and keeps the first
-    n. Any other source (conf/data/kit_mmm.yaml, ...): the ``motions`` list (paths and per-file
-    options) read with ``motionlm.motion.readers.read_motions(motions, options)``.
+    n. ``source: folder`` (conf/data/folder.yaml): every motion file of the folder ``path``
+    (:func:`motionlm.motion.readers.scan_folder`), in sorted order. Any other source
+    (conf/data/kit_mmm.yaml, ...): the ``motions`` list (paths and per-file options) read with
+    ``motionlm.motion.readers.read_motions(motions, options)``.
     """
-    data = dict(data)
-    source = data.get("source", "synthetic")
-    if source == "synthetic":
-        cfg, n_motions = _synthetic_config(data)
-        yield from itertools.islice(generate_motions(cfg, seed=seed), n_motions)
-        return
-    data_config(data)  # a 'motions' list of files, typed
-    from motionlm.motion.readers import read_motions
-
-    yield from read_motions(data["motions"], data.get("options") or {})
+    yield from open_motions(data, seed=seed).motions
 
 
 def _synthetic_config(data: Mapping[str, Any]) -> tuple[SyntheticConfig, int | None]:
@@ -235,6 +320,47 @@ def default_corpus(seed: int = 0, *, n_motions: int | None = None) -> tuple[Pose
                         meta={"source": "synthetic", "seed": seed, "n_motions": len(segmented)})
 
 
+def plausibility_row(motion: Motion, seg: SegmentedMotion, *, motion_id: str) -> dict[str, Any]:
+    """The plausibility report's row of one motion (:func:`motionlm.motion.plausibility.measure_plausibility`)
+    with the share of its time in flight (support intervals ``NONE``) and the number of flight intervals."""
+    from motionlm.motion.plausibility import measure_plausibility
+
+    total_s = sum(iv.duration_s for iv in seg.intervals)
+    flight = [iv for iv in seg.intervals if iv.support == FLIGHT]
+    share = sum(iv.duration_s for iv in flight) / total_s if total_s > 0 else math.nan
+    return measure_plausibility(motion, motion_id=motion_id, unsupported_share=share, flight_tokens=len(flight))
+
+
+def check_strict(row: Mapping[str, Any]) -> None:
+    """Raise MotionFormatError naming the motion's file and the values outside the plausible ranges
+    (``data.strict=true``); nothing when ``row["warnings"]`` is empty."""
+    if row.get("warnings"):
+        raise MotionFormatError(f"{row.get('source') or row.get('motion_id')}: implausible motion {row.get('motion_id')!r}: "
+                                f"{row['warnings']} (data.strict=true; without it this is a warning in plausibility.csv)")
+
+
+def plausibility_frame(rows: Sequence[Mapping[str, Any]]) -> pd.DataFrame:
+    """The plausibility report (plausibility.csv): one row per motion, the columns
+    :data:`motionlm.motion.plausibility.PLAUSIBILITY_COLUMNS`."""
+    from motionlm.motion.plausibility import PLAUSIBILITY_COLUMNS
+
+    return pd.DataFrame(list(rows), columns=list(PLAUSIBILITY_COLUMNS))
+
+
+def plausibility_text(report: pd.DataFrame, *, max_rows: int = 40) -> str:
+    """The report as the prepare app prints it: a fixed-width table of the main figures (the first
+    ``max_rows`` motions, those with warnings first), then each warning on its own line."""
+    cols = ["motion_id", "body_height_m", "floor_offset_m", "floor_tilt_deg", "frame_rate_hz", "unsupported_share",
+            "fastest_point", "fastest_speed_m_s", "units", "treadmill"]
+    flagged = report["warnings"].fillna("").astype(bool)
+    shown = pd.concat([report[flagged], report[~flagged]]).head(max_rows)
+    lines = [shown[cols].to_string(index=False, float_format=lambda v: f"{v:.3g}", na_rep="")]
+    if len(report) > len(shown):
+        lines.append(f"... {len(report) - len(shown)} more motions in plausibility.csv")
+    lines += [f"warning: {r.motion_id}: {r.warnings}" for r in report[flagged].itertuples()]
+    return "\n".join(lines) + "\n"
+
+
 # --------------------------------------------------------------------------------------------
 # Table I and checks
 # --------------------------------------------------------------------------------------------
@@ -243,9 +369,13 @@ def default_corpus(seed: int = 0, *, n_motions: int | None = None) -> tuple[Pose
 def table1(corpus: PoseCorpus) -> pd.DataFrame:
     """The paper's Table I of ``corpus`` beside the paper's: one row per support pose in the paper's
     order (group, support_pose, occurrences, shape_poses, paper_occurrences, paper_shape_poses),
-    any other support pose found (hands only, NONE) as group 'other', then 'Total';
-    ``attrs`` carries transitions, transitions_ge10 and the paper's totals."""
+    any other support pose found in its token class's group ('Hands only': LH, RH, LHRH; 'Flight
+    (no support)': NONE, :func:`~motionlm.segmentation.taxonomy.support_class`), then 'Total';
+    ``attrs`` carries transitions, transitions_ge10, flight_tokens and the paper's totals."""
     stats = corpus.stats()
+    other = stats["group"] == "other"
+    stats.loc[other, "group"] = [TOKEN_CLASSES[support_class(s)] for s in stats.loc[other, "support_pose"]]
+    stats.attrs["flight_tokens"] = int(stats.loc[stats["support_pose"] == FLIGHT, "occurrences"].sum())
     paper_occ = [PAPER_TABLE1.get(s, (np.nan, np.nan))[0] for s in stats["support_pose"]]
     paper_sh = [PAPER_TABLE1.get(s, (np.nan, np.nan))[1] for s in stats["support_pose"]]
     st = stats.assign(paper_occurrences=paper_occ, paper_shape_poses=paper_sh)
@@ -265,7 +395,7 @@ def table1_markdown(t1: pd.DataFrame) -> str:
     lines = ["| Group | Support pose | Occurrences | Shape poses | Paper occurrences | Paper shape poses |",
              "|---|---|---:|---:|---:|---:|"]
     for _, r in t1.iterrows():
-        sup = "-".join(r["support_pose"][i:i + 2] for i in range(0, len(r["support_pose"]), 2)) or ""
+        sup = support_label(r["support_pose"])
         po = "" if pd.isna(r["paper_occurrences"]) else str(int(r["paper_occurrences"]))
         ps = "" if pd.isna(r["paper_shape_poses"]) else str(int(r["paper_shape_poses"]))
         bold = "**" if r["group"] == "Total" else ""
@@ -275,6 +405,9 @@ def table1_markdown(t1: pd.DataFrame) -> str:
     lines += ["", f"Motions: {a.get('motions')}. Distinct transitions: {a.get('transitions')} "
               f"(paper {a.get('paper_transitions')}); used at least ten times: {a.get('transitions_ge10')} "
               f"(paper {a.get('paper_transitions_ge10')})."]
+    if a.get("flight_tokens"):
+        lines += ["", f"Flight (no support, tokens {FLIGHT}_<k>): {a['flight_tokens']} tokens; hands-only and flight "
+                  "rows are not Table I families (docs/segmentation.md, token classes)."]
     return "\n".join(lines) + "\n"
 
 
@@ -327,7 +460,9 @@ def gait_contacts(motion: Motion, tracks: ContactTracks) -> tuple[dict[str, np.n
 
 
 __all__ = [
-    "ACCEPTANCE", "MAX_FIT_MOTIONS", "SegmentationSettings", "SyntheticData", "RecordedData", "MotionFile", "data_config",
+    "ACCEPTANCE", "MAX_FIT_MOTIONS", "SegmentationSettings", "SyntheticData", "RecordedData", "FolderData", "MotionFile",
+    "data_config", "LoadedMotions", "open_motions", "plausibility_row", "check_strict",
+    "plausibility_frame", "plausibility_text",
     "SegmentedMotion", "build_corpus", "corpus_summary", "default_corpus", "gait_contacts", "load_motions",
     "segment_and_sample", "segment_motions", "table1", "table1_markdown",
 ]

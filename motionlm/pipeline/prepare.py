@@ -5,13 +5,16 @@ them, fit the catalogue, tokenise, and write everything into one run directory.
 - :func:`run_prepare`: the job; :func:`write_outputs` and :func:`write_gait_outputs`: its files.
   Every motion is exported (``motions/``: TRC + JSON + index, :mod:`motionlm.motion.export`) and
   its gait measured (``gait.csv``, ``holds.csv``, ``gait.md``, ``gait.png``,
-  :mod:`motionlm.motion.gait`), beside real walks (:func:`measure_references`).
+  :mod:`motionlm.motion.gait`), beside real walks (:func:`measure_references`), and checked for
+  plausibility (``plausibility.csv``, :mod:`motionlm.motion.plausibility`; ``skipped.csv`` lists
+  the files of a folder that were not read, and why).
 
 The stages it calls are in :mod:`motionlm.prepare`.
 """
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from dataclasses import dataclass, field
@@ -27,10 +30,13 @@ from motionlm.errors import ConfigError
 from motionlm.motion.export import contact_intervals_s, export_motions, motion_id_for
 from motionlm.motion.gait import acceptance, contact_intervals, gait_by_task_markdown, gait_table, holds, measure_gait, timing_twins
 from motionlm.motion.record import Motion
-from motionlm.prepare import (ACCEPTANCE, SegmentationSettings, SegmentedMotion, _synthetic_config, build_corpus, corpus_summary,
-                              data_config, gait_contacts, load_motions, segment_and_sample, table1, table1_markdown)
+from motionlm.prepare import (ACCEPTANCE, SegmentationSettings, SegmentedMotion, build_corpus, check_strict, corpus_summary,
+                              data_config, gait_contacts, open_motions, plausibility_frame, plausibility_row, segment_and_sample,
+                              table1, table1_markdown)
 from motionlm.segmentation.contacts import ContactTracks, detect_contacts
 from motionlm.segmentation.shapes import ShapePoseCatalogue
+
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -72,13 +78,16 @@ class PrepareConfig:
 
 @dataclass(frozen=True, eq=False, kw_only=True)
 class PrepareResult:
-    """What run_prepare produced: the corpus, the catalogue, the summary and per-stage seconds."""
+    """What run_prepare produced: the corpus, the catalogue, the summary, per-stage seconds, the
+    plausibility report (one row per motion) and the files of a folder that were skipped."""
 
     corpus: PoseCorpus
     catalogue: ShapePoseCatalogue
     summary: Mapping[str, Any]
     timings_s: Mapping[str, float]
     out_dir: Path | None
+    plausibility: pd.DataFrame | None = None
+    skipped: tuple[Any, ...] = ()
 
 
 def write_outputs(out_dir: str | Path, corpus: PoseCorpus, catalogue: ShapePoseCatalogue, *,
@@ -130,7 +139,9 @@ def run_prepare(cfg: Mapping[str, Any], out_dir: str | Path | None, *, progress:
     cfg: a plain mapping with ``data`` (conf/data/*.yaml), ``segmentation``
     (conf/segmentation/default.yaml), ``seed``, and optionally ``progress``, ``figures``,
     ``timeline_motion`` (index of the motion drawn in timeline.png). out_dir: where to write
-    (None: write nothing). Returns the corpus, catalogue, summary and per-stage timings.
+    (None: write nothing). Returns the corpus, catalogue, summary, per-stage timings and the
+    plausibility report. A motion outside the plausible ranges is a logged warning (its
+    ``warnings`` column), and with ``data.strict`` a MotionFormatError naming its file and value.
     """
     plain = {k: v for k, v in dict(cfg).items() if k != "paths"}
     typed = build(PrepareConfig, plain, where="prepare") if not isinstance(cfg, PrepareConfig) else cfg
@@ -146,11 +157,10 @@ def run_prepare(cfg: Mapping[str, Any], out_dir: str | Path | None, *, progress:
     timings: dict[str, float] = {"load_s": 0.0, "segment_s": 0.0}
     segmented: list[SegmentedMotion] = []
     keep = None
-    motions = load_motions(data, seed=seed)
-    total = None
-    if data.get("source", "synthetic") == "synthetic":
-        sc, n_motions = _synthetic_config(data)
-        total = n_motions or sc.trials_per_task * len(sc.tasks)
+    strict = bool(getattr(data_config(data), "strict", False))
+    loaded = open_motions(data, seed=seed)
+    motions, total = loaded.motions, loaded.total
+    plaus_rows: list[dict[str, Any]] = []
     bar = None
     if show:
         from tqdm.auto import tqdm
@@ -181,6 +191,12 @@ def run_prepare(cfg: Mapping[str, Any], out_dir: str | Path | None, *, progress:
             segmented.append(seg)
             contacts, source = gait_contacts(motion, tracks)
             mid = motion_id_for(motion, len(segmented) - 1)
+            prow = plausibility_row(motion, seg, motion_id=mid)
+            if prow["warnings"]:
+                if strict:
+                    check_strict(prow)
+                log.warning("prepare: %s: %s", mid, prow["warnings"])
+            plaus_rows.append(prow)
             row = measure_gait(motion, contacts, motion_id=mid)
             row["contacts_from"] = source
             gait_rows.append(row)
@@ -207,6 +223,12 @@ def run_prepare(cfg: Mapping[str, Any], out_dir: str | Path | None, *, progress:
                                      meta={"source": data.get("source", "synthetic"), "seed": seed,
                                            "n_motions": len(segmented)})
     timings["catalogue_and_tokens_s"] = time.perf_counter() - t0
+    report = plausibility_frame(plaus_rows)
+    skipped = tuple(loaded.skipped)
+    n_flight = int(report["flight_tokens"].fillna(0).sum())
+    if n_flight:
+        log.warning("prepare: %d flight tokens (NONE_<k>: no limb in contact) in %d motions; their share of each motion's "
+                    "time is plausibility.csv's unsupported_share", n_flight, int((report["flight_tokens"].fillna(0) > 0).sum()))
     if out_dir is None:
         summary = corpus_summary(corpus)
     else:
@@ -218,15 +240,22 @@ def run_prepare(cfg: Mapping[str, Any], out_dir: str | Path | None, *, progress:
                                           pd.concat(hold_frames, ignore_index=True) if hold_frames else None,
                                           timing_twins(twin_rows), references=references, settings=settings,
                                           figures=typed.figures)
+        atomic_write_text(Path(out_dir) / "plausibility.csv", report.to_csv(index=False, float_format="%.6g"))
+        atomic_write_text(Path(out_dir) / "skipped.csv",
+                          pd.DataFrame([{"relative_path": k.relative_path, "reason": k.reason} for k in skipped],
+                                       columns=["relative_path", "reason"]).to_csv(index=False))
+        plaus = {"motions_with_warnings": int(report["warnings"].astype(bool).sum()), "flight_tokens": n_flight,
+                 "skipped_files": len(skipped)}
         summary = write_outputs(out_dir, corpus, catalogue, config=flat, seed=seed, timings_s=timings, timeline=keep,
                                 figures=typed.figures,
                                 extra_metrics={"gait_acceptance": gait_summary,
-                                               "exported_motions": 0 if index is None else len(index)})
+                                               "exported_motions": 0 if index is None else len(index),
+                                               "plausibility": plaus})
         summary = {**summary, "gait_acceptance": gait_summary}
         timings["write_s"] = time.perf_counter() - t0
     timings["total_s"] = time.perf_counter() - t_start
     return PrepareResult(corpus=corpus, catalogue=catalogue, summary=summary, timings_s=timings,
-                         out_dir=None if out_dir is None else Path(out_dir))
+                         out_dir=None if out_dir is None else Path(out_dir), plausibility=report, skipped=skipped)
 
 
 # --------------------------------------------------------------------------------------------

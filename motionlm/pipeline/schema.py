@@ -5,7 +5,7 @@ Each ``conf/<app>.yaml`` starts from its schema (``defaults: [<app>_schema, _sel
 so does each option of the polymorphic groups: ``conf/model/<kind>.yaml``
 (:mod:`motionlm.lm.config`), ``conf/planner/<strategy>.yaml`` (:mod:`motionlm.planning.options`)
 and ``conf/data/*.yaml`` (:class:`motionlm.prepare.SyntheticData`,
-:class:`~motionlm.prepare.RecordedData`). The YAML files hold only what differs from the
+:class:`~motionlm.prepare.RecordedData`, :class:`~motionlm.prepare.FolderData`). The YAML files hold only what differs from the
 dataclass defaults, so the defaults live in one place (tests/test_config_schema.py composes every
 app and compares).
 
@@ -37,7 +37,7 @@ from motionlm.planning.options import PLANNER_OPTIONS
 from motionlm.planning.task import Task
 from motionlm.planning.translation import TranslationSettings
 from motionlm.pipeline.prepare import PrepareConfig
-from motionlm.prepare import RecordedData, SyntheticData
+from motionlm.prepare import FolderData, RecordedData, SyntheticData
 from motionlm.study.data import CorpusSpec, CVConfig
 
 #: the environment variable that overrides the project root (where conf/, outputs/ and ../shared are)
@@ -332,7 +332,7 @@ APPS: dict[str, type] = {"sweep": SweepApp, "train": TrainApp, "plan": PlanApp, 
 GROUP_SCHEMAS: dict[str, dict[str, type]] = {
     "model": {f"{kind}_schema": cls for kind, cls in MODEL_CONFIGS.items()},
     "planner": {f"{name}_schema": cls for name, cls in PLANNER_OPTIONS.items()},
-    "data": {"synthetic_schema": SyntheticData, "recorded_schema": RecordedData},
+    "data": {"synthetic_schema": SyntheticData, "recorded_schema": RecordedData, "folder_schema": FolderData},
     "paths": {"paths_schema": Paths},
 }
 

@@ -2,8 +2,17 @@
 
 The paper's Table I lists twelve families (a support pose needs at least one foot):
 LF, RF, LFRF, LFLH, LFRH, RFLH, RFRH, LFRFLH, LFRFRH, LFLHRH, RFLHRH, LFRFLHRH.
-Hands-only supports (LH, RH, LHRH) and no support ("flight", the empty name ``NONE``) are named the
-same way but are not Table I families.
+Two more token classes are named the same way but are not Table I families (docs/segmentation.md,
+"Token classes"):
+
+- **hands only** (``LH``, ``RH``, ``LHRH``): a hand stand, a hang;
+- **flight** (``NONE``, :data:`FLIGHT`): no limb in contact, the flight phase of a run or a jump.
+  Its tokens are ``NONE_<k>``. A recording whose contacts the detector misses (a treadmill, a
+  drifting floor, wrong units) shows up as flight too, which is why the plausibility report gives
+  each motion's share of unsupported time.
+
+:func:`support_class` names the class of a support pose, :func:`support_label` writes it for tables
+(``LF-RF-RH``, ``NONE (flight)``).
 """
 
 from __future__ import annotations
@@ -34,6 +43,10 @@ TABLE1_GROUPS: tuple[tuple[str, tuple[str, ...]], ...] = (
 )
 
 NO_SUPPORT = "NONE"
+#: the flight token class: no limb in contact (tokens ``NONE_<k>``); the same name as NO_SUPPORT
+FLIGHT = NO_SUPPORT
+#: the token classes of :func:`support_class`, and their Table I group labels
+TOKEN_CLASSES: dict[str, str] = {"table1": "", "hands_only": "Hands only", "flight": "Flight (no support)"}
 _TOKEN_RE = re.compile(r"^(?P<support>(?:LF)?(?:RF)?(?:LH)?(?:RH)?|NONE)_(?P<k>\d+)$")
 
 
@@ -69,3 +82,26 @@ def mirror_support(support: str) -> str:
     """Left/right mirror: 'LFRH' -> 'RFLH'."""
     swap = {"LF": "RF", "RF": "LF", "LH": "RH", "RH": "LH"}
     return support_name(swap[limb] for limb in support_limbs(support))
+
+
+def support_class(support: str) -> str:
+    """The token class of a support pose: 'table1' (one of the paper's twelve families, a foot in
+    contact), 'hands_only' (LH, RH, LHRH) or 'flight' (NONE). Raises UnknownTokenError."""
+    limbs = support_limbs(support)
+    if not limbs:
+        return "flight"
+    return "table1" if limbs & {"LF", "RF"} else "hands_only"
+
+
+def support_label(support: str) -> str:
+    """A support pose as tables print it: limbs joined by '-' ('LF-RF-RH'), 'NONE (flight)' for no
+    support, '' for the empty name of a total row.
+
+    Good: support_label("NONE") == "NONE (flight)"
+    Bad:  "-".join(s[i:i + 2] for i in range(0, len(s), 2))   # cuts 'NONE' into 'NO-NE'
+    """
+    if not support:
+        return ""
+    if support_class(support) == "flight":
+        return f"{FLIGHT} (flight)"
+    return "-".join(limb for limb in LIMBS if limb in support_limbs(support))

@@ -69,6 +69,7 @@ def _find_model(path: Path, ref: str | None, model: str | os.PathLike | BodyMode
         cands.append((path.parent / ref).resolve())
         cands.append(path.parent / Path(ref).name)
     cands += [path.parent / n for n in DEFAULT_MODEL_NAMES]
+    cands = list(dict.fromkeys(Path(os.path.normpath(c)) for c in cands))  # each path once
     for c in cands:
         if c.is_file():
             return read_body_model(c)

@@ -225,6 +225,7 @@ def read_trc(
     *,
     grf: str | os.PathLike | None = None,
     grf_threshold_n: float = GRF_THRESHOLD_N,
+    grf_columns: Mapping[str, str] | None = None,
     markers: Mapping[str, Sequence[str] | str] | None = None,
     body_frame: str = "pelvis",
     hand_offset_m: float = HAND_OFFSET_M,
@@ -245,6 +246,8 @@ def read_trc(
     Every marker is also kept as ``marker/<name>``.
     body_frame: "pelvis" (left = L.ASIS - R.ASIS) or "walking" (the mean horizontal pelvis velocity).
     grf: a MOT force-plate file of the same trial; see the module docstring for the truth tracks.
+    grf_columns: limb -> the MOT column of its vertical force (``{"LF": "FP2_vy", "RF": "FP1_vy"}``)
+    where the file does not name them ``ground_force_<r|l>_v<axis>`` (:func:`read_grf`'s ``columns``).
     CoM: Winter's segment masses over marker-defined segments (an estimate, about +-3 cm).
     """
     path = resolve(path)
@@ -252,7 +255,7 @@ def read_trc(
         raise ConfigError(f"body_frame must be 'pelvis' or 'walking', got {body_frame!r}")
     data = read_trc_data(path, up_axis=up_axis)
     if markers is None and is_motionlm_export(data.markers_world_m):
-        return _read_export(path, data, grf=grf, grf_threshold_n=grf_threshold_n, body_frame=body_frame,
+        return _read_export(path, data, grf=grf, grf_threshold_n=grf_threshold_n, grf_columns=grf_columns, body_frame=body_frame,
                             floor_height_m=floor_height_m, subject_height_m=subject_height_m)
     roles = _roles(path, data, markers)
     m = {role: data.markers_world_m[name] for role, name in roles.items()}
@@ -290,7 +293,7 @@ def read_trc(
         "markers": sorted(data.markers_world_m), "marker_roles": roles, "body_frame": body_frame,
         "com_method": "winter segments over markers (estimate)", "subject_height_m": subject_height_m,
     }
-    truth = _grf_truth(grf, data.times_s, grf_threshold_n, meta)
+    truth = _grf_truth(grf, data.times_s, grf_threshold_n, meta, columns=grf_columns)
     return Motion(
         times_s=data.times_s, points_world_m=pts, com_world_m=com, R_world_body=R,
         surfaces=(floor(floor_height_m),),
@@ -299,11 +302,12 @@ def read_trc(
     )
 
 
-def _grf_truth(grf, times_s, threshold_n: float, meta: dict) -> dict[str, NDArray[np.bool_]] | None:
+def _grf_truth(grf, times_s, threshold_n: float, meta: dict, *,
+               columns: Mapping[str, str] | None = None) -> dict[str, NDArray[np.bool_]] | None:
     """Force-plate truth at ``times_s`` (None without a MOT file); records its provenance in meta."""
     if grf is None:
         return None
-    truth, valid, intervals = contact_truth_from_grf(grf, times_s, threshold_n=threshold_n)
+    truth, valid, intervals = contact_truth_from_grf(grf, times_s, threshold_n=threshold_n, columns=columns)
     meta["grf_source"] = str(grf)
     meta["contacts_truth_valid"] = valid
     meta["contacts_truth_intervals_s"] = intervals
@@ -343,7 +347,7 @@ def export_skeleton_parents(names: Sequence[str]) -> tuple[int, ...]:
     return tuple(parents)
 
 
-def _read_export(path, data: TrcData, *, grf, grf_threshold_n: float, body_frame: str,
+def _read_export(path, data: TrcData, *, grf, grf_threshold_n: float, body_frame: str, grf_columns=None,
                  floor_height_m: float, subject_height_m: float | None) -> Motion:
     """A motionlm export (module docstring): its markers are the Motion's points, CoM and joints."""
     mk = data.markers_world_m
@@ -373,7 +377,7 @@ def _read_export(path, data: TrcData, *, grf, grf_threshold_n: float, body_frame
         "skeleton_parents": _parents_method(joints),
         "joints_with_gaps": with_gaps,
     }
-    truth = _grf_truth(grf, data.times_s, grf_threshold_n, meta)
+    truth = _grf_truth(grf, data.times_s, grf_threshold_n, meta, columns=grf_columns)
     return Motion(
         times_s=data.times_s, points_world_m=pts, com_world_m=mk["com"], R_world_body=R,
         surfaces=(floor(floor_height_m),),
@@ -488,7 +492,8 @@ def read_grf(path: str | os.PathLike, *, vertical_axis: str = "y", columns: Mapp
             if mm and mm.group("axis") == vertical_axis:
                 columns["RF" if mm.group("side") == "r" else "LF"] = n
     if not columns:
-        raise fail(path, f"line {end + 2}", f"no vertical force column ground_force_<r|l>_v{vertical_axis}; pass columns={{'LF': name, 'RF': name}}")
+        raise fail(path, f"line {end + 2}", f"no vertical force column ground_force_<r|l>_v{vertical_axis}; "
+                   f"name them: columns={{'LF': name, 'RF': name}} (read_grf), grf_columns={{...}} (read_trc, read_motion)")
     for limb, col in columns.items():
         if col not in names:
             raise fail(path, f"line {end + 2}", f"no column {col!r} for {limb}; the file has {names}")
@@ -545,16 +550,17 @@ def plate_stance_intervals(
 
 
 def contact_truth_from_grf(
-    path: str | os.PathLike, times_s: NDArray[np.float64], *, threshold_n: float = GRF_THRESHOLD_N
+    path: str | os.PathLike, times_s: NDArray[np.float64], *, threshold_n: float = GRF_THRESHOLD_N,
+    columns: Mapping[str, str] | None = None,
 ) -> tuple[dict[str, NDArray[np.bool_]], dict[str, NDArray[np.bool_]], dict[str, list[tuple[float, float]]]]:
     """Force-plate contact truth at the frames ``times_s``: (truth, valid, intervals_s) per limb.
 
     truth[limb][t]: a frame lies inside a plate stance interval (force > threshold, the 2000 Hz
     interval rounded to the nearest frame times). valid[limb][t]: the truth is known there: inside
     a plate stance, or in the gap between two plate stances of the same foot (a swing). Frames
-    outside the plates' time range are never valid.
+    outside the plates' time range are never valid. columns: as :func:`read_grf`'s.
     """
-    grf = read_grf(path)
+    grf = read_grf(path, columns=columns)
     intervals = _stance_intervals_s(grf, threshold_n)
     truth, valid = {}, {}
     for limb, runs in intervals.items():
