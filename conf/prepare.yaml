@@ -8,7 +8,8 @@
 # gait_references (real walks measured beside the corpus in gait.md / gait.png; skipped where absent).
 # Writes into its run directory: corpus.txt, corpus.json, catalogue.json, translations.csv,
 # table1.md, table1.csv, metrics.json, catalogue.png, timeline.png, config.yaml, provenance.json,
-# motions/, gait.csv, holds.csv, gait.md and gait.png.
+# motions/, gait.csv, holds.csv, gait.md, gait.png, plausibility.csv (printed) and skipped.csv.
+#   python experiments/prepare.py data=folder data.path=DIR   (every recording in a folder, conf/data/folder.yaml)
 defaults:
   - prepare_schema
   - paths: default
