@@ -142,6 +142,16 @@ def test_bad_folder_configs_are_config_errors_before_any_work(data, fragment, tm
     assert not (tmp_path / "out").exists()
 
 
+def test_the_folder_config_composes_with_options_and_patterns_from_the_command_line():
+    from conftest import compose_app
+
+    d = compose_app("prepare", ["data=folder", "data.path=recordings", "+data.options.floor_height_m=0.02",
+                                "++data.options_by_pattern={deepmimic/*:{knee_contacts:false}}", "data.strict=true"])["data"]
+    typed = data_config(d)
+    assert typed.path == "recordings" and typed.options == {"floor_height_m": 0.02} and typed.strict is True
+    assert typed.options_by_pattern == {"deepmimic/*": {"knee_contacts": False}} and typed.skip_unreadable is False
+
+
 # ---- force plates with other column names (item 8) ------------------------------------------
 
 
