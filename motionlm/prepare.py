@@ -36,6 +36,7 @@ import pandas as pd
 from motionlm._config import build
 from motionlm.corpus import PoseCorpus, PoseSentence
 from motionlm.errors import ConfigError, InvalidRecordError, MotionFormatError
+from motionlm.motion.normalize import NormaliseConfig, normalise_motion
 from motionlm.motion.record import LIMBS, Motion
 from motionlm.motion.synthetic import SyntheticConfig, generate_motions
 from motionlm.segmentation.contacts import ContactConfig, ContactTracks
@@ -106,12 +107,15 @@ class RecordedData:
     """conf/data/<recordings>.yaml (kit_mmm, opensim, deepmimic, ...): ``motions`` read with
     :func:`motionlm.motion.readers.read_motions` (a folder among them expands like
     ``data=folder``), ``options`` going to every file. strict: a motion outside the plausible
-    ranges (:mod:`motionlm.motion.plausibility`) is an error, not a warning."""
+    ranges (:mod:`motionlm.motion.plausibility`) is an error, not a warning. normalise: the floor
+    plane and treadmill options (:class:`motionlm.motion.normalize.NormaliseConfig`), applied to
+    every motion read (:func:`motionlm.motion.normalize.normalise_motion`)."""
 
     source: str
     motions: tuple[MotionFile, ...] = ()
     options: dict[str, Any] = field(default_factory=dict)
     strict: bool = False
+    normalise: NormaliseConfig = field(default_factory=NormaliseConfig)
 
     def __post_init__(self) -> None:
         if self.source in ("synthetic", "folder"):
@@ -131,7 +135,7 @@ class FolderData:
     win; an option the file's reader does not take is an error). mmm_model: the MMM reference
     model for every MMM motion (default: the model file beside it). skip_unreadable: a motion file
     that fails to read is listed as skipped instead of stopping the run. strict: a motion outside
-    the plausible ranges is an error, not a warning.
+    the plausible ranges is an error, not a warning. normalise: as for :class:`RecordedData`.
     """
 
     source: str = "folder"
@@ -141,6 +145,7 @@ class FolderData:
     mmm_model: str | None = None
     skip_unreadable: bool = False
     strict: bool = False
+    normalise: NormaliseConfig = field(default_factory=NormaliseConfig)
 
     def __post_init__(self) -> None:
         if self.source != "folder":
@@ -200,7 +205,8 @@ def open_motions(data: Mapping[str, Any], *, seed: int = 0) -> LoadedMotions:
     from motionlm.motion.readers import SkippedFile, read_found, read_motions, scan_folder
 
     if isinstance(typed, RecordedData):
-        return LoadedMotions(motions=iter(read_motions(data["motions"], data.get("options") or {})),
+        return LoadedMotions(motions=(normalise_motion(m, typed.normalise)
+                                      for m in read_motions(data["motions"], data.get("options") or {})),
                              total=None, skipped=[])
     scan = scan_folder(typed.path, options=typed.options, options_by_pattern=typed.options_by_pattern,
                        mmm_model=typed.mmm_model)
@@ -215,7 +221,7 @@ def open_motions(data: Mapping[str, Any], *, seed: int = 0) -> LoadedMotions:
                     raise type(exc)(f"{exc} (data.skip_unreadable=true lists such a file as skipped and goes on)") from exc
                 skipped.append(SkippedFile(relative_path=found.relative_path, reason=f"unreadable: {exc}"))
                 continue
-            yield motion
+            yield normalise_motion(motion, typed.normalise)
 
     return LoadedMotions(motions=read_all(), total=len(scan.motions), skipped=skipped)
 
