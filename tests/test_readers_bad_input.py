@@ -132,7 +132,7 @@ def test_mot_truncated_malformed_and_missing_columns(tmp_path):
         lines = t.splitlines()
         lines[500] = lines[500].replace("0.000000", "zero", 1)
         return "\n".join(lines) + "\n"
-    raises(edit(tmp_path, mot, "bad.mot", bad), r"line 501: expected numbers", fn=read_grf)
+    raises(edit(tmp_path, mot, "bad.mot", bad), r"line 501, column \d+ \(ground_force_\w+\): expected a number, got .zero.", fn=read_grf)
     nohdr = edit(tmp_path, mot, "nohdr.mot", lambda t: t.replace("endheader", "end"))
     raises(nohdr, r"no 'endheader' line", fn=read_grf)
     raises(mot, r"no column 'ground_force_x_vy' for LF", fn=read_grf, columns={"LF": "ground_force_x_vy"})

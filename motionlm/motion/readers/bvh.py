@@ -28,8 +28,8 @@ from numpy.typing import NDArray
 
 from motionlm.errors import ConfigError
 from motionlm.motion.readers._common import (
-    ROT_BY_AXIS, fail, frame_from_left, heading_frame, is_number, length_scale_m, read_text, readonly, resolve,
-    yup_to_world,
+    MAX_ABS_TIME_S, MAX_RATE_HZ, ROT_BY_AXIS, check_bounded, fail, frame_from_left, guarded, heading_frame,
+    length_scale_m, parse_rows, read_text, resolve, text_lines, yup_to_world,
 )
 from motionlm.motion.record import Motion, Skeleton, floor
 
@@ -67,14 +67,17 @@ class BvhData:
 
 
 class _Tokens:
-    def __init__(self, path, text: str) -> None:
+    """The words of the HIERARCHY section with their line numbers (read up to the MOTION line)."""
+
+    def __init__(self, path, lines) -> None:
         self.path = path
         self.toks: list[tuple[str, int]] = []
-        self.lines = text.splitlines()
+        self.lines = lines  # (line number, text) pairs, consumed lazily
         self.i = 0
 
     def tokenize_until_motion(self) -> int:
-        for ln, line in enumerate(self.lines, start=1):
+        """Collect the words up to the ``MOTION`` line; its line number (-1 where there is none)."""
+        for ln, line in self.lines:
             words = line.split()
             if words and words[0] == "MOTION":
                 self.toks.append(("MOTION", ln))
@@ -102,104 +105,128 @@ class _Tokens:
             v = float(t)
         except ValueError as exc:
             raise fail(self.path, f"line {ln}", f"expected a number ({what}), got {t!r}", cause=exc) from exc
-        if not np.isfinite(v):
-            raise fail(self.path, f"line {ln}", f"{what} is {t!r}; expected a finite number")
+        if not abs(v) <= MAX_ABS_FILE_VALUE:
+            raise fail(self.path, f"line {ln}", f"{what} is {t!r}; expected a finite number within +-{MAX_ABS_FILE_VALUE:g}")
         return v
 
 
-def read_bvh_data(path: str | os.PathLike) -> BvhData:
-    """Parse a BVH file; MotionFormatError names the line and what was expected."""
-    path = resolve(path)
-    tk = _Tokens(path, read_text(path, "a BVH file"))
-    motion_line = tk.tokenize_until_motion()
-    tk.expect("HIERARCHY")
-    joints: list[BvhJoint] = []
-    names: set[str] = set()
+#: Largest |value| in a BVH file (OFFSET, channel values): lengths in any unit and degrees stay far
+#: below it; the Motion's positions are bounded again in metres (MAX_ABS_POSITION_M).
+MAX_ABS_FILE_VALUE = 1e8
 
-    def parse_joint(kind_line: int, name: str, parent: int, is_end: bool) -> None:
-        tk.expect("{")
-        tk.expect("OFFSET")
-        off = tuple(tk.number("OFFSET component") for _ in range(3))
-        chans: tuple[str, ...] = ()
-        idx = len(joints)
-        if not is_end:
-            t, ln = tk.next("CHANNELS")
-            if t != "CHANNELS":
-                raise fail(path, f"line {ln}", f"joint {name!r}: expected CHANNELS after OFFSET, got {t!r}")
-            n = tk.number("channel count")
-            if n != int(n) or not 0 <= n <= 6:
-                raise fail(path, f"line {ln}", f"joint {name!r}: channel count must be 0..6, got {n}")
-            cs = []
-            for _ in range(int(n)):
-                c, cl = tk.next("a channel name")
-                if c not in _CHANNELS:
-                    raise fail(path, f"line {cl}", f"joint {name!r}: unknown channel {c!r}; expected one of {_CHANNELS}")
-                cs.append(c)
-            chans = tuple(cs)
-        if name in names:
-            raise fail(path, f"line {kind_line}", f"duplicate joint name {name!r}")
-        names.add(name)
-        joints.append(BvhJoint(name=name, parent=parent, offset=off, channels=chans, line=kind_line))
-        while True:
-            t, ln = tk.next("JOINT, End Site or '}'")
-            if t == "}":
-                return
-            if is_end:
-                raise fail(path, f"line {ln}", f"End Site of {joints[parent].name!r}: expected '}}', got {t!r}")
-            if t == "JOINT":
-                jn, _ = tk.next("a joint name")
-                parse_joint(ln, jn, idx, False)
-            elif t == "End":
-                tk.expect("Site")
-                parse_joint(ln, f"{name}_End", idx, True)
-            else:
-                raise fail(path, f"line {ln}", f"joint {name!r}: expected JOINT, End Site or '}}', got {t!r}")
 
+def _parse_joint_head(tk: _Tokens, joints: list[BvhJoint], names: set[str], kind_line: int, name: str,
+                      parent: int, is_end: bool) -> int:
+    """``{ OFFSET x y z [CHANNELS n ...]`` of one joint, appended to ``joints``; returns its index."""
+    path = tk.path
+    tk.expect("{")
+    tk.expect("OFFSET")
+    off = tuple(tk.number("OFFSET component") for _ in range(3))
+    chans: tuple[str, ...] = ()
+    if not is_end:
+        t, ln = tk.next("CHANNELS")
+        if t != "CHANNELS":
+            raise fail(path, f"line {ln}", f"joint {name!r}: expected CHANNELS after OFFSET, got {t!r}")
+        n = tk.number("channel count")
+        if n != int(n) or not 0 <= n <= 6:
+            raise fail(path, f"line {ln}", f"joint {name!r}: channel count must be 0..6, got {n}")
+        cs = []
+        for _ in range(int(n)):
+            c, cl = tk.next("a channel name")
+            if c not in _CHANNELS:
+                raise fail(path, f"line {cl}", f"joint {name!r}: unknown channel {c!r}; expected one of {_CHANNELS}")
+            cs.append(c)
+        chans = tuple(cs)
+    if name in names:
+        raise fail(path, f"line {kind_line}", f"duplicate joint name {name!r}")
+    names.add(name)
+    joints.append(BvhJoint(name=name, parent=parent, offset=off, channels=chans, line=kind_line))
+    return len(joints) - 1
+
+
+def _parse_hierarchy(tk: _Tokens) -> list[BvhJoint]:
+    """The joints of ``ROOT ... }`` in file order (parents first), without recursion: a stack of
+    open joints, so a hierarchy thousands of joints deep parses like a shallow one."""
+    path = tk.path
     t, ln = tk.next("ROOT")
     if t != "ROOT":
         raise fail(path, f"line {ln}", f"expected ROOT, got {t!r}")
     rn, _ = tk.next("the root's name")
-    parse_joint(ln, rn, -1, False)
+    joints: list[BvhJoint] = []
+    names: set[str] = set()
+    open_joints = [(_parse_joint_head(tk, joints, names, ln, rn, -1, False), False)]  # (index, is End Site)
+    while open_joints:
+        idx, is_end = open_joints[-1]
+        name = joints[idx].name
+        t, ln = tk.next("JOINT, End Site or '}'")
+        if t == "}":
+            open_joints.pop()
+        elif is_end:
+            raise fail(path, f"line {ln}", f"End Site of {joints[joints[idx].parent].name!r}: expected '}}', got {t!r}")
+        elif t == "JOINT":
+            jn, _ = tk.next("a joint name")
+            open_joints.append((_parse_joint_head(tk, joints, names, ln, jn, idx, False), False))
+        elif t == "End":
+            tk.expect("Site")
+            open_joints.append((_parse_joint_head(tk, joints, names, ln, f"{name}_End", idx, True), True))
+        else:
+            raise fail(path, f"line {ln}", f"joint {name!r}: expected JOINT, End Site or '}}', got {t!r}")
+    return joints
+
+
+def _motion_header(path, lines, prefix: str, after_line: int) -> tuple[str, int]:
+    """The value after ``prefix`` (``Frames:``, ``Frame Time:``) on the next non-blank line, and its line."""
+    for ln, line in lines:
+        s = line.strip()
+        if not s:
+            continue
+        if not s.startswith(prefix):
+            raise fail(path, f"line {ln}", f"expected '{prefix} ...' after MOTION, got {s[:40]!r}")
+        return s[len(prefix):].strip(), ln
+    raise fail(path, f"line {after_line}", f"expected '{prefix} ...' after MOTION; is the file truncated?")
+
+
+@guarded
+def read_bvh_data(path: str | os.PathLike) -> BvhData:
+    """Parse a BVH file; MotionFormatError names the line and what was expected.
+
+    Checks (docs/readers.md): the hierarchy complete (any depth); ``Frames:`` a whole number >= 2
+    equal to the rows that follow; ``Frame Time:`` finite, in [1e-6, 1e5] s; every row as many
+    values as the channels; values finite within +-MAX_ABS_FILE_VALUE; a last row cut inside its
+    last number is a truncated file.
+    """
+    path = resolve(path)
+    text = read_text(path, "a BVH file")
+    lines = text_lines(text)
+    tk = _Tokens(path, lines)
+    motion_line = tk.tokenize_until_motion()
+    tk.expect("HIERARCHY")
+    joints = _parse_hierarchy(tk)
     t, ln = tk.next("MOTION")
     if t != "MOTION":
         raise fail(path, f"line {ln}", f"expected MOTION after the hierarchy, got {t!r} (a second ROOT is not supported)")
-    lines = tk.lines
-    i = motion_line  # 0-based index of the line after MOTION
-    def header(prefix: str, idx: int) -> tuple[float, int]:
-        while idx < len(lines) and not lines[idx].strip():
-            idx += 1
-        if idx >= len(lines) or not lines[idx].strip().startswith(prefix):
-            raise fail(path, f"line {min(idx, len(lines) - 1) + 1}", f"expected '{prefix} ...' after MOTION")
-        raw = lines[idx].strip()[len(prefix):].strip()
-        try:
-            return float(raw), idx + 1
-        except ValueError as exc:
-            raise fail(path, f"line {idx + 1}", f"{prefix} must be followed by a number, got {raw!r}", cause=exc) from exc
-    n_frames, i = header("Frames:", i)
-    dt, i = header("Frame Time:", i)
-    if n_frames != int(n_frames) or n_frames < 2:
-        raise fail(path, f"line {i - 1}", f"Frames must be an integer >= 2, got {n_frames}")
-    if not dt > 0:
-        raise fail(path, f"line {i}", f"Frame Time must be > 0 s, got {dt}")
+    raw, frames_line = _motion_header(path, lines, "Frames:", motion_line)
+    if not raw.isdigit() or int(raw) < 2:
+        raise fail(path, f"line {frames_line}", f"Frames must be a whole number >= 2, got {raw!r}")
+    n_frames = int(raw)
+    raw, dt_line = _motion_header(path, lines, "Frame Time:", frames_line)
+    try:
+        dt = float(raw)
+    except ValueError as exc:
+        raise fail(path, f"line {dt_line}", f"Frame Time: must be followed by a number, got {raw!r}", cause=exc) from exc
+    if not 1.0 / MAX_RATE_HZ <= dt <= MAX_ABS_TIME_S:
+        raise fail(path, f"line {dt_line}", f"Frame Time must be a finite time in [{1.0 / MAX_RATE_HZ:g}, {MAX_ABS_TIME_S:g}] s, got {raw!r}")
     n_ch = sum(len(j.channels) for j in joints)
-    rows = []
-    for k in range(i, len(lines)):
-        w = lines[k].split()
-        if not w:
-            continue
-        if len(w) != n_ch:
-            raise fail(path, f"line {k + 1}", f"frame {len(rows)}: expected {n_ch} channel values (the hierarchy's channels), got {len(w)}")
-        try:
-            row = [float(v) for v in w]
-        except ValueError as exc:
-            bad = next(v for v in w if not is_number(v))
-            raise fail(path, f"line {k + 1}", f"frame {len(rows)}: expected numbers, got {bad!r}", cause=exc) from exc
-        if not np.all(np.isfinite(row)):
-            raise fail(path, f"line {k + 1}", f"frame {len(rows)}: NaN or inf; expected finite numbers")
-        rows.append(row)
-    if len(rows) != int(n_frames):
-        raise fail(path, f"line {len(lines)}", f"'Frames: {int(n_frames)}' but the file holds {len(rows)} frame rows; is it truncated?")
-    values = readonly(np.asarray(rows, dtype=np.float64).reshape(len(rows), n_ch))
+    if n_ch == 0:
+        raise fail(path, f"line {joints[0].line}", "the hierarchy has no CHANNELS; expected at least the root's")
+    values, line_nos = parse_rows(path, lines, n_cols=n_ch, split=str.split, column_name=lambda j: f"channel {j + 1}",
+                                  n_expected=n_frames, what="channel values (the hierarchy's channels)", row_label="frame")
+    del text, lines
+    if len(values) != n_frames:
+        last = int(line_nos[-1]) if len(line_nos) else dt_line
+        raise fail(path, f"line {last}", f"'Frames: {n_frames}' but the file holds {len(values)} frame rows; is it truncated?")
+    check_bounded(path, values, MAX_ABS_FILE_VALUE, lambda k: f"line {line_nos[k]}", "a channel value", "(file units, degrees)")
+    values.flags.writeable = False
     return BvhData(joints=tuple(joints), frame_time_s=dt, values=values)
 
 
@@ -231,6 +258,7 @@ def bvh_forward_kinematics(data: BvhData) -> tuple[NDArray[np.float64], NDArray[
     return pos, rot
 
 
+@guarded
 def read_bvh(
     path: str | os.PathLike,
     *,

@@ -21,11 +21,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from motionlm.motion.readers._common import (
-    fail, frame_from_left, quat_wxyz_to_matrix, read_text, resolve, rot_z, winter_com, yup_to_world,
+    MAX_RATE_HZ, check_bounded, check_times_s, fail, frame_from_left, guarded, quat_wxyz_to_matrix, read_text,
+    resolve, rot_z, winter_com, yup_to_world,
 )
 from motionlm.motion.record import Motion, Skeleton, floor
 
 N_VALUES = 44
+#: Largest |value| in a clip (root position m, angles rad, quaternion components, dt s).
+MAX_FILE_VALUE = 1e5
 # Link offsets in metres (parent joint -> child joint, parent frame), right side (+z).
 OFFSET_CHEST = np.array([0.0, 0.236151, 0.0])
 OFFSET_NECK = np.array([0.0, 0.223894, 0.0])
@@ -58,19 +61,34 @@ def _apply(R: NDArray, v: NDArray) -> NDArray:
     return np.einsum("tij,j->ti", R, v)
 
 
+@guarded
 def read_deepmimic(path: str | os.PathLike, *, knee_contacts: bool = True, floor_height_m: float = 0.0) -> Motion:
-    """A DeepMimic clip as a Motion. Raises MotionFormatError naming the frame and what was expected."""
+    """A DeepMimic clip as a Motion. Raises MotionFormatError naming the frame and what was expected.
+
+    Checks (docs/readers.md): valid JSON of any nesting; "Frames" a list of at least 2 lists of 44
+    numbers, all finite and within +-MAX_FILE_VALUE (m, rad, s); every frame duration but the
+    last in [1e-6, 1e7] s; quaternions not zero.
+    """
     path = resolve(path)
     text = read_text(path, "a DeepMimic JSON clip")
     try:
         doc = json.loads(text)
     except json.JSONDecodeError as exc:
         raise fail(path, f"line {exc.lineno}, column {exc.colno}", f"malformed JSON ({exc.msg}); is the file truncated?", cause=exc) from exc
+    except RecursionError as exc:
+        raise fail(path, None, "JSON nested too deeply; expected a DeepMimic clip {\"Frames\": [[44 numbers], ...]}", cause=exc) from None
+    except ValueError as exc:  # e.g. an integer of more digits than Python converts
+        raise fail(path, None, f"unreadable JSON ({exc}); expected a DeepMimic clip", cause=exc) from exc
+    del text
     if not isinstance(doc, dict) or "Frames" not in doc:
         raise fail(path, "top level", 'expected a JSON object with a "Frames" list (a DeepMimic clip)')
     frames = doc["Frames"]
+    loop = doc.get("Loop")
+    loop = loop if loop is None or isinstance(loop, (str, bool, int, float)) else repr(loop)[:80]
+    del doc
     if not isinstance(frames, list) or len(frames) < 2:
         raise fail(path, '"Frames"', f"expected a list of at least 2 frames, got {type(frames).__name__} of length {len(frames) if isinstance(frames, list) else '-'}")
+    data = np.empty((len(frames), N_VALUES))  # (T, 44)
     for k, f in enumerate(frames):
         if not isinstance(f, list) or len(f) != N_VALUES:
             n = len(f) if isinstance(f, list) else type(f).__name__
@@ -78,16 +96,24 @@ def read_deepmimic(path: str | os.PathLike, *, knee_contacts: bool = True, floor
         if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in f):
             j = next(j for j, v in enumerate(f) if not isinstance(v, (int, float)) or isinstance(v, bool))
             raise fail(path, f'"Frames"[{k}][{j}]', f"expected a number, got {f[j]!r}")
-    data = np.asarray(frames, dtype=np.float64)  # (T, 44)
+        try:
+            data[k] = f
+        except OverflowError as exc:  # an integer beyond the float range
+            raise fail(path, f'"Frames"[{k}]', f"holds a number beyond the float range; expected values within +-{MAX_FILE_VALUE:g}", cause=exc) from exc
+        frames[k] = None  # the row is in `data`: free its Python floats as we go
+    del frames
     bad = ~np.isfinite(data).all(axis=1)
     if np.any(bad):
         k = int(np.flatnonzero(bad)[0])
         raise fail(path, f'"Frames"[{k}]', "holds NaN or inf; expected finite numbers")
+    check_bounded(path, data, MAX_FILE_VALUE, lambda k: f'"Frames"[{k}]', "a value", "(m, rad, s)")
     dt = data[:, 0]
-    if np.any(dt[:-1] <= 0):
-        k = int(np.flatnonzero(dt[:-1] <= 0)[0])
-        raise fail(path, f'"Frames"[{k}][0]', f"frame duration dt must be > 0 s, got {dt[k]}")
+    short = dt[:-1] < 1.0 / MAX_RATE_HZ
+    if np.any(short):
+        k = int(np.flatnonzero(short)[0])
+        raise fail(path, f'"Frames"[{k}][0]', f"frame duration dt must be >= {1.0 / MAX_RATE_HZ:g} s, got {dt[k]}")
     times = np.concatenate([[0.0], np.cumsum(dt[:-1])])
+    check_times_s(path, times, lambda k: f'"Frames"[{k}]')
     cols: dict[str, NDArray] = {}
     c = 1
     for name, n in _LAYOUT:
@@ -147,7 +173,7 @@ def read_deepmimic(path: str | os.PathLike, *, knee_contacts: bool = True, floor
              "R_shoulder", "R_elbow", "RH", "L_shoulder", "L_elbow", "LH")
     parents = (-1, 0, 1, 2, 0, 4, 5, 6, 0, 8, 9, 10, 1, 12, 13, 1, 15, 16)
     skeleton = Skeleton(names=names, parents=parents, p_world_m=np.stack([pts[n] for n in names], axis=1))
-    meta = {"source": str(path), "format": "deepmimic", "loop": doc.get("Loop"),
+    meta = {"source": str(path), "format": "deepmimic", "loop": loop,
             "frame_rate_hz": float((len(times) - 1) / (times[-1] - times[0])), "hand_radius_m": HAND_RADIUS_M,
             "knee_contacts": knee_contacts, "com_method": "winter segments over the FK bones", "subject_height_m": None}
     return Motion(times_s=times, points_world_m=pts, com_world_m=com, R_world_body=R,

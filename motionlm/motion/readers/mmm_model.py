@@ -22,9 +22,13 @@ from typing import Mapping
 import numpy as np
 from numpy.typing import NDArray
 
-from motionlm.motion.readers._common import fail, read_xml, readonly, resolve, rot_axis_angle, rot_x, rot_y, rot_z
+from motionlm.motion.readers._common import (
+    fail, guarded, read_xml, readonly, resolve, rot_axis_angle, rot_x, rot_y, rot_z,
+)
 
 MODEL_UNITS_M = {"mm": 1e-3, "m": 1.0, "cm": 1e-2}
+#: Largest |number| in a model file (mm for a 1 m subject, angles, mass fractions).
+MAX_ABS_MODEL_VALUE = 1e6
 
 
 @dataclass(frozen=True, eq=False, kw_only=True)
@@ -100,8 +104,9 @@ def _float(path, el, attr: str, default: float | None = None) -> float:
         v = float(raw)
     except ValueError as exc:
         raise fail(path, f"line {el.sourceline}, <{el.tag} {attr}=...>", f"expected a number, got {raw!r}", cause=exc) from exc
-    if not math.isfinite(v):
-        raise fail(path, f"line {el.sourceline}, <{el.tag} {attr}=...>", f"expected a finite number, got {raw!r}")
+    if not abs(v) <= MAX_ABS_MODEL_VALUE:
+        raise fail(path, f"line {el.sourceline}, <{el.tag} {attr}=...>",
+                   f"expected a finite number within +-{MAX_ABS_MODEL_VALUE:g}, got {raw!r}")
     return v
 
 
@@ -158,6 +163,7 @@ def rpy_matrix(roll: NDArray, pitch: NDArray, yaw: NDArray) -> NDArray[np.float6
     return rot_z(yaw) @ rot_y(pitch) @ rot_x(roll)
 
 
+@guarded
 def read_body_model(path: str | os.PathLike) -> BodyModel:
     """Parse an MMM/Simox model XML. Raises MotionFormatError for malformed XML, unknown child
     nodes, cycles, or bad numbers, naming the line and element."""

@@ -34,6 +34,7 @@ outside them a False in ``contacts_truth`` means "no plate saw this foot", not "
 
 from __future__ import annotations
 
+import itertools
 import os
 import re
 from dataclasses import dataclass
@@ -44,15 +45,21 @@ from numpy.typing import NDArray
 
 from motionlm.errors import ConfigError
 from motionlm.motion.readers._common import (
+    MAX_ABS_POSITION_M,
+    check_bounded,
+    check_rate_hz,
+    check_times_s,
     fail,
     frame_from_left,
+    guarded,
     readonly,
     heading_frame,
     length_scale_m,
+    parse_rows,
     read_text,
     resolve,
+    text_lines,
     winter_com,
-    yup_to_world,
 )
 from motionlm.motion.record import Motion, Skeleton, floor, true_runs
 
@@ -111,20 +118,27 @@ def _split(line: str) -> list[str]:
     return line.rstrip("\r\n").split("\t")
 
 
+@guarded
 def read_trc_data(path: str | os.PathLike, *, up_axis: str = "y") -> TrcData:
     """Parse a TRC file into metres, z up. Raises MotionFormatError naming the line and what was expected.
 
     up_axis: the file's up axis: "y" (OpenSim; x_w = x, y_w = -z, z_w = y), "z" (kept as it is),
     or "auto" ("z" for a motionlm export, see ``is_motionlm_export``, else "y").
+    Checks (docs/readers.md): DataRate and CameraRate finite and > 0; NumFrames rows, each of
+    2 + 3 NumMarkers columns; Frame# and Time finite, times strictly increasing; coordinates
+    finite (an empty field or NaN is a gap) and within +-MAX_ABS_POSITION_M after conversion;
+    a last row cut inside its last number is a truncated file.
     """
     if up_axis not in UP_AXES:
         raise ConfigError(f"up_axis must be one of {UP_AXES}, got {up_axis!r}")
     path = resolve(path)
-    lines = read_text(path, "a TRC marker file").splitlines()
-    if len(lines) < 5 or not lines[0].startswith("PathFileType"):
+    text = read_text(path, "a TRC marker file")
+    lines = text_lines(text)
+    head = [line.rstrip("\r\n") for _, line in itertools.islice(lines, 5)]
+    if len(head) < 5 or not head[0].startswith("PathFileType"):
         raise fail(path, "line 1", "expected a TRC header starting with 'PathFileType' and 5 header lines")
-    keys = [k.strip() for k in _split(lines[1])]
-    vals = [v.strip() for v in _split(lines[2])]
+    keys = [k.strip() for k in _split(head[1])]
+    vals = [v.strip() for v in _split(head[2])]
     keys_nz = [k for k in keys if k]
     vals_nz = [v for v in vals if v]
     if len(keys_nz) != len(vals_nz):
@@ -135,12 +149,17 @@ def read_trc_data(path: str | os.PathLike, *, up_axis: str = "y") -> TrcData:
             raise fail(path, "line 2", f"header lacks {need!r}; expected DataRate, NumFrames, NumMarkers, Units")
     try:
         rate_hz = float(header["DataRate"])
+        camera_hz = float(header.get("CameraRate", rate_hz))
         n_frames = int(header["NumFrames"])
         n_markers = int(header["NumMarkers"])
     except ValueError as exc:
         raise fail(path, "line 3", f"header values {header} are not numbers; expected DataRate (Hz), NumFrames, NumMarkers", cause=exc) from exc
+    check_rate_hz(path, "line 3 (DataRate)", rate_hz, name="DataRate")
+    check_rate_hz(path, "line 3 (CameraRate)", camera_hz, name="CameraRate")
+    if n_frames < 2 or n_markers < 1:
+        raise fail(path, "line 3", f"NumFrames={n_frames}, NumMarkers={n_markers}; expected at least 2 frames and 1 marker")
     scale = length_scale_m(path, header["Units"], "line 3 (Units)")
-    names_row = _split(lines[3])
+    names_row = _split(head[3])
     if len(names_row) < 2 or names_row[0].strip() != "Frame#" or names_row[1].strip() != "Time":
         raise fail(path, "line 4", "expected 'Frame#<TAB>Time<TAB>' followed by marker names")
     names = [n.strip() for n in names_row[2:] if n.strip()]
@@ -149,46 +168,33 @@ def read_trc_data(path: str | os.PathLike, *, up_axis: str = "y") -> TrcData:
     if len(set(names)) != len(names):
         dup = sorted({n for n in names if names.count(n) > 1})
         raise fail(path, "line 4", f"duplicate marker names {dup}; expected unique names")
-    rows: list[list[float]] = []
-    first_line = None
     n_cols = 2 + 3 * n_markers
-    for i in range(5, len(lines)):
-        line = lines[i]
-        if not line.strip():
-            continue
-        if first_line is None:
-            first_line = i + 1
-        fields = _split(line)
-        while len(fields) > n_cols and fields[-1].strip() == "":
-            fields.pop()
-        if len(fields) != n_cols:
-            raise fail(path, f"line {i + 1}", f"expected {n_cols} tab-separated columns (Frame#, Time, 3 x {n_markers} markers), got {len(fields)}; is the file truncated?")
-        row = []
-        for j, f in enumerate(fields):
-            s = f.strip()
-            if s == "" and j >= 2:
-                row.append(np.nan)  # a marker gap
-                continue
-            try:
-                row.append(float(s))
-            except ValueError as exc:
-                col = "Frame#" if j == 0 else "Time" if j == 1 else f"{names[(j - 2) // 3]}.{'XYZ'[(j - 2) % 3]}"
-                raise fail(path, f"line {i + 1}, column {j + 1} ({col})", f"expected a number, got {s!r}", cause=exc) from exc
-        rows.append(row)
-    if not rows:
-        raise fail(path, f"line {len(lines)}", "no frame rows after the 5 header lines; is the file truncated?")
-    if len(rows) != n_frames:
-        raise fail(path, f"line {len(lines)}", f"header says NumFrames={n_frames} but the file holds {len(rows)} frame rows; is it truncated?")
-    data = np.asarray(rows, dtype=np.float64)
-    times = data[:, 1]
-    if not np.all(np.isfinite(times)) or np.any(np.diff(times) <= 0):
-        k = int(np.flatnonzero(~np.isfinite(times[1:]) | (np.diff(times) <= 0))[0]) + 1 if len(times) > 1 else 0
-        raise fail(path, f"line {first_line + k}", "Time must be finite and strictly increasing")
-    xyz = data[:, 2:].reshape(len(rows), n_markers, 3) * scale
+
+    def column(j: int) -> str:
+        return "Frame#" if j == 0 else "Time" if j == 1 else f"{names[(j - 2) // 3]}.{'XYZ'[(j - 2) % 3]}"
+
+    data, line_nos = parse_rows(path, lines, n_cols=n_cols, split=_split, column_name=column, n_expected=n_frames,
+                                gaps_from=2, what=f"tab-separated columns (Frame#, Time, 3 x {n_markers} markers)")
+    del text, lines
+    if len(data) == 0:
+        raise fail(path, "line 6", "no frame rows after the 5 header lines; is the file truncated?")
+    if len(data) != n_frames:
+        raise fail(path, f"line {line_nos[-1]}", f"header says NumFrames={n_frames} but the file holds {len(data)} frame rows; is it truncated?")
+    first_line = int(line_nos[0])
+    times = np.array(data[:, 1])
+    check_times_s(path, times, lambda k: f"line {line_nos[k]}, column 2 (Time)")
+    xyz = data[:, 2:]
+    xyz *= scale
+    check_bounded(path, xyz, MAX_ABS_POSITION_M, lambda k: f"line {line_nos[k]}", "a marker coordinate", "m", allow_nan=True)
     if up_axis == "auto":
         up_axis = "z" if is_motionlm_export(names) else "y"
-    world = yup_to_world(xyz) if up_axis == "y" else xyz
-    markers = {name: readonly(world[:, k, :]) for k, name in enumerate(names)}
+    markers = {}
+    for k, name in enumerate(names):
+        x, y, z = xyz[:, 3 * k], xyz[:, 3 * k + 1], xyz[:, 3 * k + 2]
+        world = np.stack([x, -z, y] if up_axis == "y" else [x, y, z], axis=-1)  # yup_to_world, one marker at a time
+        world.flags.writeable = False
+        markers[name] = world
+    del data, xyz
     return TrcData(times_s=readonly(times), markers_world_m=markers, frame_rate_hz=rate_hz, units=header["Units"],
                    data_start_line=first_line, up_axis=up_axis)
 
@@ -220,6 +226,7 @@ def _roles(path, data: TrcData, markers: Mapping[str, Sequence[str] | str] | Non
     return found
 
 
+@guarded
 def read_trc(
     path: str | os.PathLike,
     *,
@@ -465,22 +472,36 @@ class GrfData:
     sample_rate_hz: float
 
 
+@guarded
 def read_grf(path: str | os.PathLike, *, vertical_axis: str = "y", columns: Mapping[str, str] | None = None) -> GrfData:
     """Read a MOT force-plate file's vertical forces (``ground_force_<r|l>_v<axis>`` by default).
 
     columns: limb -> column name, to override the default ``{"RF": "ground_force_r_vy", "LF": ...}``.
-    Raises MotionFormatError naming the line and column.
+    Raises MotionFormatError naming the line and column: rows of another width, a row count other
+    than the header's ``nRows``, NaN or inf, times not strictly increasing, a cut last number.
     """
     path = resolve(path)
-    lines = read_text(path, "a MOT file").splitlines()
-    end = next((i for i, line in enumerate(lines) if line.strip().lower() == "endheader"), None)
+    text = read_text(path, "a MOT file")
+    lines = text_lines(text)
+    n_header = None
+    end = None
+    for ln, line in lines:
+        if line.strip().lower() == "endheader":
+            end = ln
+            break
+        if line.startswith("nRows="):
+            try:
+                n_header = int(line.split("=", 1)[1])
+            except ValueError as exc:
+                raise fail(path, f"line {ln}", f"nRows must be an integer, got {line.strip()!r}", cause=exc) from exc
     if end is None:
-        raise fail(path, f"line {len(lines)}", "no 'endheader' line; expected a MOT header ending in 'endheader'")
-    if end + 1 >= len(lines):
-        raise fail(path, f"line {end + 1}", "nothing after 'endheader'; expected a line of column names and data rows")
-    names = lines[end + 1].split()
+        raise fail(path, f"line {text.count(chr(10)) + 1}", "no 'endheader' line; expected a MOT header ending in 'endheader'")
+    names_line = next(lines, None)
+    if names_line is None:
+        raise fail(path, f"line {end}", "nothing after 'endheader'; expected a line of column names and data rows")
+    names = names_line[1].split()
     if not names or names[0] != "time":
-        raise fail(path, f"line {end + 2}", f"expected column names starting with 'time', got {names[:3]}")
+        raise fail(path, f"line {end + 1}", f"expected column names starting with 'time', got {names[:3]}")
     if columns is None:
         columns = {}
         for j, n in enumerate(names):
@@ -488,41 +509,20 @@ def read_grf(path: str | os.PathLike, *, vertical_axis: str = "y", columns: Mapp
             if mm and mm.group("axis") == vertical_axis:
                 columns["RF" if mm.group("side") == "r" else "LF"] = n
     if not columns:
-        raise fail(path, f"line {end + 2}", f"no vertical force column ground_force_<r|l>_v{vertical_axis}; pass columns={{'LF': name, 'RF': name}}")
+        raise fail(path, f"line {end + 1}", f"no vertical force column ground_force_<r|l>_v{vertical_axis}; pass columns={{'LF': name, 'RF': name}}")
     for limb, col in columns.items():
         if col not in names:
-            raise fail(path, f"line {end + 2}", f"no column {col!r} for {limb}; the file has {names}")
-    n_header = None
-    for i, line in enumerate(lines[:end]):
-        if line.startswith("nRows="):
-            try:
-                n_header = int(line.split("=", 1)[1])
-            except ValueError as exc:
-                raise fail(path, f"line {i + 1}", f"nRows must be an integer, got {line!r}", cause=exc) from exc
-    rows = []
-    for i in range(end + 2, len(lines)):
-        f = lines[i].split()
-        if not f:
-            continue
-        if len(f) != len(names):
-            raise fail(path, f"line {i + 1}", f"expected {len(names)} columns, got {len(f)}; is the file truncated?")
-        try:
-            row = [float(x) for x in f]
-        except ValueError as exc:
-            raise fail(path, f"line {i + 1}", f"expected numbers, got {lines[i][:60]!r}", cause=exc) from exc
-        if not all(np.isfinite(row)):
-            j = next(k for k, x in enumerate(row) if not np.isfinite(x))
-            raise fail(path, f"line {i + 1}, column {names[j]}", "NaN or inf; expected a finite number")
-        rows.append(row)
-    if n_header is not None and n_header != len(rows):
-        raise fail(path, f"line {len(lines)}", f"header says nRows={n_header} but the file holds {len(rows)} rows; is it truncated?")
-    if len(rows) < 2:
-        raise fail(path, f"line {len(lines)}", "fewer than 2 data rows; expected a force-plate recording")
-    data = np.asarray(rows)
-    t = data[:, 0]
-    if np.any(np.diff(t) <= 0):
-        k = int(np.flatnonzero(np.diff(t) <= 0)[0]) + 1
-        raise fail(path, f"line {end + 3 + k}", "time must be strictly increasing")
+            raise fail(path, f"line {end + 1}", f"no column {col!r} for {limb}; the file has {names}")
+    data, line_nos = parse_rows(path, lines, n_cols=len(names), split=str.split, column_name=lambda j: names[j],
+                                n_expected=n_header, what="columns")
+    del text, lines
+    last_line = int(line_nos[-1]) if len(line_nos) else end + 1
+    if n_header is not None and n_header != len(data):
+        raise fail(path, f"line {last_line}", f"header says nRows={n_header} but the file holds {len(data)} rows; is it truncated?")
+    if len(data) < 2:
+        raise fail(path, f"line {last_line}", "fewer than 2 data rows; expected a force-plate recording")
+    t = np.array(data[:, 0])
+    check_times_s(path, t, lambda k: f"line {line_nos[k]}, column time")
     forces = {limb: readonly(data[:, names.index(col)]) for limb, col in columns.items()}
     return GrfData(times_s=readonly(t), vertical_force_n=forces, sample_rate_hz=float((len(t) - 1) / (t[-1] - t[0])))
 
