@@ -208,7 +208,7 @@ def read_xml(path: Path, root_tag: str, *, malformed_hint: str, root_hint: str =
 def check_rate_hz(path: str | os.PathLike, where: str, rate_hz: float, *, name: str) -> float:
     """A frame rate from a header: finite and in (0, MAX_RATE_HZ], else MotionFormatError."""
     if not (np.isfinite(rate_hz) and 0.0 < rate_hz <= MAX_RATE_HZ):
-        raise fail(path, where, f"{name} is {rate_hz!r}; expected a frame rate in (0, {MAX_RATE_HZ:g}] Hz")
+        raise fail(path, where, f"{name} is {float(rate_hz):g}; expected a frame rate in (0, {MAX_RATE_HZ:g}] Hz")
     return float(rate_hz)
 
 
@@ -232,9 +232,10 @@ def check_bounded(path: str | os.PathLike, values: NDArray[np.float64], bound: f
     if k is None:
         return
     row = np.asarray(values[k], dtype=np.float64).ravel()
-    bad = row[~((np.abs(row) <= bound) | (allow_nan & np.isnan(row)))][0]
-    raise fail(path, where(k), f"{what} holds {bad!r}; expected finite values within +-{bound:g} {unit}"
-               " (a corrupt number, or the wrong length unit?)")
+    bad = float(row[~((np.abs(row) <= bound) | (allow_nan & np.isnan(row)))][0])
+    holds = f"{what} holds" if what else "holds"
+    raise fail(path, where(k), f"{holds} {bad:g}; expected finite values within +-{bound:.0e} {unit}".rstrip()
+               + " (a corrupt number, or the wrong length unit?)")
 
 
 def check_times_s(path: str | os.PathLike, times_s: NDArray[np.float64], where: Callable[[int], str]) -> None:
@@ -244,7 +245,7 @@ def check_times_s(path: str | os.PathLike, times_s: NDArray[np.float64], where: 
     step = np.diff(times_s)
     if np.any(step <= 0):
         k = int(np.flatnonzero(step <= 0)[0]) + 1
-        raise fail(path, where(k), f"time {times_s[k]!r} s after {times_s[k - 1]!r} s; expected strictly increasing times")
+        raise fail(path, where(k), f"time {float(times_s[k]):g} s after {float(times_s[k - 1]):g} s; expected strictly increasing times")
 
 
 def check_motion(path: str | os.PathLike, motion):

@@ -56,7 +56,7 @@ _KEPT_BOUNDS: dict[str, tuple[float, str]] = {
     "RootPosition": (MAX_ABS_POSITION_M * MM_PER_M, "mm"), "RootRotation": (MAX_ABS_ANGLE_RAD, "rad"),
     "JointPosition": (MAX_ABS_ANGLE_RAD, "rad"), "MarkerPosition": (MAX_ABS_POSITION_M * MM_PER_M, "mm"),
 }
-_FK_CHUNK = 1024  # frames per forward-kinematics block: (1024, 133, 4, 4) poses, 17 MB
+_FK_CHUNK = 256  # frames per forward-kinematics block: (256, 133, 4, 4) poses, 4.4 MB
 
 
 class _Rows:
@@ -129,7 +129,7 @@ class _FrameTable:
         if np.any(bad):
             raise fail(path, where(int(np.flatnonzero(bad)[0])), "holds NaN or inf; expected finite numbers")
         bound, unit = _KEPT_BOUNDS[tag]
-        check_bounded(path, out, bound, where, label, unit)
+        check_bounded(path, out, bound, where, "", unit)
         return out
 
 
@@ -435,7 +435,8 @@ def read_mmm(
         raise fail(body.source, None, f"the model lacks node(s) {missing}, needed for the contact points; expected an MMM reference model")
     draw = [i for i, n in enumerate(body.nodes) if not _SKIP_DRAW.search(n.name) and (
         n.name.lower().endswith("segment_joint") or n.name in POINT_NODES.values())]
-    kept = sorted(set(draw) | {body.index[node] for node in POINT_NODES.values()})  # nodes whose positions the Motion keeps
+    # nodes whose positions the Motion keeps: the drawn ones first, so the skeleton is a view
+    kept = draw + sorted({body.index[node] for node in POINT_NODES.values()} - set(draw))
     col = {i: c for c, i in enumerate(kept)}
     surfaces = [floor(floor_height_m)]
     notes = []
@@ -457,7 +458,7 @@ def read_mmm(
         while p >= 0 and p not in draw_set:
             p = body.nodes[p].parent
         parents.append(draw.index(p) if p >= 0 else -1)
-    skeleton = Skeleton(names=tuple(body.nodes[i].name for i in draw), parents=tuple(parents), p_world_m=p_kept[:, [col[i] for i in draw]])
+    skeleton = Skeleton(names=tuple(body.nodes[i].name for i in draw), parents=tuple(parents), p_world_m=p_kept[:, :len(draw)])
     T = len(times)
     meta = {
         "source": str(path), "format": layout, "model": body.source, "motion_name": mel.get("name"),
