@@ -12,8 +12,13 @@ name or model path: rail -> handrail, table, beam, floor; override with ``object
 Points: ``LF``/``RF`` the soles (``LeftFootHeight_joint``/``RightFootHeight_joint``),
 ``LF/toe``/``RF/toe`` (``LFx_joint``/``RFx_joint``), ``LH``/``RH`` the hands (``Hand L TCP``/
 ``Hand R TCP``), ``LH/wrist``/``RH/wrist`` (``LWx_joint``/``RWx_joint``), ``pelvis``
-(``root_joint``); every model node also as ``node/<name>``. Body frame: the heading of the root
-(the model faces +y, its left is -x). CoM: the model's segment masses and CoMs.
+(``root_joint``); the skeleton holds the drawn nodes (no ``node/<name>`` points: all 133 nodes
+would take 3.5x the file's memory). Body frame: the heading of the root (the model faces +y, its
+left is -x). CoM: the model's segment masses and CoMs.
+
+Reading streams the XML (lxml ``iterparse``): each ``<MotionFrame>`` / ``<Measurement>`` is
+parsed into float tables when it ends and removed from the tree; the kinematics run in blocks of
+``_FK_CHUNK`` frames. Checks: docs/readers.md, "Bad input".
 """
 
 from __future__ import annotations
