@@ -1,18 +1,28 @@
 """Planner benchmark on the paper's three tasks, side by side in one run.
 
-    python benchmarks/plan_bench.py [--repeats 20] [--seed 0] [--exhaustive-s 20] [--skip-neural]
+    python benchmarks/plan_bench.py [--repeats 20] [--cold-repeats 3] [--seed 0] [--exhaustive-s 20]
+                                    [--skip-neural] [--long 6,12,24,48] [--long-s 30] [--json PATH]
 
 Model: the 5-gram Witten-Bell n-gram (conf/model/ngram.yaml) of the default corpus
 (motionlm.prepare.default_corpus). Prints, per task: best_first (Algorithm 1, pruned) and astar
 iterations and times with their ratios, the exhaustive optimum's score beside astar's, astar plans
 per second (heuristic cached: computed once per Problem, kept in its ``heuristics``) and the cold
-time (heuristic included: a fresh Problem); A* under the context-1, 2 and 4 bounds must give the same optimum. Then beam with the n-gram against beam with an LSTM scorer (same width, same heuristic).
+time (heuristic included: a fresh Problem, median of ``--cold-repeats``); A* under the context-1, 2
+and 4 bounds must give the same optimum. Then the long walks (:func:`motionlm.planning.long_walk_task`:
+a right-hand window of 2 m every 4 m): A* within ``--long-s`` seconds and the beam (width 16) with
+its certified gap (its cost minus the certified lower bound; 0 proves it optimal). Then beam with
+the n-gram against beam with an LSTM scorer (same width, same heuristic).
+
+``--json PATH`` writes ``{"paper_task1": {"astar_cold_ms_median", "astar_cached_ms_median",
+"best_first_ms_median"}, ..., "long": {"6": {"astar_ms", "beam_gap"}, ...}}`` (``astar_ms`` null
+where A* ran out of its budget).
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import statistics
 import sys
 import time
@@ -34,9 +44,15 @@ def main(argv=None) -> int:
     ap.add_argument("--exhaustive-s", type=float, default=20.0,
                     help="time budget of the unpruned (merged) best-first reference per task; 0 skips it")
     ap.add_argument("--skip-neural", action="store_true")
+    ap.add_argument("--cold-repeats", type=int, default=3, help="fresh Problems timed per task (A* cold)")
+    ap.add_argument("--long", default="6,12,24,48", help="distances (m) of the long walks; '' skips them")
+    ap.add_argument("--long-s", type=float, default=30.0, help="A* time budget per long walk (s)")
+    ap.add_argument("--json", default=None, metavar="PATH", help="write the medians as JSON to PATH")
     args = ap.parse_args(argv)
 
-    from motionlm.planning import Problem, TranslationModel, astar, beam, best_first, paper_task, validate
+    from motionlm.errors import NoPlanFound
+    from motionlm.planning import (Problem, TranslationModel, astar, beam, best_first, build_heuristic,
+                                   long_walk_task, paper_task, validate)
 
     try:
         from motionlm.lm.factory import fit_scorer
@@ -66,11 +82,15 @@ def main(argv=None) -> int:
     print(hdr)
     print("-" * len(hdr))
     ok = True
+    record: dict = {}
     for task in tasks:
-        problem = Problem(task, lm, tm)  # a fresh problem: no heuristic built yet
-        t0 = time.perf_counter()
-        a_cold = astar(problem)
-        cold = time.perf_counter() - t0
+        colds = []
+        for _ in range(max(1, args.cold_repeats)):
+            problem = Problem(task, lm, tm)  # a fresh problem: no heuristic built yet
+            t0 = time.perf_counter()
+            a_cold = astar(problem)
+            colds.append(time.perf_counter() - t0)
+        cold = statistics.median(colds)
         t_bf, bf = _time(lambda: best_first(problem), max(3, args.repeats // 4))
         t_a, a = _time(lambda: astar(problem), args.repeats)
         for p in (bf, a, a_cold):
@@ -96,6 +116,46 @@ def main(argv=None) -> int:
         print(f"{task.name:12} {paper_iters[task.name]:8d} {bf.stats.iterations:7d} {t_bf * 1e3:8.1f} "
               f"{a.stats.iterations:6d} {t_a * 1e3:7.2f} {bf.stats.iterations / a.stats.iterations:6.1f} "
               f"{t_bf / t_a:7.1f} {cold * 1e3:10.1f} {1.0 / t_a:8.1f} {a.score:9.4f} {ex:>9} {bf.score:9.4f}")
+        record[task.name] = {"astar_cold_ms_median": cold * 1e3, "astar_cached_ms_median": t_a * 1e3,
+                             "best_first_ms_median": t_bf * 1e3}
+    print(f"A* plans/s, bound built fresh: "
+          + " / ".join(f"{1e3 / r['astar_cold_ms_median']:.1f}" for r in record.values()) + " (target >= 100); "
+          + "bound cached: " + " / ".join(f"{1e3 / r['astar_cached_ms_median']:.0f}" for r in record.values())
+          + " (target >= 500)")
+
+    record["long"] = {}
+    distances = [float(d) for d in args.long.split(",") if d.strip()]
+    if distances:
+        print(f"\nlong walks (right hand 2 m every 4 m, 5-gram WB): A* within {args.long_s:g} s, beam width 16 "
+              "with its certified gap")
+        print(f"{'distance':>8} {'bound ms':>9} {'A* it':>8} {'A* ms':>9} {'A* cost':>9} {'beam ms':>8} "
+              f"{'beam cost':>9} {'beam gap':>8} {'bound':>9}")
+    for d in distances:
+        task = long_walk_task(d).resolve_neutral(reps)
+        problem = Problem(task, lm, tm)
+        t0 = time.perf_counter()
+        build_heuristic(problem)  # kept by the problem; A* below reuses it
+        t_h = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        try:
+            a = astar(problem, max_iterations=100_000_000, time_limit_s=args.long_s)
+            t_a, a_it, a_cost = time.perf_counter() - t0, a.stats.iterations, f"{-a.score:9.4f}"
+            if validate(a, task, translation=tm, scorer=lm):
+                ok = False
+                a_cost += "!"
+        except NoPlanFound as exc:
+            t_a, a_cost = None, f"({exc.reason})"
+            a_it = exc.best_partial.stats.iterations if exc.best_partial is not None else 0
+        t0 = time.perf_counter()
+        b = beam(problem, width=16)
+        t_b = time.perf_counter() - t0
+        if validate(b, task, translation=tm, scorer=lm) or b.certified_gap < 0:
+            ok = False
+        a_ms = f"{(t_a + t_h) * 1e3:9.1f}" if t_a is not None else f"{'-':>9}"
+        print(f"{d:8g} {t_h * 1e3:9.1f} {a_it:8d} {a_ms} {a_cost:>9} {t_b * 1e3:8.1f} {-b.score:9.4f} "
+              f"{b.certified_gap:8.4f} {b.stats.cost_lower_bound:9.4f}")
+        record["long"][f"{d:g}"] = {"astar_ms": (t_a + t_h) * 1e3 if t_a is not None else None,
+                                    "beam_gap": b.certified_gap}
 
     print("\nbeam (width 16, heuristic=penalty for both models; one batched logprobs call per step)")
     neural = None
@@ -129,6 +189,10 @@ def main(argv=None) -> int:
         else:
             row += f" {'not available':>9}"
         print(row)
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as fh:
+            json.dump(record, fh, indent=2)
+        print(f"\nwrote {args.json}")
     return 0 if ok else 1
 
 

@@ -8,9 +8,9 @@
 
 from motionlm.planning.plan import Plan, PlanStep, SearchStats
 from motionlm.planning.search import Heuristic, Problem, astar, beam, best_first, build_heuristic, plan
-from motionlm.planning.task import ContactWindow, Task, paper_task
+from motionlm.planning.task import ContactWindow, Task, long_walk_task, paper_task
 from motionlm.planning.translation import TranslationModel
 from motionlm.planning.validate import assert_valid, validate
 
 __all__ = ["ContactWindow", "Heuristic", "Plan", "PlanStep", "Problem", "SearchStats", "Task", "TranslationModel",
-           "assert_valid", "astar", "beam", "best_first", "build_heuristic", "paper_task", "plan", "validate"]
+           "assert_valid", "astar", "beam", "best_first", "build_heuristic", "long_walk_task", "paper_task", "plan", "validate"]

@@ -20,6 +20,8 @@ from motionlm._io import atomic_write_json
 from motionlm.errors import InvalidRecordError
 
 PLAN_FORMAT_VERSION = 1
+#: certified gaps below this are float rounding (the bound and the score sum costs in other orders)
+_GAP_TOL = 1e-9
 TABLE3_COLUMNS = ("Origin Pose", "Destination P.", "Transl.", "Dist.", "LM Prob.", "Pen.")
 
 
@@ -54,6 +56,9 @@ class SearchStats:
     heuristic: str = "none"
     pruned: int = 0
     heuristic_time_s: float = 0.0  # building the heuristic (0 when it came from the cache)
+    #: a certified lower bound on the optimal cost (-score) of the task, None when the strategy gives
+    #: none: A*'s own cost (exact); beam's max(h(start), min(its cost, f of every path it dropped))
+    cost_lower_bound: float | None = None
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -86,6 +91,17 @@ class Plan:
     def score(self) -> float:
         """log10 P(W) - penalty(W): the objective of expression (1)."""
         return self.log10_prob - self.penalty
+
+    @property
+    def certified_gap(self) -> float | None:
+        """How far this plan's score can be below the optimum: -score - ``stats.cost_lower_bound``
+        (>= 0; 0 proves the plan optimal; below 1e-9, the rounding of summing the costs in another
+        order, it is 0). None when the search certifies no bound (best_first)."""
+        lb = self.stats.cost_lower_bound
+        if lb is None:
+            return None
+        gap = -self.score - lb
+        return gap if gap > _GAP_TOL else 0.0
 
     @property
     def distance_m(self) -> float:

@@ -184,6 +184,90 @@ def optimistic_lm_costs(problem: Problem, *, max_states: int = 50_000, context: 
     return cost
 
 
+def _min_penalty_rows(problem: Problem, pen_of_mask: np.ndarray, K: int, cell_m: float) -> np.ndarray:
+    """(K + 1, V): row j + 1 the smallest penalty of each pose over the positions of remaining-distance
+    cell j, row 0 over the done cell (position >= distance_m). Rows with the same set of allowed
+    masks share one minimum (it changes only at window bounds)."""
+    look, D = problem.allowed, problem.distance_m
+    by_masks: dict[frozenset[int], np.ndarray] = {}
+
+    def row(lo: float, hi: float) -> np.ndarray:
+        masks = frozenset(look.masks_in(lo, hi))
+        r = by_masks.get(masks)
+        if r is None:
+            r = by_masks[masks] = np.min([pen_of_mask[m] for m in masks], axis=0)
+        return r
+
+    out = np.empty((K + 1, pen_of_mask.shape[1]))
+    out[0] = row(D - POSITION_TOL_M, max(look.bps[-1], D) + 1.0)
+    for j in range(K):
+        out[j + 1] = row(max(D - (j + 1) * cell_m, 0.0), D - j * cell_m)
+    return out
+
+
+#: rows of the heuristic's DP whose landing cells are computed in one block
+_DP_BLOCK = 32
+
+
+def _dp_rows(H: np.ndarray, G: np.ndarray, MP: np.ndarray, src: np.ndarray, dst: np.ndarray, t: np.ndarray,
+             c: np.ndarray, cell_m: float) -> None:
+    """Fill H (K + 1, N) row by row: H[row, a] = min over edges a -> b of c + min G[landing cells, b].
+
+    An edge (src a, dst b, translation t, cost c) from remaining-distance cell k lands anywhere in
+    [k cell_m - t, (k + 1) cell_m - t]: cells jlo..jhi (-1: the done row 0). Row 0 and any row an
+    edge can land in itself (a translation shorter than a cell) iterate to their fixed point; the
+    others take one pass. Edges are grouped by source once so each row is three gathers and one
+    ``minimum.reduceat``; the landing cells are computed for a block of rows at a time.
+    """
+    if src.size == 0:
+        return
+    order = np.argsort(src, kind="stable")
+    src, dst, t, c = src[order], dst[order], t[order], c[order]
+    usrc, starts = np.unique(src, return_index=True)
+    N = H.shape[1]
+    Gf = G.reshape(-1)  # a view: G is C-contiguous
+    zeros = np.zeros_like(src)
+    _fixed_point(H, G, MP, 0, src, dst, c, zeros, zeros, zeros, usrc, starts)
+    K = H.shape[0] - 1
+    for k0 in range(0, K, _DP_BLOCK):
+        ks = np.arange(k0, min(k0 + _DP_BLOCK, K))[:, None]
+        r_lo, r_hi = ks * cell_m - t, (ks + 1) * cell_m - t
+        jlo = np.where(r_lo <= POSITION_TOL_M, -1, np.floor(r_lo / cell_m)).astype(np.int64)
+        jhi = np.where(r_hi <= POSITION_TOL_M, -1, np.ceil(r_hi / cell_m) - 1).astype(np.int64)
+        jhi = np.maximum(jhi, jlo)
+        jmid = np.minimum(jlo + 1, jhi)
+        # flat indices into G of the three landing cells (row j + 1, column dst)
+        f0, f1, f2 = (jlo + 1) * N + dst, (jmid + 1) * N + dst, (jhi + 1) * N + dst
+        for i, k in enumerate(range(k0, k0 + len(ks))):
+            row = k + 1
+            if jhi[i].max() + 1 >= row:  # an edge lands in its own row
+                _fixed_point(H, G, MP, row, src, dst, c, jlo[i] + 1, jmid[i] + 1, jhi[i] + 1, usrc, starts)
+                continue
+            val = c + np.minimum(np.minimum(Gf[f0[i]], Gf[f1[i]]), Gf[f2[i]])
+            H[row, usrc] = np.minimum(H[row, usrc], np.minimum.reduceat(val, starts))
+            G[row] = MP[row] + H[row]
+
+
+def _fixed_point(H, G, MP, row, src, dst, c, i0, i1, i2, usrc, starts) -> None:
+    """Value iteration of H[row] to its fixed point (rows below are final)."""
+    val = c + np.minimum(np.minimum(G[i0, dst], G[i1, dst]), G[i2, dst])
+    H[row, usrc] = np.minimum(H[row, usrc], np.minimum.reduceat(val, starts))
+    G[row] = MP[row] + H[row]
+    intra = (i0 == row) | (i1 == row) | (i2 == row)
+    if not intra.any():
+        return
+    for _ in range(H.shape[1] + 1):  # after the first pass only same-row edges can improve
+        val = c[intra] + np.minimum(np.minimum(G[i0[intra], dst[intra]], G[i1[intra], dst[intra]]),
+                                    G[i2[intra], dst[intra]])
+        new = H[row].copy()
+        np.minimum.at(new, src[intra], val)
+        if np.array_equal(new, H[row]):
+            return
+        H[row] = new
+        G[row] = MP[row] + new
+    raise RuntimeError("Heuristic: value iteration did not converge (a negative cost?)")  # pragma: no cover
+
+
 class Heuristic:
     """An admissible lower bound h(previous pose, pose, position) on the cost still to pay.
 
@@ -246,48 +330,15 @@ class Heuristic:
             ok = ((problem.mask & ~m) == 0) & problem.usable
             pen_of_mask[m, ok] = problem.weight * unused_all[m, ok]
         # MP[j + 1]: min penalty over the positions of cell j; MP[0]: the done cell (position >= D)
-        MPt = np.full((K + 1, V), INF)
-        look = problem.allowed
-        far = max(look.bps[-1], D) + 1.0
-        MPt[0] = np.min([pen_of_mask[m] for m in look.masks_in(D - POSITION_TOL_M, far)], axis=0)
-        for j in range(K):
-            lo, hi = D - (j + 1) * cell_m, D - j * cell_m
-            MPt[j + 1] = np.min([pen_of_mask[m] for m in look.masks_in(max(lo, 0.0), hi)], axis=0)
-        MP = MPt[:, last]
+        MPt = _min_penalty_rows(problem, pen_of_mask, K, cell_m)
+        MP = MPt[:, last]  # (K + 1, N)
         H = np.full((K + 1, N), INF)
         G = np.full((K + 1, N), INF)  # G = MP + H, kept row by row
         H[0, last == problem.end_id] = 0.0  # done cell: the end pose ends the plan
         G[0] = MP[0] + H[0]
-        zeros = np.zeros_like(src_a)
-        self._relax(H, G, MP, 0, src_a, dst_a, c_a, zeros, zeros, zeros)
-        for k in range(K):
-            r_lo, r_hi = k * cell_m - t_a, (k + 1) * cell_m - t_a
-            jlo = np.where(r_lo <= POSITION_TOL_M, -1, np.floor(r_lo / cell_m)).astype(np.int64)
-            jhi = np.where(r_hi <= POSITION_TOL_M, -1, np.ceil(r_hi / cell_m) - 1).astype(np.int64)
-            jhi = np.maximum(jhi, jlo)
-            jmid = np.minimum(jlo + 1, jhi)
-            self._relax(H, G, MP, k + 1, src_a, dst_a, c_a, jlo + 1, jmid + 1, jhi + 1)
+        _dp_rows(H, G, MP, src_a, dst_a, t_a, c_a, cell_m)
         self.H = H
         self.D = D
-
-    @staticmethod
-    def _relax(H, G, MP, row, src, dst, c, i0, i1, i2) -> None:
-        """Value iteration of H[row] to its fixed point (rows below are final)."""
-        if src.size == 0:
-            return
-        intra = (i0 == row) | (i1 == row) | (i2 == row)
-        for it in range(H.shape[1] + 2):
-            sel = slice(None) if it == 0 else intra  # after the first pass only same-row edges can improve
-            val = c[sel] + np.minimum(np.minimum(G[i0[sel], dst[sel]], G[i1[sel], dst[sel]]), G[i2[sel], dst[sel]])
-            new = H[row].copy()
-            np.minimum.at(new, src[sel], val)
-            if it > 0 and np.array_equal(new, H[row]):
-                return
-            H[row] = new
-            G[row] = MP[row] + new
-            if not intra.any():
-                return
-        raise RuntimeError("Heuristic: value iteration did not converge (a negative cost?)")  # pragma: no cover
 
     def __call__(self, last: tuple[int, ...], position_m: float) -> float:
         """h for a path whose last poses are ``last`` (at least ``context`` of them, -1 = <s>),
@@ -385,6 +436,7 @@ class _Search:
         self.t0 = time.perf_counter()
         self.iterations = self.expansions = self.lm_calls = self.pruned = 0
         self.heuristic_time_s = 0.0
+        self.cost_lower_bound: float | None = None  # set by the strategies that certify one
         self._rows: dict[Hashable, np.ndarray] = {}
 
     # -- model rows, cached per state
@@ -466,7 +518,7 @@ class _Search:
         return SearchStats(strategy=self.strategy, iterations=self.iterations, expansions=self.expansions,
                            lm_calls=self.lm_calls, time_s=time.perf_counter() - self.t0,
                            heuristic=self.h.kind if self.h is not None else "none", pruned=self.pruned,
-                           heuristic_time_s=self.heuristic_time_s)
+                           heuristic_time_s=self.heuristic_time_s, cost_lower_bound=self.cost_lower_bound)
 
     def plan(self, node: _Node | None, *, complete: bool = True) -> Plan | None:
         if node is None:
@@ -618,6 +670,7 @@ def astar(problem: Problem, *, heuristic: str | Heuristic = _ASTAR.heuristic, ma
         best = node
         s.iterations += 1
         if s.is_goal(node):
+            s.cost_lower_bound = node.cost  # f is admissible and popped in order: this cost is the optimum
             return s.plan(node)
         row = s.rows([node.lm_state])[0]
         for ch in s.children(node, row):
@@ -640,6 +693,13 @@ def beam(problem: Problem, *, width: int = _BEAM.width, heuristic: str | Heurist
 
     Stops when no frontier path can beat the best complete plan (f >= its cost) or the frontier
     is empty. Not exact: the beam may drop the optimum. heuristic: as for :func:`astar`.
+
+    The plan certifies how far it can be from the optimum (``plan.certified_gap``): the optimal
+    path either survives in the beam (the beam then finds a plan at least as good) or one of its
+    prefixes was dropped, whose f = cost + h is <= the optimum (h admissible). So the optimum is
+    >= min(the beam's cost, the least f of every path dropped by the width or left at a budget
+    stop), and >= f(start); ``stats.cost_lower_bound`` is the larger of the two. A gap of 0 proves
+    the plan optimal.
     """
     if not isinstance(width, int) or width < 1:
         raise ConfigError(f"planner.width must be an int >= 1, got {width!r}")
@@ -647,17 +707,25 @@ def beam(problem: Problem, *, width: int = _BEAM.width, heuristic: str | Heurist
                              time_limit_s=time_limit_s, max_heuristic_states=max_heuristic_states, cell_m=cell_m,
                              context=context)
     frontier = [s.start()]
+    start_f = frontier[0].cost + hf(frontier[0].last_ids, frontier[0].pos_m)
+    dropped_f = INF  # the least f of the paths dropped by the width
     done: _Node | None = None
     best = frontier[0]
+
+    def finish(left: list[_Node]) -> Plan:
+        least = min([dropped_f, done.cost] + [n.cost + hf(n.last_ids, n.pos_m) for n in left])
+        s.cost_lower_bound = min(done.cost, max(start_f, least))
+        return s.plan(done)
+
     while True:
         if not frontier:
             if done is not None:
-                return s.plan(done)
+                return finish([])
             raise s.exhausted(best, sound=False)
         why = s.out_of_budget()
         if why:
             if done is not None:
-                return s.plan(done)
+                return finish(frontier)
             raise s.fail("budget", why, best)
         s.iterations += 1
         rows = s.rows([n.lm_state for n in frontier])  # one batched call for the whole frontier
@@ -676,6 +744,8 @@ def beam(problem: Problem, *, width: int = _BEAM.width, heuristic: str | Heurist
                     cands[k] = (f, order, ch)
         ranked = sorted(cands.values(), key=lambda e: (e[0], e[1]))
         s.pruned += max(0, len(ranked) - width)
+        if len(ranked) > width:
+            dropped_f = min(dropped_f, ranked[width][0])
         if done is not None:
             ranked = [e for e in ranked if e[0] < done.cost]
         frontier = [e[2] for e in ranked[:width]]

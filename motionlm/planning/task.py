@@ -280,3 +280,26 @@ def paper_task(number: int, representatives: Mapping[str, object] | None = None)
     if representatives is not None:
         return task.resolve_neutral(representatives)
     return dataclasses.replace(task, start_token=NEUTRAL_TOKEN, end_token=NEUTRAL_TOKEN)
+
+
+def long_walk_task(distance_m: float, *, window_m: float = 2.0, period_m: float = 4.0, first_m: float = 1.0,
+                   limb: str = "RH") -> Task:
+    """A straight walk of ``distance_m`` with a ``limb`` window of ``window_m`` every ``period_m``:
+    ``[first_m + i period_m, first_m + i period_m + window_m]`` for every i whose window ends within
+    the walk (6 m: paper task 1's right hand 1-3 m; 12 m: 1-3, 5-7, 9-11 m). Start and end are
+    'neutral' (resolve them with :meth:`Task.resolve_neutral`). Raises TaskError for a window
+    longer than its period (the windows would overlap) or a non-positive length."""
+    for name, v in (("window_m", window_m), ("period_m", period_m)):
+        if not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+            raise TaskError(f"long_walk_task: {name} must be a finite number > 0, got {v!r}")
+    if window_m >= period_m:
+        raise TaskError(f"long_walk_task: window_m={window_m} must be shorter than period_m={period_m} "
+                        "(consecutive windows would overlap)")
+    wins = []
+    i = 0
+    while first_m + i * period_m + window_m <= distance_m + POSITION_TOL_M:
+        a = first_m + i * period_m
+        wins.append(ContactWindow(limb, a, a + window_m))
+        i += 1
+    return Task(name=f"long_walk_{distance_m:g}m", distance_m=distance_m, windows=tuple(wins),
+                start_token=NEUTRAL, end_token=NEUTRAL)
