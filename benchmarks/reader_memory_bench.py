@@ -2,7 +2,8 @@
 
 For each format the script writes a file of about ``--mb`` MB by repeating the frames of a real
 recording in ../shared/data/real (times renumbered, header counts updated): KIT motion 395
-(legacy MMM), the wave (MMM 2.0), the Rajagopal walk (TRC), the DeepMimic crawl (JSON). There is
+(legacy MMM), the wave (MMM 2.0), the Rajagopal walk (TRC, and written as C3D with the c3d
+package: float and 16-bit integer data), the DeepMimic crawl (JSON). There is
 no real BVH file, so the BVH input is the tests' 17-joint humanoid with random channel values
 written as exporters write them (``%.4f``). Each file is read by ``read_motion`` in a fresh
 subprocess, which reports its peak RSS above the interpreter + imports baseline (Linux: the peak
@@ -139,7 +140,50 @@ def make_deepmimic(out: Path, mb: float) -> Path:
     return path
 
 
-MAKERS = {"mmm-legacy": make_mmm_legacy, "mmm2": make_mmm2, "trc": make_trc, "bvh": make_bvh, "deepmimic": make_deepmimic}
+def _make_c3d(out: Path, mb: float, *, scale: float, name: str) -> Path:
+    """The Rajagopal walk's markers (mm, z up) as a C3D file, frames repeated to about ``mb`` MB;
+    scale < 0: float data (4 x 4 bytes per marker and frame), > 0: 16-bit integers (4 x 2 bytes)."""
+    import warnings
+
+    import c3d
+
+    sys.path.insert(0, str(ROOT))
+    from motionlm.motion.readers.trc import read_trc_data
+
+    data = read_trc_data(REAL / "opensim" / "rajagopal_walk.trc", up_axis="z")
+    names = list(data.markers_world_m)
+    xyz = np.stack([data.markers_world_m[n] for n in names], axis=1)  # (T, N, 3) m, y up
+    zup = np.stack([xyz[..., 0], -xyz[..., 2], xyz[..., 1]], axis=-1) * 1000.0
+    word = 4 if scale < 0 else 2
+    n = int(mb * 2 ** 20 / (len(names) * 4 * word))
+    w = c3d.Writer(point_rate=data.frame_rate_hz, point_units="mm  ", point_scale=scale)
+    w.set_point_labels(names)
+    w.set_screen_axis("+X", "+Z")
+    empty = np.zeros((0, 0))
+    frames = []
+    for k in range(n):
+        p = np.zeros((len(names), 5), np.float32)
+        p[:, :3] = zup[k % len(zup)] + [1000.0 * 1.3 * (k // len(zup)) * data.times_s[-1], 0.0, 0.0]
+        frames.append((p, empty))
+    w.add_frames(frames)
+    path = out / name
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with open(path, "wb") as fh:
+            w.write(fh)
+    return path
+
+
+def make_c3d(out: Path, mb: float) -> Path:
+    return _make_c3d(out, mb, scale=-1.0, name="walk_float.c3d")
+
+
+def make_c3d_int(out: Path, mb: float) -> Path:
+    return _make_c3d(out, mb, scale=0.1, name="walk_int.c3d")
+
+
+MAKERS = {"mmm-legacy": make_mmm_legacy, "mmm2": make_mmm2, "trc": make_trc, "bvh": make_bvh, "deepmimic": make_deepmimic,
+          "c3d": make_c3d, "c3d-int16": make_c3d_int}
 
 
 def measure(path: Path) -> dict:

@@ -23,7 +23,22 @@ REQUIRED_POINTS: tuple[str, ...] = LIMBS + ("pelvis",)
 SURFACE_KINDS: tuple[str, ...] = ("floor", "beam", "handrail", "table")
 
 
+def _frozen(arr: NDArray) -> bool:
+    """Whether no one can write to ``arr``'s data: it and every array it views are read-only."""
+    a = arr
+    while isinstance(a, np.ndarray):
+        if a.flags.writeable:
+            return False
+        a = a.base
+    return a is None or isinstance(a, bytes)
+
+
 def _readonly(arr: NDArray) -> NDArray:
+    """A read-only float64 array of ``arr``: a copy, unless ``arr`` is already float64 and frozen
+    (read-only down to its base: a reader handing over what it built, e.g. views into one
+    read-only block), which is kept as it is, so a large recording is not held twice."""
+    if isinstance(arr, np.ndarray) and arr.dtype == np.float64 and _frozen(arr):
+        return arr
     arr = np.array(arr, dtype=np.float64, copy=True)
     arr.flags.writeable = False
     return arr

@@ -203,6 +203,16 @@ def readonly(arr: NDArray) -> NDArray:
     return out
 
 
+def hand_over(arr: NDArray) -> NDArray:
+    """``arr`` made read-only in place and returned, for a reader passing arrays it built (and will
+    not touch again) to a record: a float64 array frozen down to its base is kept by the record
+    without a copy (``motion.record._readonly``), so a large recording is not held twice. Views of
+    a writeable array stay writeable (the record copies those)."""
+    if isinstance(arr, np.ndarray) and arr.base is None:
+        arr.flags.writeable = False
+    return arr
+
+
 def resolve(path: str | os.PathLike) -> Path:
     p = Path(path)
     if not p.exists():
@@ -262,13 +272,21 @@ def check_rate_hz(path: str | os.PathLike, where: str, rate_hz: float, *, name: 
 def first_bad_row(values: NDArray[np.float64], bound: float, *, allow_nan: bool = False) -> int | None:
     """Index (axis 0) of the first row holding a non-finite value or one beyond ``bound``, else None.
 
-    values: (T, ...); allow_nan: NaN counts as a gap (allowed), +-inf never does."""
-    with np.errstate(invalid="ignore"):
-        ok = np.abs(values) <= bound
-    if allow_nan:
-        ok |= np.isnan(values)
-    bad = ~ok.reshape(len(values), -1).all(axis=1)
-    return int(np.flatnonzero(bad)[0]) if np.any(bad) else None
+    values: (T, ...); allow_nan: NaN counts as a gap (allowed), +-inf never does. Checked in blocks
+    of rows, so the temporaries stay small next to a large recording."""
+    n = len(values)
+    per_row = max(1, int(np.prod(np.shape(values)[1:])))
+    step = max(1, (1 << 18) // per_row)
+    for a in range(0, n, step):
+        block = values[a:a + step]
+        with np.errstate(invalid="ignore"):
+            ok = np.abs(block) <= bound
+        if allow_nan:
+            ok |= np.isnan(block)
+        bad = ~ok.reshape(len(block), -1).all(axis=1)
+        if np.any(bad):
+            return a + int(np.flatnonzero(bad)[0])
+    return None
 
 
 def check_bounded(path: str | os.PathLike, values: NDArray[np.float64], bound: float, where: Callable[[int], str],

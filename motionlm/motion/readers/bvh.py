@@ -253,25 +253,18 @@ def read_bvh_data(path: str | os.PathLike) -> BvhData:
 POSITION_CHANNELS = ("absolute", "relative")
 
 
-def bvh_forward_kinematics(data: BvhData, *, position_channels: str = "absolute") -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Joint positions (T, J, 3) in file units and rotations (T, J, 3, 3), file axes; vectorised over frames.
-
-    position_channels: "absolute" (a position channel is the joint's translation from its parent,
-    the root's is its position in the file's world; the OFFSET is only the rest value of that
-    translation and is replaced) or "relative" (added to the OFFSET); see the module docstring.
-    """
-    if position_channels not in POSITION_CHANNELS:
-        raise ConfigError(f"position_channels must be one of {POSITION_CHANNELS}, got {position_channels!r}")
-    T = data.values.shape[0]
-    J = len(data.joints)
-    pos = np.empty((T, J, 3))
-    rot = np.empty((T, J, 3, 3))
+def _fk_block(data: BvhData, values: NDArray[np.float64], position_channels: str,
+              pos_out: NDArray[np.float64]) -> NDArray[np.float64]:
+    """FK of one block of frames: joint positions written into ``pos_out`` (t, J, 3), file units;
+    returns the rotations (t, J, 3, 3) of the block."""
+    t = values.shape[0]
+    rot = np.empty((t, len(data.joints), 3, 3))
     c = 0
     for j, jt in enumerate(data.joints):
-        trans = np.broadcast_to(np.asarray(jt.offset), (T, 3)).copy()
-        R = np.broadcast_to(np.eye(3), (T, 3, 3)).copy()
+        trans = np.broadcast_to(np.asarray(jt.offset), (t, 3)).copy()
+        R = np.broadcast_to(np.eye(3), (t, 3, 3)).copy()
         for ch in jt.channels:
-            v = data.values[:, c]
+            v = values[:, c]
             c += 1
             axis = ch[0].lower()
             if ch.endswith("position"):
@@ -280,12 +273,46 @@ def bvh_forward_kinematics(data: BvhData, *, position_channels: str = "absolute"
             else:
                 R = R @ ROT_BY_AXIS[axis](np.deg2rad(v))
         if jt.parent < 0:
-            pos[:, j] = trans
+            pos_out[:, j] = trans
             rot[:, j] = R
         else:
             Rp = rot[:, jt.parent]
-            pos[:, j] = pos[:, jt.parent] + np.einsum("tij,tj->ti", Rp, trans)
+            pos_out[:, j] = pos_out[:, jt.parent] + np.einsum("tij,tj->ti", Rp, trans)
             rot[:, j] = Rp @ R
+    return rot
+
+
+#: frames per FK block: the rotations of one block only are held (a (T, J, 3, 3) array is ~3x the file)
+_FK_BLOCK_FRAMES = 1024
+
+
+def _fk_positions(data: BvhData, position_channels: str, keep_rotation_of: int | None = None
+                  ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+    """Joint positions (T, J, 3), file units, computed block by block; and the rotations (T, 3, 3)
+    of joint ``keep_rotation_of`` (None: none kept)."""
+    T = data.values.shape[0]
+    pos = np.empty((T, len(data.joints), 3))
+    kept = None if keep_rotation_of is None else np.empty((T, 3, 3))
+    for a in range(0, T, _FK_BLOCK_FRAMES):
+        b = min(a + _FK_BLOCK_FRAMES, T)
+        rot = _fk_block(data, data.values[a:b], position_channels, pos[a:b])
+        if kept is not None:
+            kept[a:b] = rot[:, keep_rotation_of]
+    return pos, kept
+
+
+def bvh_forward_kinematics(data: BvhData, *, position_channels: str = "absolute") -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Joint positions (T, J, 3) in file units and rotations (T, J, 3, 3), file axes; vectorised over frames.
+
+    position_channels: "absolute" (a position channel is the joint's translation from its parent,
+    the root's is its position in the file's world; the OFFSET is only the rest value of that
+    translation and is replaced) or "relative" (added to the OFFSET); see the module docstring.
+    (``read_bvh`` computes the same positions block by block, keeping only the root's rotations.)
+    """
+    if position_channels not in POSITION_CHANNELS:
+        raise ConfigError(f"position_channels must be one of {POSITION_CHANNELS}, got {position_channels!r}")
+    pos = np.empty((data.values.shape[0], len(data.joints), 3))
+    rot = _fk_block(data, data.values, position_channels, pos)
     return pos, rot
 
 
@@ -336,15 +363,22 @@ def read_bvh(
     else:
         inferred = False
     scale = length_scale_m(path, units, "option units")
-    pos, rot = bvh_forward_kinematics(data, position_channels=position_channels)
-    pos = pos * scale
-    if up_axis == "y":
-        pos = yup_to_world(pos)
+    root = names.index(chosen["pelvis"])
+    pos, root_rot = _fk_positions(data, position_channels, keep_rotation_of=root)
+    joints, frame_time_s = data.joints, data.frame_time_s
+    del data  # the channel values (about the file's size) are no longer needed
+    pos *= scale
+    if up_axis == "y":  # in place: x_w = x, y_w = -z, z_w = y
+        y = pos[..., 1].copy()
+        pos[..., 1] = -pos[..., 2]
+        pos[..., 2] = y
+        del y
         to_world = yup_to_world
     else:
         to_world = lambda v: v  # noqa: E731
+    pos.flags.writeable = False  # the Motion keeps views of this one block (record._readonly)
     T = pos.shape[0]
-    times = np.arange(T) * data.frame_time_s
+    times = np.arange(T) * frame_time_s
     pts = {key: pos[:, names.index(j)] for key, j in chosen.items() if not key.startswith("hip_")}
     for j, n in enumerate(names):
         pts[f"joint/{n}"] = pos[:, j]
@@ -358,19 +392,20 @@ def read_bvh(
             raise ConfigError(f"facing_axis must be one of +x, -x, +y, -y, +z, -z; got {ax!r}")
         v = np.zeros(3)
         v["xyz".index(m.group(2))] = 1.0 if m.group(1) == "+" else -1.0
-        root = names.index(chosen["pelvis"])
-        R = heading_frame(to_world(np.einsum("tij,j->ti", rot[:, root], v)))
+        R = heading_frame(to_world(np.einsum("tij,j->ti", root_rot, v)))
         frame_how = f"root {chosen['pelvis']} axis {ax}"
-    parents = [j.parent for j in data.joints]
+    parents = [j.parent for j in joints]
     bones = [(j, p) for j, p in enumerate(parents) if p >= 0]
     if bones:
-        mids = np.stack([0.5 * (pos[:, j] + pos[:, p]) for j, p in bones], axis=1)  # (T, B, 3)
-        lens = np.array([np.linalg.norm(np.asarray(data.joints[j].offset)) for j, _ in bones]) + 1e-9
-        com = np.einsum("tbi,b->ti", mids, lens) / lens.sum()
+        lens = np.array([np.linalg.norm(np.asarray(joints[j].offset)) for j, _ in bones]) + 1e-9
+        com = np.zeros((T, 3))
+        for (j, p), w in zip(bones, lens):  # sum of bone midpoints weighted by length, one (T, 3) at a time
+            com += (0.5 * w) * (pos[:, j] + pos[:, p])
+        com /= lens.sum()
     else:
         com = pts["pelvis"].copy()
     skeleton = Skeleton(names=tuple(names), parents=tuple(parents), p_world_m=pos)
-    meta = {"source": str(path), "format": "bvh", "frame_rate_hz": 1.0 / data.frame_time_s, "mapping": chosen,
+    meta = {"source": str(path), "format": "bvh", "frame_rate_hz": 1.0 / frame_time_s, "mapping": chosen,
             "units_in_file": units, "units": units, "units_inferred": inferred, "position_channels": position_channels,
             "up_axis": up_axis, "body_frame": frame_how, "subject_height_m": None,
             "com_method": "bone midpoints weighted by bone length (crude)"}

@@ -170,9 +170,13 @@ def _read_points(path, up_axis: str) -> tuple[NDArray, NDArray, list[str], dict]
         unit = infer_length_unit(body_extent(world[:: max(1, T // 200)] / mm), path=path, what="the markers")
         world *= LENGTH_UNITS_M[unit] / mm
         info["units"] = unit
-    far = np.abs(world) > MAX_COORDINATE_M
+    for a in range(0, T, 4096):  # in blocks: a (T, N, 3) temporary would double the peak memory
+        far = np.abs(world[a:a + 4096]) > MAX_COORDINATE_M
+        if np.any(far):
+            break
     if np.any(far):
         t, n, _ = np.argwhere(far)[0]
+        t += a
         raise fail(path, f"frame {info['first_frame'] + int(t)} (marker {info['labels'][n]})",
                    f"coordinate {world[t, n].tolist()} m is beyond {MAX_COORDINATE_M:g} m; expected a marker position "
                    f"(check POINT:UNITS={info['units']!r} and POINT:SCALE)")

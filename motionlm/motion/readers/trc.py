@@ -51,6 +51,7 @@ from motionlm.motion.readers._common import (
     check_times_s,
     fail,
     frame_from_left,
+    hand_over,
     guarded,
     readonly,
     heading_frame,
@@ -355,10 +356,12 @@ def motion_from_markers(
     }
     if not hands:
         meta["untracked_limbs"] = ("LH", "RH")
+    given = {id(a) for a in markers_world_m.values()} | {id(a) for a in m.values()}  # the caller's arrays (or views): copied
     return Motion(
-        times_s=times_s, points_world_m=pts, com_world_m=com, R_world_body=R,
-        surfaces=(floor(floor_height_m),),
-        skeleton=Skeleton(names=skel_names, parents=skel_parents, p_world_m=skel_pts),
+        times_s=times_s, points_world_m={k: v if id(v) in given else hand_over(v) for k, v in pts.items()},
+        com_world_m=hand_over(com),
+        R_world_body=hand_over(R), surfaces=(floor(floor_height_m),),
+        skeleton=Skeleton(names=skel_names, parents=skel_parents, p_world_m=hand_over(skel_pts)),
         contacts_truth=contacts_truth, meta=meta,
     )
 
