@@ -265,6 +265,79 @@ def test_skeleton_segments_keep_their_lengths(motions):
     assert np.allclose(p[:, idx["hand_L"]], m.points_world_m["LH"])
 
 
+# ---- physical plausibility: speeds, accelerations, the table (docs/corpus.md, "Plausible motion") ----
+
+#: The fastest a point of a walking person moves (m/s, frame to frame, noise included), by the
+#: skeleton joints it covers; docs/corpus.md gives the published figures behind each.
+SPEED_BOUNDS_M_S = {
+    "hands": (("LH", "RH", "hand_L", "hand_R", "wrist_L", "wrist_R", "elbow_L", "elbow_R"), 6.0),
+    "feet": (("LF", "RF", "ankle_L", "ankle_R", "toe_L", "toe_R"), 8.0),
+    "trunk": (("pelvis", "hip_L", "hip_R", "neck", "head", "shoulder_L", "shoulder_R"), 2.5),
+}
+#: The largest frame-to-frame acceleration (m/s^2, noise included) of a hand; a one-frame step of
+#: a few centimetres reads thousands.
+HAND_ACCEL_BOUND_M_S2 = 150.0
+
+
+def _point_paths(m: Motion) -> dict[str, np.ndarray]:
+    paths = {name: m.skeleton.p_world_m[:, j] for j, name in enumerate(SKELETON_NAMES)}
+    paths.update(m.points_world_m)
+    return paths
+
+
+def _fastest(m: Motion, names) -> tuple[float, str]:
+    paths = _point_paths(m)
+    speeds = {n: float(np.max(np.linalg.norm(np.diff(paths[n], axis=0), axis=1)) * m.frame_rate_hz) for n in names}
+    name = max(speeds, key=speeds.get)
+    return speeds[name], name
+
+
+@pytest.mark.parametrize("group", sorted(SPEED_BOUNDS_M_S))
+def test_no_point_of_the_body_moves_faster_than_a_person(motions, group):
+    names, bound = SPEED_BOUNDS_M_S[group]
+    too_fast = [(m.meta["source"], *_fastest(m, names)) for m in motions]
+    too_fast = [row for row in too_fast if row[1] > bound]
+    assert not too_fast, too_fast
+
+
+@pytest.mark.xfail(strict=True, reason="known: a knee straight until toe-off flexes in one frame (the two-link IK's "
+                                       "singularity at full extension; the pelvis/foot plan, locomotion.py, not the hands)")
+def test_knees_move_no_faster_than_in_walking(motions):
+    assert max(_fastest(m, ("knee_L", "knee_R"))[0] for m in motions) <= 6.0
+
+
+def test_hands_never_jump_no_acceleration_spike(motions):
+    worst = []
+    for m in motions:
+        for h in ("LH", "RH"):
+            a = np.linalg.norm(np.diff(m.points_world_m[h], n=2, axis=0), axis=1) * m.frame_rate_hz ** 2
+            worst.append((float(a.max()), m.meta["source"], h))
+    assert max(worst)[0] <= HAND_ACCEL_BOUND_M_S2, sorted(worst)[-5:]
+
+
+def test_no_hand_enters_a_table(by_task):
+    """A hand that is not holding is never below a table's top over its footprint (hand centre
+    and wrist), and a holding hand rests on the top; the default corpus reaches every table task."""
+    checked = 0
+    for task in ("table", "beam_table", "handrail_table", "beam_handrail_table"):
+        for m in by_task[task]:
+            paths = _point_paths(m)
+            for table in (s for s in m.surfaces if s.kind == "table"):
+                (cx, cy, top), (hx, hy) = table.center_m, table.half_extent_m
+                for limb, joints in (("LH", ("hand_L", "wrist_L")), ("RH", ("hand_R", "wrist_R"))):
+                    hold = m.contacts_truth[limb]
+                    for name in joints:
+                        p = paths[name]
+                        over = (np.abs(p[:, 0] - cx) <= hx) & (np.abs(p[:, 1] - cy) <= hy)
+                        inside = over & (p[:, 2] < top) & ~hold
+                        assert not inside.any(), (m.meta["source"], name, np.flatnonzero(inside)[:5])
+                    p = paths[limb]
+                    on_top = hold & (np.abs(p[:, 0] - cx) <= hx) & (np.abs(p[:, 1] - cy) <= hy)
+                    assert np.all(np.abs(p[on_top, 2] - top) < 0.02)
+                    checked += int(on_top.any())
+    assert checked >= 50
+
+
 # ---- contacts_truth vs the detector ---------------------------------------------------------
 
 

@@ -242,8 +242,11 @@ def solve_body(model: BodyModel, *, pelvis: NDArray, yaw_rad: NDArray, upper: Up
         sh = joints[f"shoulder_{suffix}"]
         hand, over = pull_within(sh, hands[limb], model.arm_m - 1e-9)
         clamped[limb] = int(over.sum())
-        # the elbow bends back, a little out and down along the trunk (it hangs, whatever the lean)
-        elbow = two_link_ik(sh, hand, model.upper_arm_m, l2, -0.6 * fwd + 0.3 * side * left - upper.trunk_dir)
+        # the elbow bends back and a little out: a horizontal hint, so it is never near the line
+        # from shoulder to hand (the hand is always below the shoulder) and the elbow never flips
+        # about that line (a hint with a downward part lies near it when the hand is behind the
+        # shoulder and out to the side, as on releasing a rail, and swung the elbow at 15-30 m/s)
+        elbow = two_link_ik(sh, hand, model.upper_arm_m, l2, -0.6 * fwd + 0.3 * side * left)
         wrist = elbow + (hand - elbow) * (model.forearm_m / l2)
         joints.update({f"elbow_{suffix}": elbow, f"wrist_{suffix}": wrist, f"hand_{suffix}": hand})
     return SolvedBody(joints=joints, soles=reached, clamped_frames=clamped)

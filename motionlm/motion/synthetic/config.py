@@ -81,7 +81,8 @@ class HandParams:
 
     grasp_reach_frac: Range = (0.74, 0.82)
     release_reach_frac: Range = (0.85, 0.91)
-    move_swing_frac: Range = (0.45, 0.70)  # a hand move lasts this share of the leg swing it is timed on
+    move_swing_frac: Range = (0.9, 1.3)  # a hand move lasts this share of the leg swing it is timed on
+    move_max_s: float = 0.5  # ... but at most this long (a slow beam gait's long swings do not slow the hand)
     phase_offset_frac: float = 0.2  # a move starts this share of a swing after that leg's toe-off
     phase_jitter_s: float = 0.05  # std of a move's start around it: coordinated, not locked
     ipsilateral_frac: float = 0.4  # share of moves timed on the same-side leg (drawn per move)
@@ -309,6 +310,7 @@ def _validate(cfg: SyntheticConfig) -> None:
                           "shoulder than it was placed")
     _check_range(h.move_swing_frac, "data.hands.move_swing_frac", lo=0.2, hi=5.0)
     _check_share(h.ipsilateral_frac, "data.hands.ipsilateral_frac")
+    _check_pos(h.move_max_s, "data.hands.move_max_s")
     for key in ("phase_offset_frac", "phase_jitter_s", "min_hold_s", "event_gap_s", "grasp_jitter_m", "table_inset_m", "lift_m",
                 "contact_offset_m", "edge_margin_m", "swing_amplitude_rad", "elbow_flex_rad"):
         _check_pos(getattr(h, key), f"data.hands.{key}", allow_zero=True)

@@ -16,6 +16,12 @@ All in the walk's path frame (u along the walk, v to the walker's left, z up).
   support's end, returns to its free swing. Moves start on a leg's swing (a random leg per move,
   the contralateral one more often) with random timing, so hand and foot events are coordinated
   but not locked. Loops run over hand moves (a handful per trial), never over frames.
+- **Tables** (:func:`beside_table`, :func:`plan_hand`): a free hand hangs at least
+  :data:`TABLE_CLEARANCE_M` beside the table's near edge (a smooth minimum of its lateral
+  position, at the same shoulder distance); a move onto the top rises above it before it crosses
+  the near edge, and a move off it crosses the edge before it descends (per-axis timing windows of
+  minimum-jerk profiles). Every hand path is C2 (no velocity or acceleration steps) and never
+  enters the table; the tests check it, nothing clamps a frame.
 """
 
 from __future__ import annotations
@@ -32,6 +38,58 @@ from motionlm.motion.synthetic.scene import HandSupport, uniform
 
 #: How far a grasping hand centre may sit beside a handrail's axis (the grasp jitter is clipped to it).
 RAIL_GRIP_LATERAL_M = 0.01
+
+#: A free hand hangs at least this far (horizontally) beside a table's near edge.
+TABLE_CLEARANCE_M = 0.04
+
+#: Share of a move onto a table by which the hand has risen to the grasp's height (the near edge is
+#: crossed after it); a move off a table crosses the near edge before this share from its end.
+TABLE_RISE_SHARE = 0.55
+
+#: Width (metres) of the smooth minimum that keeps a free hand beside a table (:func:`beside_table`).
+TABLE_SOFT_M = 0.01
+
+_TAU_GRID = np.linspace(0.0, 1.0, 2001)
+
+
+def minjerk_inverse(share: float) -> float:
+    """The time share 0..1 at which a minimum-jerk profile (:func:`minjerk`) reaches ``share``."""
+    return float(np.interp(np.clip(share, 0.0, 1.0), minjerk(_TAU_GRID), _TAU_GRID))
+
+
+#: Share of a move over which its lift arc rises (and, at its end, falls): quick enough that a
+#: capture system sees the hand leave and land within a few frames of the hold's end and start.
+LIFT_SHARE = 0.3
+
+
+def lift_bump(tau: NDArray) -> NDArray:
+    """0..1..0 over tau 0..1: a minimum-jerk rise over the first :data:`LIFT_SHARE`, level, and a
+    minimum-jerk fall over the last; zero velocity and acceleration at both ends, so the arc a
+    moving hand adds above the straight line leaves and lands without a jolt."""
+    t = np.clip(tau, 0.0, 1.0)
+    return minjerk(t / LIFT_SHARE) * minjerk((1.0 - t) / LIFT_SHARE)
+
+
+def table_edges(sup: HandSupport, params: HandParams) -> tuple[float, float, float]:
+    """(sign of the table's side, its near edge's distance from the walk line, its top's height)
+    of a table support (the grasp sits ``table_inset_m`` inside the edge, ``contact_offset_m`` above the top)."""
+    return float(np.sign(sup.v_m)), abs(sup.v_m) - params.table_inset_m, sup.z_m - params.contact_offset_m
+
+
+def beside_table(free: NDArray, shoulder: NDArray, sup: HandSupport, params: HandParams) -> NDArray:
+    """A free hand path (T, 3) kept at least :data:`TABLE_CLEARANCE_M` beside a table's near edge:
+    its lateral position goes through a smooth minimum (width :data:`TABLE_SOFT_M`; a hand well
+    inside the limit moves by less than a micrometre) and its other two components are scaled so
+    that the shoulder-to-hand distance stays what the arm gave (the hand stays within reach)."""
+    sign, v_edge, _ = table_edges(sup, params)
+    limit = v_edge - TABLE_CLEARANCE_M
+    lat = sign * free[:, 1]
+    lat_new = lat - TABLE_SOFT_M * np.logaddexp(0.0, (lat - limit) / TABLE_SOFT_M)  # < limit everywhere
+    r = free - shoulder  # (T, 3)
+    r_v = sign * lat_new - shoulder[:, 1]
+    rest2 = r[:, 0] ** 2 + r[:, 2] ** 2
+    scale = np.sqrt(np.maximum(np.sum(r ** 2, axis=1) - r_v ** 2, 0.0) / np.maximum(rest2, 1e-12))
+    return shoulder + np.column_stack([r[:, 0] * scale, r_v, r[:, 2] * scale])
 
 
 @dataclass(frozen=True, slots=True)
@@ -109,7 +167,13 @@ def plan_hand(times_s: NDArray, shoulder: NDArray, free: NDArray, sup: HandSuppo
 
     foot_events_s: the feet's lift-off and landing times; a hand move that would start or end
     within ``event_gap_s`` of one is shifted away from it (people do not release a hand and lift
-    a foot in the same instant, and a capture system could not tell the order)."""
+    a foot in the same instant, and a capture system could not tell the order).
+
+    On a table (``sup.kind == "table"``; ``free`` kept beside it by :func:`beside_table`) a move
+    from the free swing onto the top rises to the grasp's height before it crosses the near edge,
+    and a move from the top to the free swing crosses the edge before it descends; a move along
+    the top stays above it (the arc). Every move starts and ends with the velocity and
+    acceleration of the path it joins."""
     n = times_s.shape[0]
     pos = free.copy()
     hold = np.zeros(n, dtype=bool)
@@ -163,22 +227,43 @@ def plan_hand(times_s: NDArray, shoulder: NDArray, free: NDArray, sup: HandSuppo
         g[0] = s[0] + np.sqrt(ahead2)
         return g
 
+    def windows(i0: int, i1: int, start: NDArray | None, end: NDArray | None) -> list[tuple[float, float]]:
+        """Per axis (u, v, z) the share (t0, t1) of the move over which it runs its minimum-jerk
+        profile: the whole move, except between the free swing and a table's top, where the
+        near edge is crossed only while the hand is at the grasp's height or above."""
+        if sup.kind != "table" or (start is None) == (end is None):
+            return [(0.0, 1.0)] * 3
+        sign, v_edge, _ = table_edges(sup, params)
+        g = end if start is None else start
+        free_lat = float(np.max(sign * free[i0:i1, 1]))  # < v_edge (beside_table)
+        g_lat = sign * g[1]
+        if start is None:  # onto the top: the lateral profile is still short of the edge (share q) at TABLE_RISE_SHARE
+            m = minjerk_inverse((v_edge - free_lat) / max(g_lat - free_lat, 1e-9))
+            t0 = max(0.0, (TABLE_RISE_SHARE - m) / max(1.0 - m, 1e-9))
+            return [(0.0, 1.0), (t0, 1.0), (0.0, TABLE_RISE_SHARE)]
+        # off the top: past the edge (share p of the lateral profile) before the descent begins
+        m = minjerk_inverse((g_lat - v_edge) / max(g_lat - free_lat, 1e-9))
+        t1 = min(1.0, (1.0 - TABLE_RISE_SHARE) / max(m, 1e-9))
+        return [(0.0, 1.0), (0.0, t1), (1.0 - TABLE_RISE_SHARE, 1.0)]
+
     def move(i0: int, n_tr: int, start: NDArray | None, end: NDArray | None) -> int:
-        """Fill frames i0..i0+n_tr with a minimum-jerk move; None means "the free swing"."""
+        """Fill frames i0..i0+n_tr with a minimum-jerk move (per-axis windows, plus the lift arc);
+        None means "the free swing"."""
         i1 = min(i0 + n_tr, n)
         if i1 <= i0:
             return i0
         tau = (np.arange(i0, i1) - i0) / max(n_tr, 1)
-        sm = minjerk(tau)[:, None]
+        sm = np.column_stack([minjerk((tau - t0) / (t1 - t0)) for t0, t1 in windows(i0, i1, start, end)])  # (k, 3)
         a = free[i0:i1] if start is None else start[None, :]
         b = free[i0:i1] if end is None else end[None, :]
         seg = (1 - sm) * a + sm * b
-        seg[:, 2] += params.lift_m * np.sin(np.pi * tau)
+        seg[:, 2] += params.lift_m * lift_bump(tau)
         pos[i0:i1] = seg
         return i1
 
     def duration(swing_n: int) -> int:
-        return max(3, int(round(swing_n * uniform(rng, params.move_swing_frac))))
+        n_move = int(round(swing_n * uniform(rng, params.move_swing_frac)))
+        return max(3, min(n_move, int(round(params.move_max_s * fps))))
 
     # first reach: the earliest move (timed on either leg's swing) whose grasp lands inside the support
     lift = np.concatenate([legs["contra"][0], legs["ipsi"][0]])
@@ -236,4 +321,5 @@ def plan_hand(times_s: NDArray, shoulder: NDArray, free: NDArray, sup: HandSuppo
     return pos, hold, holds
 
 
-__all__ = ["Posture", "RAIL_GRIP_LATERAL_M", "choose_posture", "free_arm", "plan_hand", "posture_weight"]
+__all__ = ["Posture", "RAIL_GRIP_LATERAL_M", "LIFT_SHARE", "TABLE_CLEARANCE_M", "TABLE_RISE_SHARE", "beside_table", "choose_posture",
+           "free_arm", "lift_bump", "minjerk_inverse", "plan_hand", "posture_weight", "table_edges"]

@@ -1,7 +1,7 @@
 """Trial assembly: which trials the corpus has, their random streams, and one trial end to end.
 
 A trial: scene -> footsteps -> CoM plan -> posture -> pelvis (solved so that the skeleton's CoM
-follows the plan) -> hand holds on the final shoulder path -> measurement noise on the IK
+follows the plan) -> hand holds on the final shoulder path (a free hand kept beside a table) -> measurement noise on the IK
 targets -> the skeleton (fixed lengths) -> the Motion record, with the generator's own contact
 schedule as ``contacts_truth``.
 """
@@ -27,7 +27,7 @@ from motionlm.motion.synthetic.body import (
     upper_body,
 )
 from motionlm.motion.synthetic.config import SyntheticConfig
-from motionlm.motion.synthetic.hands import choose_posture, free_arm, plan_hand, posture_weight
+from motionlm.motion.synthetic.hands import beside_table, choose_posture, free_arm, plan_hand, posture_weight
 from motionlm.motion.synthetic.locomotion import (
     com_forward_target,
     com_lateral_target,
@@ -112,30 +112,6 @@ def correlated_noise(rng: np.random.Generator, n: int, std_m: float, corr_sample
         k /= math.sqrt(float((k ** 2).sum()))  # unit variance after filtering
         white = np.stack([np.convolve(white[:, j], k, mode="same") for j in range(3)], axis=1)
     return std_m * white
-
-
-#: A moving hand passing over a table's top stays at least this far above it; a free hand hangs
-#: at least this far (horizontally) beside the table's near edge.
-TABLE_CLEARANCE_M = 0.04
-
-
-def _clear_of_table(pos: NDArray, free: NDArray, hold: NDArray, sup, depth_m: float, inset_m: float) -> NDArray:
-    """A hand that is not holding kept out of the table: a freely swinging hand (``pos == free``)
-    is moved towards the body until it hangs ``TABLE_CLEARANCE_M`` beside the near edge, a hand
-    moving to or from a grasp is lifted ``TABLE_CLEARANCE_M`` above the top where it passes over it."""
-    sign = np.sign(sup.v_m)
-    v_edge = abs(sup.v_m) - inset_m  # the table's near edge
-    lat = sign * pos[:, 1]
-    along = (pos[:, 0] > sup.u_start_m - 0.05) & (pos[:, 0] < sup.u_end_m + 0.05)
-    near = (~hold) & along & (lat > v_edge - TABLE_CLEARANCE_M) & (lat < v_edge + depth_m + 0.05) & \
-        (pos[:, 2] < sup.z_m + TABLE_CLEARANCE_M)
-    swinging = np.all(pos == free, axis=1)
-    out = pos.copy()
-    side_out = near & swinging
-    out[side_out, 1] = sign * (v_edge - TABLE_CLEARANCE_M)
-    lift = near & ~swinging
-    out[lift, 2] = sup.z_m + TABLE_CLEARANCE_M
-    return out
 
 
 def generate_trial(cfg: SyntheticConfig, spec: TrialSpec, *, rng: np.random.Generator,
@@ -228,10 +204,11 @@ def generate_trial(cfg: SyntheticConfig, spec: TrialSpec, *, rng: np.random.Gene
         for limb, side, ipsi, contra in order:
             sup = supports.get(limb, (side, None))[1]
             shoulder = sh[f"shoulder_{'L' if side > 0 else 'R'}"]
-            pos, hold, log = plan_hand(times, shoulder, free[limb], sup, model, cfg.hands, hrng, side,
+            free_hand = free[limb]
+            if sup is not None and sup.kind == "table":  # a free hand hangs beside the table, not in it
+                free_hand = beside_table(free_hand, shoulder, sup, cfg.hands)
+            pos, hold, log = plan_hand(times, shoulder, free_hand, sup, model, cfg.hands, hrng, side,
                                        plan.swings_of(contra), plan.swings_of(ipsi), foot_events)
-            if sup is not None and sup.kind == "table":
-                pos = _clear_of_table(pos, free[limb], hold, sup, cfg.geometry.table_depth_m, cfg.hands.table_inset_m)
             hands_pos[limb], hands_hold[limb], hold_log[limb] = pos, hold, log
         return posture, body_at, pelvis_uv, hands_pos, hands_hold, hold_log
 
