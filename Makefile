@@ -21,7 +21,7 @@ reproduce: $(STAMP)
 	$(BIN)/python experiments/reproduce.py
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q --durations=25
 
 test-quick: $(STAMP)
 	$(BIN)/python -m pytest -q -m "not slow"

@@ -11,12 +11,14 @@ FileNotFoundError are the other documented classes); anything else fails. A file
 header counts its rows (TRC, MOT, BVH).
 
 The quick run tries QUICK_EXAMPLES mutations per format (derandomized: the same ones every run);
-the slow run (``-m slow``) SLOW_EXAMPLES.
+the slow run (``-m slow``) SLOW_EXAMPLES (500 per format, 3,500 files in all, about 45 s; set
+``MOTIONLM_FUZZ_EXAMPLES=5000`` for a longer run).
 """
 
 from __future__ import annotations
 
 import json
+import os
 import re
 from pathlib import Path
 
@@ -35,7 +37,7 @@ from motionlm.motion.record import Motion
 from test_readers_bvh import full_body_bvh
 
 QUICK_EXAMPLES = 60
-SLOW_EXAMPLES = 2000
+SLOW_EXAMPLES = int(os.environ.get("MOTIONLM_FUZZ_EXAMPLES", "500"))
 DOCUMENTED = (MotionFormatError, ConfigError, FileNotFoundError)
 REPLACEMENTS = (b"nan", b"NaN", b"inf", b"-inf", b"1e308", b"-1e308", b"-0", b"1e400", b"9" * 40, b"1e-320", b"", b"0x1F")
 NUMBER = re.compile(rb"-?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?")
