@@ -300,10 +300,34 @@ def test_no_point_of_the_body_moves_faster_than_a_person(motions, group):
     assert not too_fast, too_fast
 
 
-@pytest.mark.xfail(strict=True, reason="known: a knee straight until toe-off flexes in one frame (the two-link IK's "
-                                       "singularity at full extension; the pelvis/foot plan, locomotion.py, not the hands)")
 def test_knees_move_no_faster_than_in_walking(motions):
     assert max(_fastest(m, ("knee_L", "knee_R"))[0] for m in motions) <= 6.0
+
+
+def _knee_flex_rad(m: Motion, suffix: str) -> np.ndarray:
+    p = m.skeleton.p_world_m
+    idx = {n: i for i, n in enumerate(SKELETON_NAMES)}
+    thigh = p[:, idx[f"knee_{suffix}"]] - p[:, idx[f"hip_{suffix}"]]
+    shank = p[:, idx[f"ankle_{suffix}"]] - p[:, idx[f"knee_{suffix}"]]
+    cos = np.sum(thigh * shank, axis=1) / np.linalg.norm(thigh, axis=1) / np.linalg.norm(shank, axis=1)
+    return np.arccos(np.clip(cos, -1.0, 1.0))
+
+
+def test_knees_never_straighten_and_flex_through_pre_swing_as_in_walking(by_task):
+    """Winter's knee in level walking: about 5-10 deg at its straightest in stance, about 40 deg at
+    toe-off, about 60 deg at its peak in swing; the straight knee (the IK's singularity) never."""
+    least = SyntheticConfig().body.min_knee_flex_rad
+    at_toe_off, peaks = [], []
+    for m in by_task["walk"]:
+        for limb, suffix in (("LF", "L"), ("RF", "R")):
+            flex = _knee_flex_rad(m, suffix)
+            assert flex.min() >= least - 1e-6
+            stance = m.contacts_truth[limb]
+            for s, e in _runs(~stance):
+                at_toe_off.append(flex[s])
+                peaks.append(flex[s:e].max())
+    assert 30 <= np.degrees(np.median(at_toe_off)) <= 55
+    assert 55 <= np.degrees(np.median(peaks)) <= 75
 
 
 def test_hands_never_jump_no_acceleration_spike(motions):
@@ -423,6 +447,8 @@ def test_the_yaml_holds_every_parameter_at_its_library_default():
     ({"tasks": {"odd": {"gait": "level", "beam": "maybe", "supports": []}}}, "data.tasks.odd.beam: Value 'maybe' is not a valid bool"),
     ({"hands": {"ipsilateral_frac": 1.5}}, "data.hands.ipsilateral_frac"),
     ({"body": {"subject_height_m": 17.5}}, "data.body.subject_height_m"),
+    ({"body": {"toe_off_knee_flex_rad": 0.1}}, "data.body: expected min_knee_flex_rad <= toe_off_knee_flex_rad"),
+    ({"body": {"toe_off_pitch_rad": 0.9}}, "data.body.toe_off_pitch_rad: expected 0 <= x <= max_heel_rise_rad"),
     ({"gaits": {"new": {"cadence_steps_per_min": [100, 120]}}}, "data.gaits.new.step_length_m: Structured config of type `GaitParams` has missing mandatory value"),
     ({"gaits": {"level": {"step_length_m": [0.6]}}}, "data.gaits.level.step_length_m: expected 2 values [low, high], got [0.6]"),
     ({"noise_std_m": "abc"}, "data.noise_std_m: Value 'abc' of type 'str' could not be converted to Float"),

@@ -6,10 +6,11 @@ segment masses over the skeleton's segments). Segment lengths are Winter's fract
 subject's height (:class:`BodyModel`) and never change within a motion:
 
 - pelvis -> hip: ``hip_half`` along the pelvis' left axis (yaw only);
-- hip -> knee -> ankle: two-link IK (the knee bends forward); where even the highest heel rise
-  leaves the ankle out of the leg's reach the ankle is pulled towards the hip, so the shank never
-  stretches (the count of such frames goes into the motion's meta; the pelvis height is planned
-  so that it stays zero);
+- hip -> knee -> ankle: two-link IK (the knee bends forward), never straighter than the plan's
+  least knee flexion per frame (a straight knee is the IK's singularity); the foot pitches beyond
+  its planned pitch only as far as that needs; where even the highest heel rise leaves the ankle
+  out of reach the ankle is pulled towards the hip, so the shank never stretches (the count of
+  such frames goes into the motion's meta; the pelvis height is planned so that it stays zero);
 - ankle -> toe and the sole point: a rigid foot that points along the walk and raises its heel
   about the ball of the foot where the leg needs it (late stance, toe-off);
 - pelvis -> neck -> head: the trunk, leaned forward and sideways;
@@ -88,6 +89,13 @@ class BodyModel:
         """Hip to ankle, fully extended."""
         return self.thigh_m + self.shank_m
 
+    def hip_ankle_m(self, knee_flex_rad: NDArray) -> NDArray:
+        """Hip-to-ankle distance at a knee flexion (law of cosines; any shape, 0 = straight leg).
+        Capping the leg's extension by it keeps the knee off the straight knee's singularity,
+        where a millimetre of hip-to-ankle distance turns the knee by degrees."""
+        t, s = self.thigh_m, self.shank_m
+        return np.sqrt(t ** 2 + s ** 2 + 2.0 * t * s * np.cos(np.asarray(knee_flex_rad, dtype=np.float64)))
+
     @property
     def arm_m(self) -> float:
         """Shoulder to hand centre, fully extended (upper arm + forearm + hand)."""
@@ -121,10 +129,31 @@ class BodyModel:
         return {k: v[0] for k, v in self.foot_points(np.zeros((1, 3)), np.asarray(pitch_rad, dtype=float)[None, :]).items()}
 
 
-#: The foot pitches tried per frame, in order of size (radians; + heel up, - toes up); the first
-#: that lets the leg reach its ankle is used.
-PITCH_GRID_RAD = np.concatenate([[0.0], np.stack([np.linspace(0.025, 1.0, 40), -np.linspace(0.025, 1.0, 40)], axis=1).ravel()])
-PITCH_GRID_RAD = PITCH_GRID_RAD[np.abs(PITCH_GRID_RAD) <= np.where(PITCH_GRID_RAD < 0, 0.35, 1.0)]  # toes rise at most 0.35 rad
+#: The foot pitches tried per frame, per branch in order of size (radians): the heel up about the
+#: ball (+, up to 1 rad) and the toes up about the heel (-, up to 0.35 rad). The least pitch that
+#: lets the leg reach its ankle is interpolated between two neighbours, so it changes continuously.
+HEEL_UP_GRID_RAD = np.linspace(0.0, 1.0, 81)
+TOE_UP_GRID_RAD = -np.linspace(0.0, 0.35, 29)
+
+
+def least_foot_pitch(model: BodyModel, sole_flat: NDArray, hip: NDArray, reach_m: NDArray) -> NDArray:
+    """The least foot pitch (n,) that brings the ankle of a foot whose flat sole point is
+    ``sole_flat`` (n, 3) within ``reach_m`` (n,) of ``hip`` (n, 3): the smaller of the heel rise
+    and the toe rise that does, linearly interpolated in the hip-to-ankle distance between grid
+    pitches (a continuous function of the targets: no jumps of a grid step). Where neither
+    reaches, the largest heel rise (the caller pulls the ankle in)."""
+    rows = np.arange(len(hip))
+    best, best_abs = np.full(len(hip), HEEL_UP_GRID_RAD[-1]), np.full(len(hip), np.inf)
+    for grid in (HEEL_UP_GRID_RAD, TOE_UP_GRID_RAD):
+        ankle = sole_flat[:, None, :] + model.foot_offsets(grid)["ankle"][None]
+        excess = np.linalg.norm(ankle - hip[:, None, :], axis=-1) - reach_m[:, None]  # (n, K), <= 0 fits
+        fits = excess <= 0.0
+        k = np.maximum(np.argmax(fits, axis=1), 1)  # grid[0] = 0, the flat foot, does not fit here
+        e0, e1 = excess[rows, k - 1], excess[rows, k]
+        pitch = grid[k - 1] + np.clip(e0 / np.maximum(e0 - e1, 1e-12), 0.0, 1.0) * (grid[k] - grid[k - 1])
+        better = fits.any(axis=1) & (np.abs(pitch) < best_abs)
+        best, best_abs = np.where(better, pitch, best), np.where(better, np.abs(pitch), best_abs)
+    return best
 
 
 def two_link_ik(root: NDArray, target: NDArray, l1: float, l2: float, hint: NDArray) -> NDArray:
@@ -146,9 +175,9 @@ def two_link_ik(root: NDArray, target: NDArray, l1: float, l2: float, hint: NDAr
     return root + a * e + h * n
 
 
-def pull_within(root: NDArray, target: NDArray, reach_m: float) -> tuple[NDArray, NDArray]:
-    """``target`` (T, 3) pulled towards ``root`` where it lies beyond ``reach_m``; and the (T,) mask
-    of the frames that needed it."""
+def pull_within(root: NDArray, target: NDArray, reach_m: float | NDArray) -> tuple[NDArray, NDArray]:
+    """``target`` (T, 3) pulled towards ``root`` where it lies beyond ``reach_m`` (a float or (T,));
+    and the (T,) mask of the frames that needed it."""
     d_vec = target - root
     d = np.linalg.norm(d_vec, axis=-1)
     over = d > reach_m
@@ -210,9 +239,15 @@ class SolvedBody:
 
 
 def solve_body(model: BodyModel, *, pelvis: NDArray, yaw_rad: NDArray, upper: UpperBody,
-               soles: dict[str, NDArray], hands: dict[str, NDArray]) -> SolvedBody:
+               soles: dict[str, NDArray], hands: dict[str, NDArray],
+               foot_pitch_rad: dict[str, NDArray] | None = None,
+               knee_flex_min_rad: dict[str, NDArray] | None = None) -> SolvedBody:
     """The whole skeleton from the pelvis, its trunk (:func:`upper_body`), the sole targets
-    (LF, RF) and the hand targets (LH, RH), all (T, 3) in the path frame. Segment lengths are exact."""
+    (LF, RF) and the hand targets (LH, RH), all (T, 3) in the path frame. Segment lengths are exact.
+
+    foot_pitch_rad: per foot (T,), the planned pitch of each foot (default flat); a foot pitches
+    further (heel up about the ball, or toes up about the heel) only where its leg would otherwise
+    bend its knee less than ``knee_flex_min_rad`` (per foot (T,), default 0: a straight leg)."""
     fwd, left = heading_axes(yaw_rad)
     joints: dict[str, NDArray] = {"pelvis": pelvis}
     joints.update(hips(model, pelvis, left))
@@ -221,19 +256,21 @@ def solve_body(model: BodyModel, *, pelvis: NDArray, yaw_rad: NDArray, upper: Up
     reached: dict[str, NDArray] = {}
     for limb, suffix in (("LF", "L"), ("RF", "R")):
         hip = joints[f"hip_{suffix}"]
-        # the least foot pitch (heel up about the ball, or toes up about the heel) that lets the
-        # leg reach its ankle; most frames need none, so the grid is searched only where it is needed
-        foot = model.foot_points(soles[limb], np.zeros(len(hip)))
-        need = np.flatnonzero(np.linalg.norm(foot["ankle"] - hip, axis=-1) > model.leg_m - 1e-9)
+        # where the planned pitch leaves the ankle beyond the leg's reach at its least knee
+        # flexion, the least foot pitch that brings it within (most frames need none, so the
+        # pitch is searched only where it is needed)
+        reach = model.hip_ankle_m(np.zeros(len(hip)) if knee_flex_min_rad is None else knee_flex_min_rad[limb])
+        planned = np.zeros(len(hip)) if foot_pitch_rad is None else foot_pitch_rad[limb]
+        foot = model.foot_points(soles[limb], planned)
+        need = np.flatnonzero(np.linalg.norm(foot["ankle"] - hip, axis=-1) > reach)
         if need.size:
-            grid = {k: soles[limb][need, None, :] + off[None] for k, off in model.foot_offsets(PITCH_GRID_RAD).items()}
-            fits = np.linalg.norm(grid["ankle"] - hip[need, None, :], axis=-1) <= model.leg_m - 1e-9  # (n, K)
-            k = np.where(fits.any(axis=1), np.argmax(fits, axis=1), PITCH_GRID_RAD.size - 1)
-            for name, arr in grid.items():
-                foot[name][need] = arr[np.arange(need.size), k]
-        ankle, over = pull_within(hip, foot["ankle"], model.leg_m - 1e-9)
-        clamped[limb] = int(over.sum())
-        shift = ankle - foot["ankle"]  # zero unless even the highest heel rise was not enough
+            pitch = least_foot_pitch(model, soles[limb][need], hip[need], reach[need])
+            for name, arr in model.foot_points(soles[limb][need], pitch).items():
+                foot[name][need] = arr
+        ankle, _ = pull_within(hip, foot["ankle"], reach)
+        shift = ankle - foot["ankle"]  # zero (but for the pitch interpolation's microns) unless even
+        # the highest heel rise was not enough
+        clamped[limb] = int(np.sum(np.linalg.norm(shift, axis=-1) > 1e-4))
         knee = two_link_ik(hip, ankle, model.thigh_m, model.shank_m, fwd)
         joints.update({f"knee_{suffix}": knee, f"ankle_{suffix}": ankle, f"toe_{suffix}": foot["toe"] + shift})
         reached[limb] = foot["sole"] + shift
@@ -263,6 +300,6 @@ def com_of(joints: dict[str, NDArray]) -> NDArray:
 
 
 __all__ = [
-    "BodyModel", "SEGMENT_MASS_MODEL", "SKELETON_NAMES", "SKELETON_PARENTS", "SolvedBody", "com_from_skeleton",
-    "UpperBody", "com_of", "heading_axes", "hips", "pull_within", "solve_body", "trunk_axes", "two_link_ik", "upper_body",
+    "BodyModel", "HEEL_UP_GRID_RAD", "SEGMENT_MASS_MODEL", "TOE_UP_GRID_RAD", "SKELETON_NAMES", "SKELETON_PARENTS", "SolvedBody", "com_from_skeleton",
+    "UpperBody", "com_of", "heading_axes", "hips", "least_foot_pitch", "pull_within", "solve_body", "trunk_axes", "two_link_ik", "upper_body",
 ]

@@ -132,7 +132,12 @@ class BodyParams:
     heel_strike_skip: float = 0.08  # ... and ends this far before its end (speed at heel strike)
     lift_power: float = 0.6  # swing clearance arc sin(pi tau)^power (lower: quicker lift, firmer landing)
     knee_flex_m: float = 0.04  # the standing hip sits this much below full leg extension
-    leg_reach_margin_m: float = 0.008  # hip-to-ankle distance stays this much below the leg's length
+    min_knee_flex_rad: float = 0.17  # the knee never straightens beyond this (Winter: about 5-10 deg in stance)
+    toe_off_knee_flex_rad: float = 0.6  # ... nor, at toe-off, beyond this (Winter: about 40 deg), smoothly in between
+    leg_reach_margin_m: float = 0.008  # the pelvis plan keeps hip-to-ankle this much below the least knee flexion's
+    toe_off_pitch_rad: float = 0.4  # planned heel rise about the ball at toe-off (more where the knee needs it)
+    heel_rise_swing_frac: float = 0.6  # the heel rises over this share of the coming swing's duration before toe-off
+    heel_lower_swing_frac: float = 0.5  # ... and the swing foot levels over this share of the swing after it
     max_heel_rise_rad: float = 0.5  # the pelvis plan lets a foot raise its heel this far (late stance, toe-off)
     max_toe_rise_rad: float = 0.35  # ... and its toes this far about the heel (heel strike)
     pelvis_smooth_s: float = 0.16  # the pelvis height follows the legs' reach, opened and smoothed over this
@@ -319,13 +324,19 @@ def _validate(cfg: SyntheticConfig) -> None:
     for key in ("max_pelvis_drop_m", "max_side_lean_rad", "max_extra_lean_rad", "ramp_m"):
         _check_pos(getattr(p, key), f"data.posture.{key}", allow_zero=True)
     b = cfg.body
-    zero_ok = ("sway_gain", "yaw_gain_rad_per_m", "knee_flex_m", "leg_reach_margin_m", "toe_off_skip",
-               "heel_strike_skip", "pelvis_smooth_s", "max_heel_rise_rad", "max_toe_rise_rad")
+    zero_ok = ("sway_gain", "yaw_gain_rad_per_m", "knee_flex_m", "min_knee_flex_rad", "toe_off_knee_flex_rad", "leg_reach_margin_m", "toe_off_skip",
+               "heel_strike_skip", "toe_off_pitch_rad", "pelvis_smooth_s", "max_heel_rise_rad", "max_toe_rise_rad")
     for f in dataclasses.fields(BodyParams):
         _check_pos(getattr(b, f.name), f"data.body.{f.name}", allow_zero=f.name in zero_ok)
     for key in ("toe_off_skip", "heel_strike_skip"):
         if not 0.0 <= getattr(b, key) < 0.4:
             raise ConfigError(f"data.body.{key}: expected 0 <= x < 0.4, got {getattr(b, key)}")
+    if not b.min_knee_flex_rad <= b.toe_off_knee_flex_rad < math.pi / 2:
+        raise ConfigError(f"data.body: expected min_knee_flex_rad <= toe_off_knee_flex_rad < pi/2, got "
+                          f"{b.min_knee_flex_rad} and {b.toe_off_knee_flex_rad} (a knee flexes more at toe-off than in stance)")
+    if not 0.0 <= b.toe_off_pitch_rad <= b.max_heel_rise_rad:
+        raise ConfigError(f"data.body.toe_off_pitch_rad: expected 0 <= x <= max_heel_rise_rad ({b.max_heel_rise_rad}), "
+                          f"got {b.toe_off_pitch_rad} (the pelvis plan allows heel rises up to max_heel_rise_rad)")
     if not 0.5 <= b.subject_height_m <= 2.5:
         raise ConfigError(f"data.body.subject_height_m: {b.subject_height_m} m is not a human height (0.5..2.5 m)")
 

@@ -8,6 +8,10 @@ frames (loops run over steps).
   stand in tandem on its line (centres ``beam_tandem_gap_m`` apart, never overlapping). Step
   length, cadence, double-support share and step width are drawn per trial; each step jitters in
   length and duration, and each foot placement scatters laterally (``step_width_sd_m``).
+- **Pre-swing** (:func:`preswing_profile`): each leg's least knee flexion (``min_knee_flex_rad``
+  in stance, ``toe_off_knee_flex_rad`` at toe-off) and its foot's planned heel rise
+  (``toe_off_pitch_rad`` at toe-off) ramp up before each lift-off and down in early swing, so the
+  knee flexes through pre-swing and never reaches the straight knee's singularity.
 - **Swing feet**: minimum-jerk paths with a clearance arc and a small outward arc past the
   stance foot (wide on the beam, where the feet share one line).
 - **CoM forward path**: over each stance foot at mid single support, with the forward speed
@@ -17,7 +21,7 @@ frames (loops run over steps).
 - **Pelvis height**: standing height less ``knee_flex_m``, falling by the trial's ``com_bob_m``
   between two mid single supports (a cosine: lowest in double support), and lowered further
   wherever a hip could not reach its foot's ankle (heel raised up to ``max_heel_rise_rad``) with
-  ``leg_reach_margin_m`` to spare; the result is morphologically opened (a moving minimum) before
+  its knee at the leg's least flexion and ``leg_reach_margin_m`` to spare; the result is morphologically opened (a moving minimum) before
   it is smoothed, so the smoothed height never exceeds what the legs reach: no leg ever stretches.
 """
 
@@ -83,7 +87,9 @@ class FootPlan:
     """The footsteps of one trial and the feet's trajectories (path frame)."""
 
     times_s: NDArray  # (T,)
-    soles: dict[str, NDArray]  # foot -> (T, 3) clean sole points
+    soles: dict[str, NDArray]  # foot -> (T, 3) clean sole points (of the flat foot)
+    pitch_rad: dict[str, NDArray]  # foot -> (T,) planned heel rise about the ball (pre-swing, early swing)
+    knee_flex_min_rad: dict[str, NDArray]  # foot -> (T,) the least knee flexion of its leg
     stance: dict[str, NDArray]  # foot -> (T,) bool
     order: tuple[str, ...]  # foot of each step
     liftoff_s: NDArray  # (n_steps,)
@@ -183,9 +189,29 @@ def plan_feet(cfg: SyntheticConfig, gait: GaitParams, model: BodyModel, rng: np.
         soles[f][i1:, 1] = v1
         stance[f][i0:i1] = False
         prev[f] = (u1, v1)
-    return FootPlan(times_s=times, soles=soles, stance=stance, order=order, liftoff_s=liftoff, swing_s=swing_s,
+    pre = preswing_profile(times, liftoff, swing_s, order, body)
+    knee_min = {f: body.min_knee_flex_rad + (body.toe_off_knee_flex_rad - body.min_knee_flex_rad) * pre[f] for f in FEET}
+    return FootPlan(times_s=times, soles=soles, pitch_rad={f: body.toe_off_pitch_rad * pre[f] for f in FEET},
+                    knee_flex_min_rad=knee_min, stance=stance, order=order, liftoff_s=liftoff, swing_s=swing_s,
                     land_u_m=land_u, step_m=step_m, start_u_m=start_u, ground_z_m=ground_z_m, walk_m=walk_m,
                     cadence_steps_per_min=cadence, double_support_frac=ds_frac, step_width_m=width)
+
+
+def preswing_profile(times_s: NDArray, liftoff_s: NDArray, swing_s: NDArray, order: tuple[str, ...],
+                     body: BodyParams) -> dict[str, NDArray]:
+    """Per foot (T,), 0..1: rising (minimum jerk) over ``heel_rise_swing_frac`` of each coming
+    swing's duration to 1 at the foot's lift-off, falling back to 0 over ``heel_lower_swing_frac``
+    of the swing. It shapes the planned heel rise (up to ``toe_off_pitch_rad``) and the knee's
+    least flexion (``min_knee_flex_rad`` in stance, ``toe_off_knee_flex_rad`` at toe-off), so the
+    knee flexes through pre-swing as in walking (Winter: about 5-10 deg in stance, 40 deg at
+    toe-off) instead of in the frames after toe-off."""
+    out = {f: np.zeros(times_s.shape) for f in FEET}
+    for t_lo, d_s, f in zip(liftoff_s, swing_s, order):
+        rise_s, lower_s = body.heel_rise_swing_frac * d_s, body.heel_lower_swing_frac * d_s
+        up = minjerk((times_s - (t_lo - rise_s)) / max(rise_s, 1e-9))
+        down = 1.0 - minjerk((times_s - t_lo) / max(lower_s, 1e-9))
+        out[f] = np.maximum(out[f], np.where(times_s <= t_lo, up, down))
+    return out
 
 
 def _hermite(t: NDArray, t0: float, t1: float, p0: float, p1: float, v0: float, v1: float) -> NDArray:
@@ -255,7 +281,6 @@ def pelvis_height(plan: FootPlan, model: BodyModel, body: BodyParams, pelvis_uv:
     capped so that each hip reaches its ankle with ``leg_reach_margin_m`` to spare (both feet,
     every frame; a foot may raise its heel up to ``body.max_heel_rise_rad`` for it), opened and
     smoothed over ``pelvis_smooth_s``."""
-    reach = model.leg_m - body.leg_reach_margin_m
     z_nominal = plan.ground_z_m + model.ankle_m + model.leg_m - body.knee_flex_m
     cap = np.full(plan.times_s.shape, z_nominal) - drop_m
     grid = np.linspace(0.0, 1.0, 9)
@@ -266,6 +291,7 @@ def pelvis_height(plan: FootPlan, model: BodyModel, body: BodyParams, pelvis_uv:
         swing_pitch = np.concatenate([2.0 * body.max_heel_rise_rad * grid, -body.max_toe_rise_rad * grid[1:]])
         off_stance, off_swing = model.foot_offsets(stance_pitch)["ankle"], model.foot_offsets(swing_pitch)["ankle"]
         ankle = plan.soles[f][:, None, :] + np.where(plan.stance[f][:, None, None], off_stance[None], off_swing[None])
+        reach = (model.hip_ankle_m(plan.knee_flex_min_rad[f]) - body.leg_reach_margin_m)[:, None]  # (T, 1)
         hip_uv = pelvis_uv + side * model.hip_half_m * left[:, :2]
         horiz2 = np.sum((hip_uv[:, None, :] - ankle[..., :2]) ** 2, axis=-1)
         horiz2 = np.minimum(horiz2, (0.999 * reach) ** 2)
@@ -282,4 +308,4 @@ def pelvis_height(plan: FootPlan, model: BodyModel, body: BodyParams, pelvis_uv:
 
 
 __all__ = ["FEET", "FootPlan", "com_forward_target", "com_lateral_target", "minjerk", "opened_smooth", "other",
-           "pelvis_height", "plan_feet", "smooth", "swing_profile"]
+           "pelvis_height", "plan_feet", "preswing_profile", "smooth", "swing_profile"]

@@ -189,7 +189,8 @@ def generate_trial(cfg: SyntheticConfig, spec: TrialSpec, *, rng: np.random.Gene
             free = {limb: free_arm(model, sh[f"shoulder_{'L' if side > 0 else 'R'}"], fwd, left, side, swing[limb],
                                    cfg.hands) for limb, side, _, _ in hand_sides}
             solved = solve_body(model, pelvis=pelvis, yaw_rad=yaw, upper=upper, soles=soles,
-                                hands=free if hands is None else hands)
+                                hands=free if hands is None else hands, foot_pitch_rad=plan.pitch_rad,
+                                knee_flex_min_rad=plan.knee_flex_min_rad)
             return pelvis, sh, free, solved
 
         # pelvis: solved so that the skeleton's CoM follows the plan (two fixed-point passes)
