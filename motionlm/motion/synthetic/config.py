@@ -133,12 +133,12 @@ class BodyParams:
     lift_power: float = 0.6  # swing clearance arc sin(pi tau)^power (lower: quicker lift, firmer landing)
     knee_flex_m: float = 0.04  # the standing hip sits this much below full leg extension
     min_knee_flex_rad: float = 0.17  # the knee never straightens beyond this (Winter: about 5-10 deg in stance)
-    toe_off_knee_flex_rad: float = 0.6  # ... nor, at toe-off, beyond this (Winter: about 40 deg), smoothly in between
+    toe_off_knee_flex_rad: float = 0.45  # ... nor, at toe-off, beyond this (Winter: about 40 deg), smoothly in between
     leg_reach_margin_m: float = 0.008  # the pelvis plan keeps hip-to-ankle this much below the least knee flexion's
     toe_off_pitch_rad: float = 0.4  # planned heel rise about the ball at toe-off (more where the knee needs it)
     heel_rise_swing_frac: float = 0.6  # the heel rises over this share of the coming swing's duration before toe-off
     heel_lower_swing_frac: float = 0.5  # ... and the swing foot levels over this share of the swing after it
-    max_heel_rise_rad: float = 0.5  # the pelvis plan lets a foot raise its heel this far (late stance, toe-off)
+    max_heel_rise_rad: float = 0.6  # the pelvis plan lets a foot raise its heel this far (late stance, toe-off)
     max_toe_rise_rad: float = 0.35  # ... and its toes this far about the heel (heel strike)
     pelvis_smooth_s: float = 0.16  # the pelvis height follows the legs' reach, opened and smoothed over this
     sway_gain: float = 0.35  # lateral CoM shift towards the stance foot (fraction)
