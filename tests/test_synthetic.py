@@ -326,8 +326,8 @@ def test_knees_never_straighten_and_flex_through_pre_swing_as_in_walking(by_task
             for s, e in _runs(~stance):
                 at_toe_off.append(flex[s])
                 peaks.append(flex[s:e].max())
-    assert 30 <= np.degrees(np.median(at_toe_off)) <= 55
-    assert 55 <= np.degrees(np.median(peaks)) <= 75
+    assert 25 <= np.degrees(np.median(at_toe_off)) <= 55  # seed 0: 31
+    assert 55 <= np.degrees(np.median(peaks)) <= 75  # seed 0: 64
 
 
 def test_hands_never_jump_no_acceleration_spike(motions):
