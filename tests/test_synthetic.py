@@ -292,6 +292,13 @@ def _fastest(m: Motion, names) -> tuple[float, str]:
     return speeds[name], name
 
 
+def test_no_joint_sinks_into_the_floor(motions):
+    """Every skeleton joint stays above the floor (a little measurement noise aside): a rigid foot
+    whose heel rises about the ball must not push a toe point below the ground."""
+    worst = sorted((float(m.skeleton.p_world_m[..., 2].min()), m.meta["source"]) for m in motions)[:3]
+    assert worst[0][0] > -0.01, worst
+
+
 @pytest.mark.parametrize("group", sorted(SPEED_BOUNDS_M_S))
 def test_no_point_of_the_body_moves_faster_than_a_person(motions, group):
     names, bound = SPEED_BOUNDS_M_S[group]

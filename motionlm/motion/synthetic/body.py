@@ -12,7 +12,9 @@ subject's height (:class:`BodyModel`) and never change within a motion:
   out of reach the ankle is pulled towards the hip, so the shank never stretches (the count of
   such frames goes into the motion's meta; the pelvis height is planned so that it stays zero);
 - ankle -> toe and the sole point: a rigid foot that points along the walk and raises its heel
-  about the ball of the foot where the leg needs it (late stance, toe-off);
+  about the ball of the foot where the leg needs it (late stance, toe-off); the ``toe`` joint is
+  that ball (the metatarsal heads, the end of Winter's foot segment), so it never sinks below the
+  floor while the heel is up;
 - pelvis -> neck -> head: the trunk, leaned forward and sideways;
 - neck -> shoulder: ``shoulder_half`` along the trunk's left axis;
 - shoulder -> elbow -> wrist -> hand: two-link IK to the hand centre (the elbow bends back and out),
@@ -121,7 +123,10 @@ class BodyModel:
             z = -dx * s + dz * c
             return pivot + np.concatenate([x, np.zeros_like(x), z], axis=-1)
 
-        return {"ankle": rotated(-0.5 * L, h), "toe": rotated(0.35 * L, 0.0), "sole": rotated(-0.25 * L, 0.0)}
+        # the "toe" joint is the ball of the foot (the metatarsal heads, where Winter's foot segment
+        # ends): the foot has no toe joint, so a point ahead of the ball would sink below the floor
+        # while the heel is up
+        return {"ankle": rotated(-0.5 * L, h), "toe": rotated(0.0, 0.0), "sole": rotated(-0.25 * L, 0.0)}
 
     def foot_offsets(self, pitch_rad: NDArray) -> dict[str, NDArray]:
         """Ankle, toe and sole point relative to the flat sole point, per pitch (K,) -> (K, 3) each:
