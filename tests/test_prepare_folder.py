@@ -230,13 +230,12 @@ def test_the_synthetic_corpus_gets_a_plausibility_report_too(tmp_path):
     assert len(report) == len(res.corpus) == 7 and tuple(report.columns) == PLAUSIBILITY_COLUMNS
     assert (report["body_height_from"] == "file").all() and report["body_height_m"].between(1.5, 2.0).all()
     assert (report["unsupported_share"] == 0).all() and list(pd.read_csv(tmp_path / "skipped.csv").columns) == ["relative_path", "reason"]
-    # the generator's hands jump about 0.2 m in one frame when some holds begin (beam_table,
-    # handrail_table with seed 0): the report shows it, and nothing else
-    flagged = report.dropna(subset=["warnings"])
-    assert set(flagged["motion_id"]) == {"beam_table_00", "handrail_table_00"}
-    assert flagged["warnings"].str.fullmatch(r"fastest_speed_m_s = \S+ is above 15 \(.*\)").all()
+    # the generator's motions are plausible (its hands used to jump ~0.2 m in one frame as some
+    # holds began: the report flagged beam_table_00 and handrail_table_00 until that was fixed)
+    assert report["warnings"].isna().all(), report.dropna(subset=["warnings"])[["motion_id", "warnings"]]
+    assert report["fastest_speed_m_s"].max() < 8.0
     assert json.loads((tmp_path / "metrics.json").read_text())["plausibility"] == {
-        "motions_with_warnings": 2, "flight_tokens": 0, "skipped_files": 0}
+        "motions_with_warnings": 0, "flight_tokens": 0, "skipped_files": 0}
 
 
 # ---- acceptance: a copy of ../shared/data/real becomes a corpus --------------------------------
