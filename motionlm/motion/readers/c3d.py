@@ -42,7 +42,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from motionlm.errors import ConfigError, MotionFormatError
-from motionlm.motion.readers._common import LENGTH_UNITS_M, body_extent, fail, infer_length_unit, length_scale_m, resolve
+from motionlm.motion.readers._common import (LENGTH_UNITS_M, body_extent, fail, first_bad_row, infer_length_unit,
+                                             length_scale_m, resolve)
 from motionlm.motion.readers.trc import HAND_OFFSET_M, motion_from_markers
 from motionlm.motion.record import Motion
 
@@ -170,13 +171,10 @@ def _read_points(path, up_axis: str) -> tuple[NDArray, NDArray, list[str], dict]
         unit = infer_length_unit(body_extent(world[:: max(1, T // 200)] / mm), path=path, what="the markers")
         world *= LENGTH_UNITS_M[unit] / mm
         info["units"] = unit
-    for a in range(0, T, 4096):  # in blocks: a (T, N, 3) temporary would double the peak memory
-        far = np.abs(world[a:a + 4096]) > MAX_COORDINATE_M
-        if np.any(far):
-            break
-    if np.any(far):
-        t, n, _ = np.argwhere(far)[0]
-        t += a
+    t = first_bad_row(world, MAX_COORDINATE_M, allow_nan=True)  # NaN: a gap; checked in blocks of rows
+    if t is not None:
+        row = world[t]  # (N, 3)
+        n = int(np.flatnonzero(~((np.abs(row) <= MAX_COORDINATE_M) | np.isnan(row)).all(axis=1))[0])
         raise fail(path, f"frame {info['first_frame'] + int(t)} (marker {info['labels'][n]})",
                    f"coordinate {world[t, n].tolist()} m is beyond {MAX_COORDINATE_M:g} m; expected a marker position "
                    f"(check POINT:UNITS={info['units']!r} and POINT:SCALE)")
