@@ -67,6 +67,8 @@ def assert_same_motion(a, b, atol_m=5e-7):
     for name, arr in b.points_world_m.items():
         np.testing.assert_allclose(a.points_world_m[name], arr, atol=atol_m, err_msg=name)  # float32 rounding
     np.testing.assert_allclose(a.com_world_m, b.com_world_m, atol=atol_m)
+    assert a.skeleton.names == b.skeleton.names and a.skeleton.parents == b.skeleton.parents
+    np.testing.assert_allclose(a.skeleton.p_world_m, b.skeleton.p_world_m, atol=atol_m)
     ta, tb = detect_contacts(a), detect_contacts(b)
     for limb in tb.tracks:
         assert np.array_equal(ta.tracks[limb], tb.tracks[limb]), limb
@@ -80,6 +82,22 @@ def test_a_c3d_written_from_the_real_walk_reads_as_the_trc(tmp_path, walk):
     assert m.meta["format"] == "c3d" and m.meta["units_in_file"] == "mm" and m.meta["up_axis_in_file"] == "+Z"
     assert m.meta["marker_set"] == "opensim-rajagopal" and m.meta["frame_rate_hz"] == rate
     assert_same_motion(m, read_motion(real(*SRC)))
+
+
+def test_the_skeleton_is_a_view_of_the_marker_block_not_a_copy(tmp_path, walk):
+    """The C3D reader lays its markers out so that the skeleton's marker joints are read in place
+    (issue 11: memory a small multiple of the file): the skeleton shares the markers' memory, the
+    joints it computes (pelvis, neck) equal the points they are, and nothing stays writeable."""
+    names, xyz, rate = walk
+    m = read_motion(write_c3d(tmp_path / "walk.c3d", names, zup(xyz) * 1000.0, rate))
+    sk = m.skeleton
+    j = sk.names.index("L_heel")
+    assert np.shares_memory(sk.p_world_m, m.points_world_m["LF/heel"])
+    np.testing.assert_array_equal(sk.p_world_m[:, j], m.points_world_m["LF/heel"])
+    np.testing.assert_array_equal(sk.p_world_m[:, sk.names.index("pelvis")], m.points_world_m["pelvis"])
+    assert not sk.p_world_m.flags.writeable and not m.points_world_m["LF/heel"].flags.writeable
+    with pytest.raises(ValueError):
+        sk.p_world_m[0, 0, 0] = 1.0
 
 
 @pytest.mark.parametrize("units,per_m", [("m", 1.0), ("cm", 100.0)])

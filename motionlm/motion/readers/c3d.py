@@ -44,7 +44,7 @@ from numpy.typing import NDArray
 from motionlm.errors import ConfigError, MotionFormatError
 from motionlm.motion.readers._common import (LENGTH_UNITS_M, body_extent, fail, first_bad_row, infer_length_unit,
                                              length_scale_m, resolve)
-from motionlm.motion.readers.trc import HAND_OFFSET_M, motion_from_markers
+from motionlm.motion.readers.trc import HAND_OFFSET_M, marker_block_layout, motion_from_markers
 from motionlm.motion.record import Motion
 
 C3D_KEY = 0x50
@@ -112,16 +112,32 @@ def read_c3d(
     if body_frame not in ("pelvis", "walking"):
         raise ConfigError(f"body_frame must be 'pelvis' or 'walking', got {body_frame!r}")
     path = resolve(path)
-    times, world, labels, meta = _read_points(path, up_axis)
+
+    def layout(labels: list[str]) -> tuple[list[str | None], int]:
+        return marker_block_layout(path, labels, markers=markers, hands_tracked=hands_tracked,
+                                   where="parameter POINT:LABELS")
+
+    times, block, columns, n_joints, meta = _read_points(path, up_axis, layout)
+    labels = meta.pop("c3d_labels")
+    views = {}
+    for c, name in enumerate(columns):
+        if name is not None:
+            views[name] = v = block[:, c, :]
+            v.flags.writeable = False  # frozen views of the block, which motion_from_markers then freezes
     return motion_from_markers(
-        path, times, {name: world[:, k, :] for k, name in enumerate(labels)}, meta=meta, markers=markers,
+        path, times, {name: views[name] for name in labels}, meta=meta, markers=markers,
         names_where="parameter POINT:LABELS", frame_where=lambda k: f"frame {int(meta['first_frame']) + k}",
         body_frame=body_frame, hand_offset_m=hand_offset_m, floor_height_m=floor_height_m,
-        subject_height_m=subject_height_m, hands_tracked=hands_tracked)
+        subject_height_m=subject_height_m, hands_tracked=hands_tracked, skeleton_out=block[:, :n_joints, :])
 
 
-def _read_points(path, up_axis: str) -> tuple[NDArray, NDArray, list[str], dict]:
-    """(times_s (T,), points (T, N, 3) metres world frame with NaN gaps, labels (N,), meta)."""
+def _read_points(path, up_axis: str, layout) -> tuple[NDArray, NDArray, list[str | None], int, dict]:
+    """(times_s (T,), block (T, C, 3) metres world frame with NaN gaps, its columns (marker name,
+    or None for a skeleton joint still to compute), the skeleton's joint count J, meta).
+
+    ``layout(labels)`` orders the block (``trc.marker_block_layout``): the skeleton's joints first,
+    so the skeleton is a view of the block (its joints that are markers are read in place). The
+    block is left writeable for the joints still to compute."""
     import c3d  # the PyPI package; imported here so the other readers do not need it
 
     size = path.stat().st_size
@@ -148,14 +164,19 @@ def _read_points(path, up_axis: str) -> tuple[NDArray, NDArray, list[str], dict]
                 else:  # the same conventions as TRC: "y" up (x_w = x, y_w = -z, z_w = y) or "z" up (kept)
                     R, up = _axis_rotation(path, "+X", "+Y" if up_axis == "y" else "+Z"), f"+{up_axis.upper()} (given)"
                 RT_m = R.T * info["scale_m"]  # file units -> metres, file axes -> world
-                T, N = info["n_frames"], info["n_points"]
-                world = np.empty((T, N, 3), dtype=np.float64)  # filled frame by frame: no second copy
+                T = info["n_frames"]
+                columns, n_joints = layout(info["labels"])  # missing marker roles fail here, before the frames
+                col = {name: c for c, name in enumerate(columns) if name is not None}
+                where = np.array([col[name] for name in info["labels"]])  # file point -> block column
+                world = np.empty((T, len(columns), 3), dtype=np.float64)  # filled frame by frame: no second copy
+                world[:, [c for c, name in enumerate(columns) if name is None]] = np.nan  # computed later
                 k = 0
                 for k_frame, (_, frame, _) in enumerate(reader.read_frames(copy=False, check_nan=True)):
                     if k_frame >= T:
                         raise fail(path, f"frame {info['first_frame'] + k_frame}", f"more frames than the header's {T}")
-                    world[k_frame] = frame[:, :3] @ RT_m
-                    world[k_frame, frame[:, 3] < 0] = np.nan
+                    xyz = frame[:, :3] @ RT_m
+                    xyz[frame[:, 3] < 0] = np.nan
+                    world[k_frame, where] = xyz
                     k = k_frame + 1
         except MotionFormatError:
             raise
@@ -173,18 +194,18 @@ def _read_points(path, up_axis: str) -> tuple[NDArray, NDArray, list[str], dict]
         info["units"] = unit
     t = first_bad_row(world, MAX_COORDINATE_M, allow_nan=True)  # NaN: a gap; checked in blocks of rows
     if t is not None:
-        row = world[t]  # (N, 3)
+        row = world[t]  # (C, 3)
         n = int(np.flatnonzero(~((np.abs(row) <= MAX_COORDINATE_M) | np.isnan(row)).all(axis=1))[0])
-        raise fail(path, f"frame {info['first_frame'] + int(t)} (marker {info['labels'][n]})",
+        raise fail(path, f"frame {info['first_frame'] + int(t)} (marker {columns[n]})",
                    f"coordinate {world[t, n].tolist()} m is beyond {MAX_COORDINATE_M:g} m; expected a marker position "
                    f"(check POINT:UNITS={info['units']!r} and POINT:SCALE)")
-    world.flags.writeable = False
     times = np.arange(T, dtype=np.float64) / info["rate_hz"]
     meta = {"source": str(path), "format": "c3d", "frame_rate_hz": info["rate_hz"], "units_in_file": info["units"] if info["units_given"] else None,
             "units": info["units"], "units_inferred": units_inferred,
             "up_axis_in_file": up, "first_frame": info["first_frame"],
-            "c3d_processor": PROCESSORS[proc[0]], "analog_channels_ignored": info["analog_used"]}
-    return times, world, info["labels"], meta
+            "c3d_processor": PROCESSORS[proc[0]], "analog_channels_ignored": info["analog_used"],
+            "c3d_labels": info["labels"]}
+    return times, world, columns, n_joints, meta
 
 
 def _check_parameters(path, reader, size: int) -> dict:

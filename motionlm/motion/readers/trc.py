@@ -38,12 +38,12 @@ import itertools
 import os
 import re
 from dataclasses import dataclass
-from typing import Callable, Mapping, Sequence
+from typing import Callable, Collection, Mapping, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
 
-from motionlm.errors import ConfigError
+from motionlm.errors import ConfigError, ShapeError
 from motionlm.motion.readers._common import (
     MAX_ABS_POSITION_M,
     check_bounded,
@@ -280,6 +280,7 @@ def motion_from_markers(
     floor_height_m: float = 0.0,
     subject_height_m: float | None = None,
     hands_tracked: bool | None = None,
+    skeleton_out: NDArray[np.float64] | None = None,
 ) -> Motion:
     """A Motion from named marker trajectories (metres, world frame z up): the part TRC and C3D share.
 
@@ -304,6 +305,11 @@ def motion_from_markers(
     ``LH/wrist`` point; ``meta["hands_tracked"] = False`` and ``meta["untracked_limbs"] =
     ("LH", "RH")``, which the contact detector reads: those limbs are never in contact. The CoM
     then hangs the arms straight down from the shoulders.
+
+    skeleton_out: for a reader holding its markers in one (T, C, 3) block laid out by
+    :func:`marker_block_layout`: the block's first J columns (writeable); the skeleton is written
+    into them and the block is then handed over (frozen), so the skeleton costs no copy. The
+    marker arrays passed must then be read-only views of that block.
     """
     if body_frame not in ("pelvis", "walking"):
         raise ConfigError(f"body_frame must be 'pelvis' or 'walking', got {body_frame!r}")
@@ -346,7 +352,12 @@ def motion_from_markers(
         if np.all(np.isfinite(arr)):
             pts[f"marker/{name}"] = arr
     com = _marker_com(m, pts, hands=hands)
-    skel_names, skel_parents, skel_pts = _skeleton(m, pts, hands=hands)
+    skel_names, skel_parents, skel_pts = _skeleton(m, pts, hands=hands, out=skeleton_out)
+    if skeleton_out is not None:  # the reader's block, now complete: frozen down to its base
+        base = skeleton_out
+        while isinstance(base, np.ndarray):
+            base.flags.writeable = False
+            base = base.base
     meta = {
         **dict(meta), "markers": sorted(markers_world_m), "marker_set": match.name,
         "marker_roles": {role: "+".join(used) for role, used in match.roles.items()},
@@ -499,37 +510,83 @@ def _marker_com(m: Mapping[str, NDArray], pts: Mapping[str, NDArray], *, hands: 
     return winter_com(segs)
 
 
-def _skeleton(m, pts, *, hands: bool = True):
-    names: list[str] = ["pelvis"]
-    parents: list[int] = [-1]
-    arrs: list[NDArray] = [pts["pelvis"]]
-
-    def add(name, arr, parent):
-        names.append(name)
-        parents.append(names.index(parent))
-        arrs.append(arr)
-
+def _skeleton_spec(roles: Collection[str], hands: bool) -> list[tuple[str, str | None, str | None]]:
+    """The marker skeleton's joints in order: (joint, parent joint or None for the root, the
+    marker role the joint is, or None for a joint computed from others: the pelvis, the neck)."""
+    spec: list[tuple[str, str | None, str | None]] = [("pelvis", None, None)]
     for s in "LR":
-        if f"{s}.Knee" in m:
-            add(f"{s}_knee", m[f"{s}.Knee"], "pelvis")
+        knee = "pelvis"
+        if f"{s}.Knee" in roles:
+            spec.append((f"{s}_knee", "pelvis", f"{s}.Knee"))
             knee = f"{s}_knee"
-        else:
-            knee = "pelvis"
-        add(f"{s}_ankle", m.get(f"{s}.Ankle", pts[f"{s}F/heel"]), knee)
-        add(f"{s}_heel", pts[f"{s}F/heel"], f"{s}_ankle")
-        add(f"{s}_toe", pts[f"{s}F/toe"], f"{s}_ankle")
-    if "L.Shoulder" in m and "R.Shoulder" in m:
-        add("neck", 0.5 * (m["L.Shoulder"] + m["R.Shoulder"]), "pelvis")
+        spec.append((f"{s}_ankle", knee, f"{s}.Ankle" if f"{s}.Ankle" in roles else f"{s}.Heel"))
+        spec.append((f"{s}_heel", f"{s}_ankle", f"{s}.Heel"))
+        spec.append((f"{s}_toe", f"{s}_ankle", f"{s}.Toe"))
+    if "L.Shoulder" in roles and "R.Shoulder" in roles:
+        spec.append(("neck", "pelvis", None))
         for s in "LR":
-            add(f"{s}_shoulder", m[f"{s}.Shoulder"], "neck")
+            spec.append((f"{s}_shoulder", "neck", f"{s}.Shoulder"))
             if not hands:
                 continue
-            if f"{s}.Elbow" in m:
-                add(f"{s}_elbow", m[f"{s}.Elbow"], f"{s}_shoulder")
-                add(f"{s}_wrist", pts[f"{s}H/wrist"], f"{s}_elbow")
+            if f"{s}.Elbow" in roles:
+                spec.append((f"{s}_elbow", f"{s}_shoulder", f"{s}.Elbow"))
+                spec.append((f"{s}_wrist", f"{s}_elbow", f"{s}.Wrist"))
             else:
-                add(f"{s}_wrist", pts[f"{s}H/wrist"], f"{s}_shoulder")
-    return tuple(names), tuple(parents), np.stack(arrs, axis=1)
+                spec.append((f"{s}_wrist", f"{s}_shoulder", f"{s}.Wrist"))
+    return spec
+
+
+def marker_block_layout(path, names: Sequence[str], *, markers: Mapping[str, Sequence[str] | str] | None = None,
+                        hands_tracked: bool | None = None, where: str) -> tuple[list[str | None], int]:
+    """How a reader holding every marker in one (T, C, 3) block orders its columns so that the
+    skeleton :func:`motion_from_markers` builds is a view of the block, not a copy of it:
+    ``(columns, J)``, columns[c] the marker name of block column c, or None for a column the
+    skeleton computes (the pelvis, the neck, a joint from two averaged markers or a marker that
+    is a second joint too); the first J columns are the skeleton's joints. Pass the block's
+    first J columns as ``skeleton_out``. Raises as ``motion_from_markers`` does for missing roles
+    (before any frame is read)."""
+    match = _roles(path, names, markers, hands_tracked=hands_tracked, where=where)
+    spec = _skeleton_spec(match.roles, match.hands)
+    columns: list[str | None] = []
+    placed: set[str] = set()
+    for _, _, role in spec:
+        used = match.roles.get(role) if role is not None else None
+        if used is not None and len(used) == 1 and used[0] not in placed:
+            columns.append(used[0])
+            placed.add(used[0])
+        else:
+            columns.append(None)
+    return columns + [n for n in names if n not in placed], len(spec)
+
+
+def _same_view(a: NDArray, b: NDArray) -> bool:
+    """Whether ``a`` and ``b`` are the same memory seen the same way (one block column)."""
+    return (a.shape == b.shape and a.strides == b.strides
+            and a.__array_interface__["data"][0] == b.__array_interface__["data"][0])
+
+
+def _skeleton(m, pts, *, hands: bool = True, out: NDArray | None = None):
+    """(names, parents, (T, J, 3) joint positions) of the marker skeleton. With ``out`` (a
+    writeable (T, J, 3) view whose columns already hold the joints that are markers, laid out by
+    :func:`marker_block_layout`), the other joints are written into it and it is returned."""
+    spec = _skeleton_spec(m, hands)
+    names = tuple(j for j, _, _ in spec)
+    parents = tuple(-1 if p is None else names.index(p) for _, p, _ in spec)
+
+    def value(joint: str, role: str | None) -> NDArray:
+        if role is not None:
+            return m[role]
+        return pts["pelvis"] if joint == "pelvis" else 0.5 * (m["L.Shoulder"] + m["R.Shoulder"])  # the neck
+
+    if out is None:
+        return names, parents, np.stack([value(j, r) for j, _, r in spec], axis=1)
+    if out.shape[1] != len(spec):
+        raise ShapeError(f"skeleton_out: {out.shape[1]} joint columns for a skeleton of {len(spec)} joints")
+    for k, (joint, _, role) in enumerate(spec):
+        v = value(joint, role)
+        if not _same_view(v, out[:, k]):
+            out[:, k] = v
+    return names, parents, out
 
 
 # --------------------------------------------------------------------------------------------
