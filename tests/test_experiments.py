@@ -182,6 +182,27 @@ def test_table2_best_cell_is_bold_everywhere(swept):
     assert tab.cell(3, "wb").endswith(f"± {tab.spread.loc[3, 'wb']:.2f}")
 
 
+@pytest.mark.parametrize("significant", [True, None, False])
+def test_the_heatmap_bolds_the_best_cell_only_when_the_tables_do(swept, tmp_path, monkeypatch, significant):
+    """The heat map follows the tables' policy: the best cell bold and framed red unless its lead
+    is shown not significant (then outlined dashed, not bold, and the title says so)."""
+    import dataclasses
+
+    from motionlm.viz import tables as viz_tables
+    figs = []
+    monkeypatch.setattr(viz_tables.plt, "close", figs.append)
+    tab = dataclasses.replace(table2(scan_runs([swept])), best_significant=significant)
+    viz_tables.table2_heatmap(tab, tmp_path / "h.png")
+    ax = figs[0].axes[0]
+    order, col = tab.best
+    at = (list(tab.values.columns).index(col), list(tab.values.index).index(order))
+    (cell,) = [t for t in ax.texts if tuple(t.get_position()) == at]
+    assert (cell.get_fontweight() == "bold") == (significant is not False)
+    frames = [r for r in ax.patches if r.get_edgecolor()[:3] == (1.0, 0.0, 0.0)]
+    assert len(frames) == (0 if significant is False else 1)
+    assert ("not significant" in ax.get_title()) == (significant is False)
+
+
 def test_write_comparison_files_and_heatmap(swept, tmp_path):
     out = write_comparison(scan_runs([swept]), tmp_path)
     for key in ("runs_csv", "table2_md", "table2_csv", "table2_tex", "table2_png", "models_md"):

@@ -30,11 +30,15 @@ class Table2Like(Protocol):
     def best(self) -> tuple[int, str] | None: ...
     @property
     def column_labels(self) -> Sequence[str]: ...  # the columns' readable names, in order
+    @property
+    def best_significant(self) -> bool | None: ...  # the best cell's lead over the runner-up (None: not tested)
 
 
 def table2_heatmap(table: Table2Like, path: str | Path, *, title: str = "cross-validated perplexity (pooled over folds)") -> Path:
-    """Orders x smoothing heat map of ``table.values``; failed cells hatched and labelled 'failed',
-    the best cell framed. Returns the PNG path."""
+    """Orders x smoothing heat map of ``table.values``; failed cells hatched and labelled 'failed'.
+    The best (lowest) cell is bold and framed in red, as the tables bold it, unless
+    ``table.best_significant`` is False (its lead over the runner-up is not significant): then it
+    is only outlined dashed and the title says so. Returns the PNG path."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     vals = table.values.to_numpy(dtype=float)
@@ -44,6 +48,9 @@ def table2_heatmap(table: Table2Like, path: str | Path, *, title: str = "cross-v
     im = ax.imshow(masked, cmap="viridis_r", aspect="auto")
     ax.set_facecolor("#dddddd")
     best = table.best
+    lead = getattr(table, "best_significant", None) is not False  # as the tables: bold unless shown not significant
+    if best is not None and not lead:
+        title += "\n(dashed: the lowest, its lead not significant)"
     for i, order in enumerate(table.values.index):
         for j, col in enumerate(table.values.columns):
             st = table.status.loc[order, col]
@@ -52,12 +59,13 @@ def table2_heatmap(table: Table2Like, path: str | Path, *, title: str = "cross-v
                 norm = (v - np.nanmin(vals)) / (np.nanmax(vals) - np.nanmin(vals) + 1e-12)
                 ax.text(j, i, f"{v:.3f}", ha="center", va="center", fontsize=9,
                         color="white" if norm > 0.5 else "black",
-                        fontweight="bold" if (order, col) == best else "normal")
+                        fontweight="bold" if (order, col) == best and lead else "normal")
             else:
                 ax.add_patch(plt.Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, hatch="//", edgecolor="#888888", lw=0))
                 ax.text(j, i, st, ha="center", va="center", fontsize=8, color="#aa0000" if st == "failed" else "#555555")
             if (order, col) == best:
-                ax.add_patch(plt.Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, edgecolor="red", lw=2))
+                ax.add_patch(plt.Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, edgecolor="red" if lead else "#333333",
+                                           lw=2, ls="-" if lead else "--"))
     ax.set_xticks(range(n_cols), list(table.column_labels), rotation=20, ha="right", fontsize=8)
     ax.set_yticks(range(n_rows), [str(o) for o in table.values.index])
     ax.set_ylabel("order n")
