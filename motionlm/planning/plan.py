@@ -73,6 +73,9 @@ class Plan:
     task_name: str = ""
     translation_scale: float = 1.0
     complete: bool = True
+    #: where w_1 stands along the walk (m): 0 for a plan from the start, the current position for a
+    #: re-plan (motionlm.planning.replan), whose steps' distance_m continue from it
+    start_m: float = 0.0
 
     def __post_init__(self) -> None:
         if len(self.steps) != len(self.tokens) - 1:
@@ -105,11 +108,11 @@ class Plan:
 
     @property
     def distance_m(self) -> float:
-        return self.steps[-1].distance_m if self.steps else 0.0
+        return self.steps[-1].distance_m if self.steps else self.start_m
 
     def positions_m(self) -> tuple[float, ...]:
         """The position of every pose w_1 .. w_n along the walk."""
-        return (0.0,) + tuple(s.distance_m for s in self.steps)
+        return (self.start_m,) + tuple(s.distance_m for s in self.steps)
 
     # ---- Table III ------------------------------------------------------------------------
     def to_dataframe(self) -> pd.DataFrame:
@@ -136,7 +139,7 @@ class Plan:
 
     # ---- JSON -----------------------------------------------------------------------------
     def to_dict(self) -> dict:
-        return {
+        out = {
             "format": "motionlm.Plan", "version": PLAN_FORMAT_VERSION, "task": self.task_name,
             "tokens": list(self.tokens), "steps": [asdict(s) for s in self.steps],
             "start_log10_prob": self.start_log10_prob, "start_penalty": self.start_penalty,
@@ -144,6 +147,9 @@ class Plan:
             "distance_m": self.distance_m, "translation_scale": self.translation_scale,
             "complete": self.complete, "stats": asdict(self.stats),
         }
+        if self.start_m:
+            out["start_m"] = self.start_m  # a re-plan's; absent (0) for a plan from the start
+        return out
 
     def save_json(self, path: str | Path) -> Path:
         return atomic_write_json(path, self.to_dict())
@@ -158,7 +164,7 @@ class Plan:
                        start_log10_prob=float(obj["start_log10_prob"]), start_penalty=float(obj["start_penalty"]),
                        stats=SearchStats(**obj["stats"]), task_name=str(obj.get("task", "")),
                        translation_scale=float(obj.get("translation_scale", 1.0)),
-                       complete=bool(obj.get("complete", True)))
+                       complete=bool(obj.get("complete", True)), start_m=float(obj.get("start_m", 0.0)))
         except (KeyError, TypeError, ValueError) as exc:
             raise InvalidRecordError(f"{where}: malformed Plan record: {exc}") from exc
 

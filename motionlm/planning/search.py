@@ -84,7 +84,8 @@ class Problem:
 
     Immutable after construction, apart from ``heuristics``: the heuristics
     :func:`build_heuristic` built for it, by (kind, max_states, cell_m, context), kept as long as
-    the problem is. Every search call keeps its frontier local.
+    the problem is, and re-planning's ``rows_cache`` and ``learned`` (values that only depend on
+    the problem). Every search call keeps its frontier local.
     """
 
     def __init__(self, task: Task, scorer: Scorer, translation: TranslationModel) -> None:
@@ -129,7 +130,11 @@ class Problem:
         self.allowed = _AllowedLookup(task)
         self.max_hold = tuple(task.max_hold_m[limb] for limb in LIMB_ORDER)
         self.weight = task.penalty_per_unused_contact
-        self.heuristics: dict[tuple[str, int, float, int], Heuristic] = {}
+        self.heuristics: dict[tuple, Heuristic] = {}
+        #: re-planning's caches (motionlm.planning.replan): model rows per state, and the lower bounds
+        #: on the cost to go that earlier searches of this problem proved (Adaptive A*), per state
+        self.rows_cache: dict[Hashable, np.ndarray] = {}
+        self.learned: dict[tuple, float] = {}
 
     def reachable_tokens(self) -> set[int]:
         seen, stack = {self.start_id}, [self.start_id]
@@ -146,11 +151,13 @@ class Problem:
 # the admissible heuristic
 
 
-def optimistic_lm_costs(problem: Problem, *, max_states: int = 50_000, context: int = 3
+def optimistic_lm_costs(problem: Problem, *, max_states: int = 50_000, context: int = 3,
+                        seeds: Sequence[tuple[Hashable, tuple[int, ...]]] = ()
                         ) -> dict[tuple[tuple[int, ...], int], float] | None:
     """min over reachable model states s of -log10 P(b | s), per (last ``context`` poses, next pose).
 
-    Enumerates the (state, last poses) pairs reachable from ``<s> start`` along known
+    Enumerates the (state, last poses) pairs reachable from ``<s> start`` (and from every
+    (model state, last ``context`` pose ids) of ``seeds``: a re-plan's current state) along known
     transitions, one batched ``logprobs`` call per layer; poses before the start are -1 (``<s>``).
     Exact for finite-state models (n-grams, whose state is the shortest context); returns None
     when more than ``max_states`` pairs exist (a neural model's states never merge), and the
@@ -159,8 +166,8 @@ def optimistic_lm_costs(problem: Problem, *, max_states: int = 50_000, context: 
     scorer = problem.scorer
     s0 = scorer.advance(scorer.initial_state(), problem.start_id)
     c0 = (-1,) * (context - 1) + (problem.start_id,)
-    seen = {(s0, c0)}
-    layer = [(s0, c0)]
+    layer = list(dict.fromkeys([(s0, c0)] + [(s, tuple(c)) for s, c in seeds]))
+    seen = set(layer)
     cost: dict[tuple[tuple[int, ...], int], float] = {}
     while layer:
         nxt = []
@@ -210,8 +217,9 @@ _DP_BLOCK = 32
 
 
 def _dp_rows(H: np.ndarray, G: np.ndarray, MP: np.ndarray, src: np.ndarray, dst: np.ndarray, t: np.ndarray,
-             c: np.ndarray, cell_m: float) -> None:
-    """Fill H (K + 1, N) row by row: H[row, a] = min over edges a -> b of c + min G[landing cells, b].
+             c: np.ndarray, cell_m: float, first: int = 0, last: int | None = None) -> None:
+    """Fill H (K + 1, N) rows ``first`` .. ``last`` (default K; the rows below ``first`` are final):
+    H[row, a] = min over edges a -> b of c + min G[landing cells, b].
 
     An edge (src a, dst b, translation t, cost c) from remaining-distance cell k lands anywhere in
     [k cell_m - t, (k + 1) cell_m - t]: cells jlo..jhi (-1: the done row 0). Row 0 and any row an
@@ -227,9 +235,10 @@ def _dp_rows(H: np.ndarray, G: np.ndarray, MP: np.ndarray, src: np.ndarray, dst:
     N = H.shape[1]
     Gf = G.reshape(-1)  # a view: G is C-contiguous
     zeros = np.zeros_like(src)
-    _fixed_point(H, G, MP, 0, src, dst, c, zeros, zeros, zeros, usrc, starts)
-    K = H.shape[0] - 1
-    for k0 in range(0, K, _DP_BLOCK):
+    if first == 0:
+        _fixed_point(H, G, MP, 0, src, dst, c, zeros, zeros, zeros, usrc, starts)
+    K = H.shape[0] - 1 if last is None else last
+    for k0 in range(max(first, 1) - 1, K, _DP_BLOCK):
         ks = np.arange(k0, min(k0 + _DP_BLOCK, K))[:, None]
         r_lo, r_hi = ks * cell_m - t, (ks + 1) * cell_m - t
         jlo = np.where(r_lo <= POSITION_TOL_M, -1, np.floor(r_lo / cell_m)).astype(np.int64)
@@ -286,15 +295,22 @@ class Heuristic:
     """
 
     def __init__(self, problem: Problem, lm_costs: dict[tuple[tuple[int, ...], int], float] | None, *,
-                 cell_m: float = DEFAULT_CELL_M, context: int = _ASTAR.context) -> None:
+                 cell_m: float = DEFAULT_CELL_M, context: int = _ASTAR.context, from_m: float = 0.0,
+                 previous: "Heuristic | None" = None) -> None:
+        """from_m: the bound is needed only at positions >= from_m (a re-plan's): the rows of
+        larger remaining distance are left at 0 (admissible, uninformed). previous: the bound of
+        a problem of the same walk that differs only in its windows (a scene change): its model
+        bound is reused and so are its rows wherever the two tasks agree from there to the end."""
         if not (isinstance(cell_m, (int, float)) and cell_m > 0):
             raise ConfigError(f"planner.cell_m must be > 0, got {cell_m!r}")
         self._built_for = (problem.task, problem.scorer, problem.translation)
         self.kind = "lm+penalty" if lm_costs is not None else "penalty"
         self.cell_m = float(cell_m)
+        self.lm_costs = lm_costs
         D, V = problem.distance_m, len(problem.vocab)
         K = int(math.floor(D / cell_m)) + 1  # cells 0..K-1 cover remaining distance (0, D]
         self.K = K
+        self.from_m = float(from_m)
         # abstract nodes: contexts; edges: context -> next context with (translation, optimistic cost)
         self.context = context if lm_costs is not None else 1
         ctx_index: dict[tuple[int, ...], int] = {}
@@ -331,12 +347,33 @@ class Heuristic:
             pen_of_mask[m, ok] = problem.weight * unused_all[m, ok]
         # MP[j + 1]: min penalty over the positions of cell j; MP[0]: the done cell (position >= D)
         MPt = _min_penalty_rows(problem, pen_of_mask, K, cell_m)
+        self._MPt = MPt
+        self._signature = (problem.scorer, problem.translation, problem.end_id, problem.distance_m, self.cell_m,
+                           self.context, tuple(problem.usable), problem.weight, id(lm_costs))
+        # the last row a path at from_m can query (+1: rounding)
+        last_row = K if from_m <= 0 else min(K, int(max(D - from_m, 0.0) // cell_m) + 2)
+        first = 0
+        if previous is not None and previous._signature == self._signature:
+            same = np.all(previous._MPt == MPt, axis=1)
+            first = int(np.argmin(same)) if not same.all() else K + 1
+            first = min(first, int(previous._last_row) + 1)
+        self._last_row = last_row
         MP = MPt[:, last]  # (K + 1, N)
-        H = np.full((K + 1, N), INF)
-        G = np.full((K + 1, N), INF)  # G = MP + H, kept row by row
-        H[0, last == problem.end_id] = 0.0  # done cell: the end pose ends the plan
-        G[0] = MP[0] + H[0]
-        _dp_rows(H, G, MP, src_a, dst_a, t_a, c_a, cell_m)
+        if first > 0:
+            H, G = previous.H.copy(), MP + previous.H
+        else:
+            H = np.full((K + 1, N), INF)
+            G = np.full((K + 1, N), INF)  # G = MP + H, kept row by row
+            H[0, last == problem.end_id] = 0.0  # done cell: the end pose ends the plan
+            G[0] = MP[0] + H[0]
+        if first <= last_row:
+            H[first:last_row + 1] = INF
+            if first == 0:
+                H[0, last == problem.end_id] = 0.0
+            G[first:last_row + 1] = MP[first:last_row + 1] + H[first:last_row + 1]
+            _dp_rows(H, G, MP, src_a, dst_a, t_a, c_a, cell_m, first=first, last=last_row)
+        H[last_row + 1:] = 0.0  # never queried from positions >= from_m: the trivial bound
+        self.rows_computed = max(0, last_row + 1 - first)
         self.H = H
         self.D = D
 
@@ -360,31 +397,51 @@ class Heuristic:
 
 
 def build_heuristic(problem: Problem, kind: str = _ASTAR.heuristic, *, max_states: int = _ASTAR.max_heuristic_states,
-                    cell_m: float = DEFAULT_CELL_M, context: int = _ASTAR.context) -> Heuristic | None:
+                    cell_m: float = DEFAULT_CELL_M, context: int = _ASTAR.context, from_m: float = 0.0,
+                    seeds: Sequence[tuple[Hashable, tuple[int, ...]]] = (), previous: Heuristic | None = None
+                    ) -> Heuristic | None:
     """kind: 'auto' (the model bound when its states can be enumerated, else penalty-only),
     'lm' (the model bound, ConfigError if it cannot be enumerated), 'penalty', or 'none'.
 
     Kept in ``problem.heuristics``: built once per problem and parameters, however often the
     problem is searched. Pass the result to ``astar(..., heuristic=h)`` or ``beam`` to reuse it
-    for another Problem of the same task, scorer and translation model."""
+    for another Problem of the same task, scorer and translation model.
+
+    For re-planning (:mod:`motionlm.planning.replan`): ``from_m`` builds only the rows needed at
+    positions >= from_m; ``seeds`` adds (model state, last ``context`` pose ids) pairs the state
+    enumeration starts from besides ``<s> start``; ``previous``, the bound of the scene before a
+    change (same walk, scorer, translation model, limbs and end pose, other windows), lends its
+    model bound and the rows where the two tasks agree."""
     if kind not in ("auto", "lm", "penalty", "none"):
         raise ConfigError(f"planner.heuristic must be auto, lm, penalty or none, got {kind!r}")
     if kind == "none":
         return None
     if not isinstance(context, int) or not 1 <= context <= MAX_CONTEXT:
         raise ConfigError(f"planner.context must be an int in 1..{MAX_CONTEXT}, got {context!r}")
-    key = (kind, max_states, cell_m, context)
+    seeds = tuple(seeds)
+    key = (kind, max_states, cell_m, context) + ((float(from_m), seeds) if from_m or seeds else ())
     h = problem.heuristics.get(key)
     if h is not None:
         return h
     lm_costs = None
     if kind in ("auto", "lm"):
-        lm_costs = optimistic_lm_costs(problem, max_states=max_states, context=context)
+        if previous is not None and previous.lm_costs is not None and previous.context == context and \
+                previous._lm_key == _lm_key(problem, max_states, context, seeds):
+            lm_costs = previous.lm_costs
+        else:
+            lm_costs = optimistic_lm_costs(problem, max_states=max_states, context=context, seeds=seeds)
         if lm_costs is None and kind == "lm":
             raise ConfigError(f"planner.heuristic=lm: the model has more than {max_states} reachable states "
                               "(a neural model?); use heuristic=auto or penalty")
-    h = problem.heuristics[key] = Heuristic(problem, lm_costs, cell_m=cell_m, context=context)
+    h = Heuristic(problem, lm_costs, cell_m=cell_m, context=context, from_m=from_m, previous=previous)
+    h._lm_key = _lm_key(problem, max_states, context, seeds)
+    problem.heuristics[key] = h
     return h
+
+
+def _lm_key(problem: Problem, max_states: int, context: int, seeds: tuple) -> tuple:
+    """What the state enumeration of :func:`optimistic_lm_costs` depends on."""
+    return (problem.scorer, problem.translation, problem.start_id, tuple(problem.usable), max_states, context, seeds)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -420,12 +477,17 @@ class _Node:
     def key(self) -> tuple:
         return (self.lm_state, self.token_id, round(self.pos_m, 9), self.hold_start_m)
 
+    def learn_key(self) -> tuple:
+        """key() with the hold starts rounded too: a re-plan's state, rebuilt from the hold used
+        (position - hold start), meets the state an earlier search expanded."""
+        return (self.lm_state, self.token_id, round(self.pos_m, 9), tuple(round(h, 9) for h in self.hold_start_m))
+
 
 class _Search:
     """Shared machinery: the start path, expansion under constraints 2-3, goal test, plans."""
 
     def __init__(self, problem: Problem, strategy: str, *, max_iterations: int, time_limit_s: float,
-                 heuristic: Heuristic | None) -> None:
+                 heuristic: Heuristic | None, rows_cache: dict | None = None) -> None:
         if not isinstance(max_iterations, int) or max_iterations < 1:
             raise ConfigError(f"planner.max_iterations must be an int >= 1, got {max_iterations!r}")
         if not (isinstance(time_limit_s, (int, float)) and time_limit_s > 0):
@@ -437,7 +499,7 @@ class _Search:
         self.iterations = self.expansions = self.lm_calls = self.pruned = 0
         self.heuristic_time_s = 0.0
         self.cost_lower_bound: float | None = None  # set by the strategies that certify one
-        self._rows: dict[Hashable, np.ndarray] = {}
+        self._rows: dict[Hashable, np.ndarray] = {} if rows_cache is None else rows_cache
 
     # -- model rows, cached per state
     def rows(self, states: Sequence[Hashable]) -> list[np.ndarray]:
@@ -535,7 +597,8 @@ class _Search:
                       for i, (a, b) in enumerate(zip(chain, chain[1:]), start=1))
         return Plan(tokens=tuple(vocab.token(n.token_id) for n in chain), steps=steps,
                     start_log10_prob=chain[0].log10_prob, start_penalty=chain[0].penalty, stats=self.stats(),
-                    task_name=self.p.task.name, translation_scale=self.p.scale, complete=complete)
+                    task_name=self.p.task.name, translation_scale=self.p.scale, complete=complete,
+                    start_m=chain[0].pos_m)
 
     def fail(self, reason: str, why: str, best: _Node | None) -> NoPlanFound:
         task = self.p.task
@@ -652,11 +715,23 @@ def astar(problem: Problem, *, heuristic: str | Heuristic = _ASTAR.heuristic, ma
     s, hf = _informed_search(problem, "astar", heuristic=heuristic, max_iterations=max_iterations,
                              time_limit_s=time_limit_s, max_heuristic_states=max_heuristic_states, cell_m=cell_m,
                              context=context)
-    start = s.start()
+    return s.plan(_astar_run(s, hf, s.start()))
+
+
+def _astar_run(s: "_Search", hf: Callable, start: "_Node", learned: dict | None = None) -> "_Node":
+    """A* from ``start``: the goal node of least cost (s.cost_lower_bound set to its cost).
+
+    learned (re-planning): search state (:meth:`_Node.learn_key`) -> a lower bound on its cost to
+    go learned by earlier searches of the same problem (Adaptive A*), used as max(h, learned); on
+    success it is updated with optimum - cost for every state this search expanded."""
     counter = 0
+    h0 = hf(start.last_ids, start.pos_m)
+    if learned:
+        h0 = max(h0, learned.get(start.learn_key(), 0.0))
     # ties in f go to the path further along (then insertion order): fewer iterations, same optimum
-    heap = [(start.cost + hf(start.last_ids, start.pos_m), -start.pos_m, counter, start)]
+    heap = [(start.cost + h0, -start.pos_m, counter, start)]
     best_cost = {start.key(): start.cost}
+    expanded = []
     best = None
     while True:
         if not heap:
@@ -671,12 +746,22 @@ def astar(problem: Problem, *, heuristic: str | Heuristic = _ASTAR.heuristic, ma
         s.iterations += 1
         if s.is_goal(node):
             s.cost_lower_bound = node.cost  # f is admissible and popped in order: this cost is the optimum
-            return s.plan(node)
+            if learned is not None:
+                for n in expanded:
+                    k = n.learn_key()
+                    v = node.cost - n.cost
+                    if v > learned.get(k, 0.0):
+                        learned[k] = v
+            return node
+        if learned is not None:
+            expanded.append(node)
         row = s.rows([node.lm_state])[0]
         for ch in s.children(node, row):
             hv = hf(ch.last_ids, ch.pos_m)
             if hv == INF:
                 continue
+            if learned:
+                hv = max(hv, learned.get(ch.learn_key(), 0.0))
             k = ch.key()
             if ch.cost >= best_cost.get(k, INF):
                 continue
@@ -706,7 +791,12 @@ def beam(problem: Problem, *, width: int = _BEAM.width, heuristic: str | Heurist
     s, hf = _informed_search(problem, "beam", heuristic=heuristic, max_iterations=max_iterations,
                              time_limit_s=time_limit_s, max_heuristic_states=max_heuristic_states, cell_m=cell_m,
                              context=context)
-    frontier = [s.start()]
+    return _beam_run(s, hf, s.start(), width)
+
+
+def _beam_run(s: "_Search", hf: Callable, start: "_Node", width: int) -> Plan:
+    """The beam of :func:`beam` from ``start``."""
+    frontier = [start]
     start_f = frontier[0].cost + hf(frontier[0].last_ids, frontier[0].pos_m)
     dropped_f = INF  # the least f of the paths dropped by the width
     done: _Node | None = None
