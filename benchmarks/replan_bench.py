@@ -3,7 +3,7 @@
     python benchmarks/replan_bench.py [--points 10] [--repeats 3] [--seed 0] [--skip-neural] [--json PATH]
 
 Model: the 5-gram Witten-Bell n-gram (conf/model/ngram.yaml) of the default corpus. Per paper task
-the A* plan from the start is computed once (its bound built once: the scene's); then at
+the A* plan from the start is computed once (`first ms`: its bound built once, the scene's); then at
 ``--points`` poses evenly spread along it the walk is re-planned from the state there
 (:meth:`motionlm.planning.PlanState.from_plan_prefix`, :func:`motionlm.planning.replan`):
 
@@ -82,7 +82,7 @@ def main(argv=None) -> int:
         except Exception as exc:  # noqa: BLE001 - reported
             print(f"neural scorer: not available ({type(exc).__name__}: {exc})")
 
-    hdr = (f"{'task':12} {'poses':>5} {'bound ms':>8} {'replan ms':>9} {'replans/s':>9} {'no-learn ms':>11} "
+    hdr = (f"{'task':12} {'poses':>5} {'first ms':>8} {'replan ms':>9} {'replans/s':>9} {'no-learn ms':>11} "
            f"{'scene ms':>8} {'beam ngram':>10} {'beam lstm':>9} {'lstm/ngram':>10}")
     print(hdr + "\n" + "-" * len(hdr))
     ok, record = True, {}
