@@ -124,6 +124,11 @@ class Problem:
             self.succ[ia].append((ib, t * self.scale, translation.is_estimated(a, b)))
         for lst in self.succ:
             lst.sort()
+        # the successors as the search expands them: (b, translation, estimated, mask of b, the
+        # limbs b keeps in contact from a, the limbs b begins a contact with)
+        m = [int(x) for x in self.mask]
+        self._expand = [[(b, t, est, m[b], [i for i in range(4) if (m[a] & m[b]) >> i & 1], m[b] & ~m[a])
+                         for b, t, est in lst] for a, lst in enumerate(self.succ)]
         self.start_id = vocab.id(task.start_token)
         self.end_id = vocab.id(task.end_token)
         self.distance_m = task.distance_m
@@ -133,8 +138,10 @@ class Problem:
         self.heuristics: dict[tuple, Heuristic] = {}
         #: re-planning's caches (motionlm.planning.replan): model rows per state, and the lower bounds
         #: on the cost to go that earlier searches of this problem proved (Adaptive A*), per state
-        self.rows_cache: dict[Hashable, np.ndarray] = {}
+        self.rows_cache: dict[Hashable, list[float]] = {}
         self.learned: dict[tuple, float] = {}
+        #: (model state, token id) -> the model state after it, shared by every search of the problem
+        self.advance_cache: dict[tuple, Hashable] = {}
 
     def reachable_tokens(self) -> set[int]:
         seen, stack = {self.start_id}, [self.start_id]
@@ -211,6 +218,9 @@ def _min_penalty_rows(problem: Problem, pen_of_mask: np.ndarray, K: int, cell_m:
         out[j + 1] = row(max(D - (j + 1) * cell_m, 0.0), D - j * cell_m)
     return out
 
+
+#: the most (model state, token) pairs a problem keeps advanced (then the cache starts again)
+_ADVANCE_CACHE_MAX = 200_000
 
 #: rows of the heuristic's DP whose landing cells are computed in one block
 _DP_BLOCK = 32
@@ -385,9 +395,9 @@ class Heuristic:
             return INF  # a context no reachable model state has: the path cannot occur
         r = self.D - position_m
         if r <= POSITION_TOL_M:
-            return float(self.H[0, i])
+            return self.H.item(0, i)
         j = min(int(r // self.cell_m), self.K - 1)
-        return float(self.H[j + 1, i])
+        return self.H.item(j + 1, i)
 
     def fits(self, problem: Problem) -> bool:
         """Whether this bound is the one of ``problem``: its task equal to the one the bound was
@@ -508,7 +518,7 @@ class _Search:
             out = self.p.scorer.logprobs(missing)
             self.lm_calls += 1
             for s, row in zip(missing, out):
-                self._rows[s] = np.asarray(row, dtype=np.float64)
+                self._rows[s] = np.asarray(row, dtype=np.float64).tolist()  # Python floats: fast to index
         return [self._rows[s] for s in states]
 
     def start(self) -> _Node:
@@ -527,42 +537,41 @@ class _Search:
         node.last_ids = _start_last(p)
         return node
 
-    def children(self, node: _Node, row: np.ndarray) -> list[_Node]:
+    def children(self, node: _Node, row: list[float]) -> list[_Node]:
+        """Every successor allowed where it lands (constraint 2) within its hold limits (constraint 3);
+        ``row``: log10 P(. | node's model state) per token id."""
         p = self.p
         out = []
-        m_a = int(p.mask[node.token_id])
-        for b, t, est in p.succ[node.token_id]:
+        pos0, hold0, cost0 = node.pos_m, node.hold_start_m, node.cost
+        allowed_at, max_hold, weight = p.allowed, p.max_hold, p.weight
+        for b, t, est, m_b, keep, begin in p._expand[node.token_id]:
             lp = row[b]
             if lp == -INF:
                 continue
-            pos = node.pos_m + t
-            allowed = p.allowed(pos)
-            m_b = int(p.mask[b])
+            pos = pos0 + t
+            allowed = allowed_at(pos)
             if m_b & ~allowed:
                 continue  # constraint 2
-            holds = []
             ok = True
-            for i in range(4):
-                bit = 1 << i
-                if m_b & bit:
-                    if m_a & bit:
-                        h0 = node.hold_start_m[i]
-                        if pos - h0 > p.max_hold[i] + POSITION_TOL_M:
-                            ok = False  # constraint 3
-                            break
-                        holds.append(h0)
-                    else:
-                        holds.append(pos)
-                else:
-                    holds.append(_NO_HOLD)
+            for i in keep:
+                if pos - hold0[i] > max_hold[i] + POSITION_TOL_M:
+                    ok = False  # constraint 3
+                    break
             if not ok:
                 continue
-            pen = p.weight * _POPCOUNT[allowed & ~m_b & 15]
-            lp = float(lp)
-            out.append(_Node(node.cost - lp + pen, pos, b, None, tuple(holds), node, lp, pen, t, est))
-        # advance the model state only for the children kept
+            holds = tuple(hold0[i] if i in keep else pos if begin >> i & 1 else _NO_HOLD for i in range(4))
+            pen = weight * _POPCOUNT[allowed & ~m_b & 15]
+            out.append(_Node(cost0 - lp + pen, pos, b, None, holds, node, lp, pen, t, est))
+        # advance the model state only for the children kept (cached per problem: n-gram states recur)
+        cache, state = p.advance_cache, node.lm_state
+        if len(cache) > _ADVANCE_CACHE_MAX:
+            cache.clear()
         for ch in out:
-            ch.lm_state = p.scorer.advance(node.lm_state, ch.token_id)
+            k = (state, ch.token_id)
+            nxt = cache.get(k)
+            if nxt is None:
+                nxt = cache[k] = p.scorer.advance(state, ch.token_id)
+            ch.lm_state = nxt
         self.expansions += len(out)
         return out
 
