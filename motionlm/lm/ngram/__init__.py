@@ -10,8 +10,7 @@ The two names are imported on first use (PEP 562), so that ``motionlm-ngram -hel
 usage paths of the command line answer without loading numpy.
 """
 
-from typing import TYPE_CHECKING
-
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing (10-15 ms of -help)
 if TYPE_CHECKING:  # pragma: no cover
     from motionlm.lm.ngram.estimation import estimate
     from motionlm.lm.ngram.model import NgramLM

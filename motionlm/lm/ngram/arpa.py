@@ -18,6 +18,7 @@ import gzip
 import os
 import re
 from dataclasses import dataclass
+from itertools import repeat
 from pathlib import Path
 
 import numpy as np
@@ -107,7 +108,10 @@ _WS = " \t\r"  # SRILM's and KenLM's field separators, less the line end
 _OTHER_WS = re.compile("[\x0b\x0c\x1c-\x1f\x85\xa0\u1680\u2000-\u200a\u2028\u2029\u202f\u205f\u3000]")
 _FIELDS = re.compile(r"[^ \t\r]+").findall
 _MARK = re.compile(r"\n[ \t\r]*\\")  # a line starting with a backslash: \N-grams:, \end\ or an error
-_NUM_CHARS = re.compile(r"[^-+0-9.eEinf\n]")  # over these characters float() takes what strtod does, and inf
+# over these characters float() takes what strtod does, and inf (str.translate deletes them: what is left is other)
+_NUM_DELETE = str.maketrans("", "", "-+0123456789.eEinf\n")
+_ASCII_OTHER_WS = bytes(range(0x0b, 0x0d)) + bytes(range(0x1c, 0x20))  # _OTHER_WS's ASCII characters
+_KEEP_ASCII_OTHER_WS = bytes(b for b in range(256) if b not in _ASCII_OTHER_WS)  # bytes.translate deletes these
 _NUM = re.compile(r"[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][-+]?[0-9]+)?\Z")
 _BOM = b"\xef\xbb\xbf"
 _LP, _BW = "log10 probability", "backoff weight"
@@ -173,7 +177,7 @@ def _column(tokens, what: str) -> tuple[np.ndarray | None, int | None, str]:
     """Parse and check one number column: (float64 values, None, "") or (None, index of the first
     bad token, message)."""
     vals = None
-    if _NUM_CHARS.search("\n".join(tokens)) is None:
+    if not "\n".join(tokens).translate(_NUM_DELETE):  # 8x faster than a regular expression
         try:
             vals = np.fromiter(map(float, tokens), np.float64, count=len(tokens))
         except ValueError:
@@ -235,6 +239,62 @@ def _values(sec: _Section, name: str, upto: int | None = None) -> None:
         sec.fields = sec.seg = None
 
 
+_SEP = np.zeros(256, dtype=bool)
+_SEP[[9, 10, 13, 32]] = True  # the bytes of "\t\n\r ": str.split()'s whitespace once _OTHER_WS is absent
+
+
+def _fast_section(k: int, line: int, seg: list[str], use_n: int) -> _Section | None:
+    """The section of the lines ``seg`` parsed as :class:`_Section`, ``_check_fields`` and
+    ``_values`` would parse it, vectorised: the field count of every line from the bytes (numpy),
+    the fields from one ``str.split`` of the whole section, the columns by slicing. None where
+    anything is wrong (a line's field count, a number): the slow path then reports it, so errors
+    are the same. Only for text without ``_OTHER_WS`` (there ``str.split`` splits on " \t\r\n")."""
+    chunk = "\n".join(seg)
+    raw = np.frombuffer(chunk.encode("utf-8"), dtype=np.uint8)
+    sep = _SEP[raw]
+    starts = np.flatnonzero(~sep & np.concatenate(([True], sep[:-1])))  # the first byte of every field
+    line_ends = np.append(np.flatnonzero(raw == 10), len(raw))
+    cnt = np.diff(np.searchsorted(starts, line_ends), prepend=0)  # fields per line of seg
+    rows = np.flatnonzero(cnt)
+    c = cnt[rows]
+    if not ((c == k + 1) | (c == k + 2)).all():
+        return None
+    sec = _Section.__new__(_Section)
+    sec.k, sec.line, sec.seg, sec.fields, sec.n = k, line, None, None, len(rows)
+    sec.rows = None if not len(rows) or rows[-1] == len(rows) - 1 else rows.tolist()
+    sec.lens = set(np.unique(c).tolist())
+    sec.lp = sec.bw = None
+    sec.words = ()
+    if k > use_n:
+        return sec
+    flat = chunk.split()
+    m = len(rows)
+    if len(sec.lens) <= 1:  # every line has f fields: the columns are slices
+        f = k + 1 if not sec.lens else int(c[0])
+        lp_tok = flat[0::f]
+        words = tuple(flat[1 + j::f] for j in range(k))
+        has_bw = np.full(m, f == k + 2)
+        bw_tok = flat[k + 1::f] if f == k + 2 else []
+    else:
+        first = np.cumsum(c) - c  # the index in flat of each line's first field
+        obj = np.array(flat, dtype=object)
+        lp_tok = obj[first].tolist()
+        words = tuple(obj[first + 1 + j].tolist() for j in range(k))
+        has_bw = c == k + 2
+        bw_tok = obj[first[has_bw] + k + 1].tolist()
+    lp, bad, _ = _column(lp_tok, _LP)
+    if bad is not None:
+        return None
+    bw = np.full(m, np.nan)
+    if len(bw_tok):
+        vals, bad, _ = _column(bw_tok, _BW)
+        if bad is not None:
+            return None
+        bw[has_bw] = vals
+    sec.lp, sec.bw, sec.words = lp, bw, words
+    return sec
+
+
 def _check_fields(sec: _Section, name: str, use_n: int) -> None:
     k = sec.k
     sec.lens = lens = set(map(len, sec.fields))
@@ -288,9 +348,17 @@ def _gc_paused():
             gc.enable()
 
 
+def _has_other_ws(text: str) -> bool:
+    """Whether ``text`` holds an ``_OTHER_WS`` character (for ASCII text with ``bytes.translate``:
+    ten times faster than the regular expression)."""
+    if text.isascii():
+        return bool(text.encode("ascii").translate(None, _KEEP_ASCII_OTHER_WS))
+    return _OTHER_WS.search(text) is not None
+
+
 def _parse(text: str, name: str, order: int | None) -> tuple[int, dict[int, _Section]]:
     """Validate ``text`` and split it into sections: (the order to use, {k: section for k <= max order})."""
-    split = _FIELDS if _OTHER_WS.search(text) else str.split
+    split = _FIELDS if _has_other_ws(text) else str.split
     lines = text.split("\n")
     n = len(lines)
     i = off = 0  # off: the offset of line i in text
@@ -354,12 +422,15 @@ def _parse(text: str, name: str, order: int | None) -> tuple[int, dict[int, _Sec
             raise _err(name, a + 1, f"section \\{k}-grams: but the header declares orders 1..{max_k}")
         if k in sections:
             raise _err(name, a + 1, f"section \\{k}-grams: appears twice")
-        sec = _Section(k, a + 1, lines[a + 1:marks[t + 1] if t + 1 < len(marks) else n], split)
-        _check_fields(sec, name, use_n)
-        if k <= use_n:
-            _values(sec, name)
-        else:  # counted and laid out right: enough for a section n-gram -order does not use
-            sec.fields = sec.seg = None
+        seg = lines[a + 1:marks[t + 1] if t + 1 < len(marks) else n]
+        sec = _fast_section(k, a + 1, seg, use_n) if split is str.split else None
+        if sec is None:
+            sec = _Section(k, a + 1, seg, split)
+            _check_fields(sec, name, use_n)
+            if k <= use_n:
+                _values(sec, name)
+            else:  # counted and laid out right: enough for a section n-gram -order does not use
+                sec.fields = sec.seg = None
         sections[k] = sec
     if not seen_end:
         raise _err(name, n, "missing \\end\\: the file is truncated")
@@ -406,15 +477,25 @@ def read_ngrams(path: str | os.PathLike, order: int | None = None) -> ArpaNgrams
 
 def _build(sections: dict[int, _Section], use_n: int, path: str) -> ArpaNgrams:
     """The n-grams of the validated sections (orders 1..use_n)."""
-    # ---- vocabulary
-    words: set[str] = set()
-    for k in range(1, use_n + 1):
-        for col in sections[k].words:
-            words.update(col)
-    vocab = Vocabulary.build(words)
+    # ---- vocabulary: the unigrams' words, and any word only a longer n-gram has (rare: SRILM and
+    # KenLM list every word as a unigram), found while mapping the words to ids
+    vocab = Vocabulary.build(sections[1].words[0] if use_n >= 1 and sections[1].words else ())
+    all_ids: dict[int, list[np.ndarray]] = {}
+    while True:
+        index = vocab._index  # noqa: SLF001
+        lookup = index.get
+        missing: set[str] = set()
+        for k in range(1, use_n + 1):
+            sec = sections[k]
+            cols = [np.fromiter(map(lookup, col, repeat(-1, sec.n)), np.int64, count=sec.n) for col in sec.words]
+            for col, ids_c in zip(sec.words, cols):
+                if (ids_c < 0).any():
+                    missing.update(w for w, i in zip(col, ids_c.tolist()) if i < 0)
+            all_ids[k] = cols
+        if not missing:
+            break
+        vocab = Vocabulary.build(set(vocab.tokens) | missing)
     B = len(vocab)
-    index = vocab._index  # noqa: SLF001
-    lookup = index.__getitem__
     unk_open = False
     # ---- per-order id arrays and values (the top order's backoff weights are ignored)
     explicit: dict[int, tuple] = {}
@@ -423,7 +504,7 @@ def _build(sections: dict[int, _Section], use_n: int, path: str) -> ArpaNgrams:
         m = sec.n
         ids = np.empty((m, k), dtype=np.int64)
         for c in range(k):
-            ids[:, c] = np.fromiter(map(lookup, sec.words[c]), np.int64, count=m)
+            ids[:, c] = all_ids[k][c]
         lp = sec.lp
         lp32 = np.where(lp <= -99, -np.inf, lp).astype(F32)
         bw32 = np.where(sec.bw <= -99, -np.inf, sec.bw).astype(F32) if k < use_n else None

@@ -54,7 +54,8 @@ COUNT_USAGE = """usage: motionlm-ngram-count (-text FILE | -read COUNTS) [-lm OU
 
 PPL_USAGE = """usage: motionlm-ngram -lm FILE.arpa [-ppl TEXT] [-write-lm OUT.arpa] [options]
   -order N            n-gram order used (default 3: higher n-grams are skipped)
-  -lm FILE            the ARPA back-off model (- for stdin, .gz read transparently)
+  -lm FILE            the ARPA back-off model (- for stdin, .gz read transparently) or a
+                      binary model written by -write-bin (told apart by its first bytes)
   -ppl FILE           text to score, one sentence per line (- for stdin)
   -unk                open vocabulary: score unknown words as <unk>
   -mix-lm FILE        mix with a second ARPA model (-mix-lm2 .. -mix-lm9 for more)
@@ -64,6 +65,9 @@ PPL_USAGE = """usage: motionlm-ngram -lm FILE.arpa [-ppl TEXT] [-write-lm OUT.ar
   -prune T            relative-entropy pruning of the (mixed) model
   -minprune N         prune only n-grams of order >= N (default 2)
   -write-lm FILE      write the (mixed, pruned) model as ARPA (- for stdout, .gz compressed)
+  -write-bin FILE     write the (mixed, pruned) model as a binary model file (memory-mapped on load)
+  -bin-cache DIR      keep a binary model of every ARPA -lm/-mix-lm file in DIR, keyed by the
+                      file's SHA-256 and the order (the first run writes it, later runs map it)
   -debug N            0 summary, 1 per sentence, 2 per word
 """
 
@@ -292,7 +296,7 @@ def ngram_count_main(argv: list[str] | None = None) -> int:
 
 def parse_ppl_args(argv: list[str]) -> dict:
     o = {"order": 3, "lm": None, "ppl": None, "unk": False, "debug": 0, "prune": 0.0, "minprune": 2,
-         "write-lm": None, "mix": {}, "lambda": {}, "bayes": None}
+         "write-lm": None, "write-bin": None, "bin-cache": None, "mix": {}, "lambda": {}, "bayes": None}
     i = 0
     while i < len(argv):
         a = argv[i]
@@ -306,7 +310,7 @@ def parse_ppl_args(argv: list[str]) -> dict:
                 raise _Usage(f"option -debug: {v}: levels 0 (summary), 1 (per sentence) and 2 (per word) are implemented; "
                              "SRILM's 3 and 4 (probability sums, per-word timing) are not")
             o["debug"] = v; i += 2; continue
-        if a in ("-lm", "-ppl", "-write-lm"):
+        if a in ("-lm", "-ppl", "-write-lm", "-write-bin", "-bin-cache"):
             o[a[1:]] = _take(argv, i, a); i += 2; continue
         if a == "-unk":
             o["unk"] = True; i += 1; continue
@@ -334,8 +338,10 @@ def parse_ppl_args(argv: list[str]) -> dict:
         raise _Usage(f"unknown option {a!r}")
     if o["lm"] is None:
         raise _Usage("no model: give -lm FILE.arpa")
-    if o["ppl"] is None and o["write-lm"] is None:
-        raise _Usage("nothing to do: give -ppl TEXT or -write-lm OUT")
+    if o["ppl"] is None and o["write-lm"] is None and o["write-bin"] is None:
+        raise _Usage("nothing to do: give -ppl TEXT, -write-lm OUT or -write-bin OUT")
+    if o["write-bin"] == "-":
+        raise _Usage("-write-bin needs a file name: a binary model is memory-mapped, not streamed")
     for n in o["lambda"]:
         if n >= 2 and n not in o["mix"]:
             raise _Usage(f"-mix-lambda{n} without -mix-lm{n}")
@@ -346,7 +352,7 @@ def parse_ppl_args(argv: list[str]) -> dict:
         raise _Usage(f"{' and '.join(stdin)} all read standard input ('-'); it can be read only once")
     if o["bayes"] is not None and not o["mix"]:
         raise _Usage("-bayes needs -mix-lm")
-    if o["bayes"] is not None and o["write-lm"] is not None:
+    if o["bayes"] is not None and (o["write-lm"] is not None or o["write-bin"] is not None):
         raise _Usage("-bayes 0 mixes word by word and has no single back-off model to write; drop -bayes to merge")
     return o
 
@@ -378,17 +384,17 @@ def ngram_main(argv: list[str] | None = None) -> int:
         print(f"motionlm-ngram: {e}", file=err)
         print(PPL_USAGE, file=err, end="")
         return 2
+    from motionlm.lm.ngram.binary import load_model
     from motionlm.lm.ngram.counts import PAUSE, read_text
-    from motionlm.lm.ngram.model import NgramLM
 
     try:
-        lm = NgramLM.read_arpa(o["lm"], order=o["order"], unk=o["unk"])
+        lm = load_model(o["lm"], o["order"], unk=o["unk"], cache_dir=o["bin-cache"])
         if o["debug"] >= 1:
             for k, c in lm.file_counts.items():
                 print(f"reading {c} {k}-grams", file=err)
         components = [lm]
         for n in sorted(o["mix"]):
-            components.append(NgramLM.read_arpa(o["mix"][n], order=o["order"], unk=o["unk"]))
+            components.append(load_model(o["mix"][n], o["order"], unk=o["unk"], cache_dir=o["bin-cache"]))
         if len(components) > 1:
             if o["bayes"] is None:
                 from motionlm.lm.ngram.mix import merge_static
@@ -415,9 +421,14 @@ def ngram_main(argv: list[str] | None = None) -> int:
         # only the -debug echo of the sentence still shows it
         sents = [[w for w in s if w != PAUSE] for s in raw] if any(PAUSE in s for s in raw) else raw
         _print_ppl(lm, raw, sents, o, out)
-    if o["write-lm"] is not None:
+    if o["write-lm"] is not None or o["write-bin"] is not None:
         try:
-            lm.write_arpa(o["write-lm"])
+            if o["write-lm"] is not None:
+                lm.write_arpa(o["write-lm"])
+            if o["write-bin"] is not None:
+                from motionlm.lm.ngram.binary import write_binary
+
+                write_binary(lm, o["write-bin"])
         except BrokenPipeError:
             raise
         except (MotionLMError, OSError) as e:

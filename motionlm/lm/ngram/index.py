@@ -38,6 +38,17 @@ class KeyIndex:
         table[pos] = order
         self._table = table
 
+    @classmethod
+    def from_parts(cls, keys: np.ndarray, table: np.ndarray, shift: int) -> "KeyIndex":
+        """The index of ``keys`` from its stored ``parts()`` (the binary model file), not rebuilt."""
+        self = cls.__new__(cls)
+        self._keys, self._table, self._shift = keys, table, np.uint64(shift)
+        return self
+
+    def parts(self) -> tuple[np.ndarray, int]:
+        """(slot table, hash shift): what :meth:`from_parts` needs besides the keys."""
+        return self._table, int(self._shift)
+
     def _home(self, q: np.ndarray) -> np.ndarray:
         return ((q.view(np.uint64) * _HASH_MULT) >> self._shift).view(np.int64)  # < 2^bits: no sign
 

@@ -85,7 +85,7 @@ class NgramLM:
 
     def __init__(self, vocab: Vocabulary, order: int, tables: Sequence[OrderTable], *, unk: bool,
                  estimation_log: Sequence[str] = (), discounts: Sequence[Discount] = (),
-                 file_counts: Mapping[int, int] | None = None) -> None:
+                 file_counts: Mapping[int, int] | None = None, _precomputed: tuple | None = None) -> None:
         self.vocab = vocab
         self.order = int(order)
         self.base = len(vocab)
@@ -93,7 +93,7 @@ class NgramLM:
         self.open_vocabulary = bool(unk)
         self.estimation_log = tuple(estimation_log)
         self.discounts = tuple(discounts)
-        self._finish()
+        self._finish(*(_precomputed or ()))
         self.file_counts = dict(file_counts) if file_counts is not None else self.ngram_counts()
 
     @classmethod
@@ -108,11 +108,13 @@ class NgramLM:
         return cls(vocab, order, ngram_tables(len(vocab), order, explicit, nodes), unk=unk, file_counts=file_counts)
 
     # ---------------------------------------------------------------- internals
-    def _finish(self) -> None:
+    def _finish(self, spans: Mapping | None = None, fast: Mapping | None = None) -> None:
         """The scoring caches, per order k (lists indexed by k; the storage is ``tables``):
         ``_fstart[k]``/``_fend[k]`` the span of order-(k+1) rows continuing each order-k row,
         ``_rel[k]`` whether an order-k row is a state worth keeping (explicit followers or a bow),
-        ``_fast[k]`` :meth:`_fast_tables`; ``_uni`` the unigram log10 p (log 0 where none)."""
+        ``_fast[k]`` :meth:`_fast_tables`; ``_uni`` the unigram log10 p (log 0 where none).
+        ``spans[k]`` / ``fast[k]``: :meth:`_spans` / :meth:`_fast_tables` precomputed (the binary
+        model file stores them, ``binary.py``)."""
         n = self.order
         B = self.base
         T = self.tables
@@ -120,20 +122,35 @@ class NgramLM:
         self._fend = [None] * (n + 1)
         self._rel = [None] * (n + 1)
         for k in range(1, n):
-            rows = np.arange(len(T[k].keys), dtype=np.int64)
-            nxt = T[k + 1].keys
-            self._fstart[k] = np.searchsorted(nxt, rows * B)
-            self._fend[k] = np.searchsorted(nxt, (rows + 1) * B)
-            hasf = np.zeros(len(rows), dtype=bool)
-            hasf[nxt[T[k + 1].has] // B] = True
-            self._rel[k] = hasf | (T[k].bow != 0)
+            bounds, rel = spans[k] if spans is not None else self._spans(k)
+            self._fstart[k], self._fend[k] = bounds[:-1], bounds[1:]
+            self._rel[k] = rel
         self._uni = np.where(T[1].has, T[1].logp, NEG_INF32).astype(F32)
         self._unk = self.vocab.unk_id
         if not self.open_vocabulary:
             self._uni[self._unk] = NEG_INF32  # closed vocabulary: <unk> is a non-event
         self._row_cache: dict[tuple, int] = {(): 0}
         self._fast: list[tuple | None] = [None] * (n + 1)
+        for k, t in (fast or {}).items():
+            self._fast[k] = t
         self._lp_cache: dict[tuple, np.ndarray] = {}
+        self._bos = self.vocab.bos_id
+        # the single-word path (logprob): per state its context rows and bow tails, per context
+        # row its explicit followers, per (state, token) the answer
+        self._level_cache: dict = {}
+        self._follow_cache: dict = {}
+        self._word_cache: dict = {}
+
+    def _spans(self, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """(bounds, rel) of order k < order: the order-(k+1) rows continuing order-k row r are
+        ``bounds[r]:bounds[r + 1]`` (int64, one more than the rows); ``rel`` (bool) marks the rows
+        with explicit followers or a non-zero bow (the states :meth:`advance` keeps)."""
+        B, lo, hi = self.base, self.tables[k], self.tables[k + 1]
+        bounds = np.searchsorted(hi.keys, np.arange(len(lo.keys) + 1, dtype=np.int64) * B)
+        rel = np.zeros(len(lo.keys), dtype=bool)
+        rel[hi.keys[hi.has] // B] = True
+        rel |= lo.bow != 0
+        return bounds, rel
 
     def _row(self, ids: tuple) -> int:
         """Row of the n-gram ``ids`` in its order's table, -1 where absent (cached)."""
@@ -173,11 +190,20 @@ class NgramLM:
                 return cand
         return ()
 
-    def logprobs(self, states: Sequence[Hashable]) -> np.ndarray:
-        """(B, V) log10 P(token | state) for every token id, in SRILM's float32 arithmetic.
+    def logprobs(self, states: Sequence[Hashable], candidates: Sequence[int] | None = None) -> np.ndarray:
+        """(B, V) log10 P(token | state) for every token id, in SRILM's float32 arithmetic; with
+        ``candidates`` (C token ids) only those columns, (B, C), the same values.
 
-        Rows are computed for the whole batch at once (vectorised over states and levels) and
-        cached per state, so a planner re-expanding a state pays nothing."""
+        Full rows are computed for the whole batch at once (vectorised over states and levels)
+        and cached per state, so a planner re-expanding a state pays nothing. Candidate columns
+        cost O(B x C), not O(B x V): a planner that knows a state's possible successors asks for
+        those only (rows already cached are sliced).
+
+        Good: lm.logprobs(states, candidates=successor_ids)   # (B, C): 50k-word vocabularies too
+        Bad:  lm.logprobs(states)[:, successor_ids]           # writes B x V values first
+        """
+        if candidates is not None:
+            return self._candidate_logprobs(states, np.asarray(candidates, dtype=np.int64).reshape(-1))
         n = len(states)
         out = np.empty((n, self.base), dtype=np.float64)
         cache = self._lp_cache
@@ -205,6 +231,116 @@ class NgramLM:
                 cache.clear()
             for k, st in enumerate(uniq):
                 cache[st] = rows[k]
+        return out
+
+    def _state_levels(self, state: tuple) -> tuple[list[tuple[int, int]], list]:
+        """([(j, row of the last j ids of ``state``)] for the j that are rows, longest first;
+        tails): tails[k] the float32 sum of the bows of levels k+1.. (wordProbBO's order), which
+        a probability found at level k (k = 0: the unigram) gets added."""
+        st = tuple(state)[-(self.order - 1):] if self.order > 1 else ()
+        levels, bows = [], [F32(0)] * (len(st) + 1)
+        for j in range(1, len(st) + 1):
+            r = self._row(st[-j:])
+            if r >= 0:
+                levels.append((j, r))
+                bows[j] = self.tables[j].bow[r]
+        tails = [F32(0)] * (len(st) + 1)
+        for k in range(len(st) + 1):
+            acc = F32(0)
+            for j in range(k + 1, len(st) + 1):
+                acc = F32(acc + bows[j])
+            tails[k] = acc
+        levels.reverse()
+        return levels, tails
+
+    def _followers(self, j: int, r: int) -> dict:
+        """{word id: float32 log10 p} of the explicit (j+1)-grams continuing order-j row ``r`` (cached)."""
+        key = (j, r)
+        d = self._follow_cache.get(key)
+        if d is None:
+            s0, e0 = int(self._fstart[j][r]), int(self._fend[j][r])
+            hi = self.tables[j + 1]
+            keep = hi.has[s0:e0]
+            d = dict(zip((hi.keys[s0:e0][keep] % self.base).tolist(), hi.logp[s0:e0][keep]))
+            if len(self._follow_cache) > 200_000:
+                self._follow_cache.clear()
+            self._follow_cache[key] = d
+        return d
+
+    def logprob(self, state: Hashable, token: int) -> float:
+        """log10 P(token | state): one entry of :meth:`logprobs` (the same float32 value, as a
+        float), without computing a row: the explicit successors of the state's contexts are
+        looked up in per-context dicts (cached), and the result is memoised per (state, token).
+
+        Good: for tok in successors: lm.logprob(state, tok)   # about a microsecond each
+        Bad:  for tok in successors: lm.logprobs([state])[0, tok]   # copies a V-row per call
+        """
+        key = (state, token)
+        v = self._word_cache.get(key)
+        if v is not None:
+            return v
+        token = int(token)
+        if token == self._bos or (token == self._unk and not self.open_vocabulary) or not 0 <= token < self.base:
+            if not 0 <= token < self.base:
+                raise IndexError(f"token id {token} is outside the vocabulary (0..{self.base - 1})")
+            v = float("-inf")
+        else:
+            info = self._level_cache.get(state)
+            if info is None:
+                info = self._state_levels(state)
+                if len(self._level_cache) > 500_000:
+                    self._level_cache.clear()
+                self._level_cache[state] = info
+            levels, tails = info
+            for j, r in levels:
+                lp = self._followers(j, r).get(token)
+                if lp is not None:
+                    v = float(F32(lp + tails[j]))
+                    break
+            else:
+                v = float(F32(self._uni[token] + tails[0]))
+        if len(self._word_cache) > 2_000_000:
+            self._word_cache.clear()
+        self._word_cache[key] = v
+        return v
+
+    def _candidate_logprobs(self, states: Sequence[Hashable], cands: np.ndarray) -> np.ndarray:
+        """``logprobs(states, candidates)``: (B, C) float64, vectorised over every (state, candidate) pair."""
+        S, C, B = len(states), len(cands), self.base
+        if C and (cands.min() < 0 or cands.max() >= B):
+            raise IndexError(f"candidate token ids must be in 0..{B - 1}")
+        out = np.empty((S, C), dtype=np.float64)
+        todo, infos = [], []
+        keep = self.order - 1
+        for i, st in enumerate(states):
+            row = self._lp_cache.get(tuple(st)[-keep:] if keep else ())
+            if row is not None:
+                out[i] = row[cands]
+            else:
+                todo.append(i)
+                infos.append(self._state_levels(st))
+        if not todo or not C:
+            return out
+        n = len(todo)
+        maxlen = max(len(t) for _, t in infos) - 1
+        tails = np.zeros((n, maxlen + 1), dtype=F32)
+        rows = np.full((n, maxlen + 1), -1, dtype=np.int64)
+        for i, (levels, t) in enumerate(infos):
+            tails[i, :len(t)] = t
+            for j, r in levels:
+                rows[i, j] = r
+        lp = (self._uni.take(cands)[None, :] + tails[:, :1]).astype(F32)  # (n, C)
+        for j in range(1, maxlen + 1):
+            index, lp_or_nan, _ = self._fast_tables(j + 1)
+            needles = rows[:, j:j + 1] * B + cands[None, :]  # a missing row (-1) gives negative needles: no match
+            val = lp_or_nan.take(index.rows(needles.reshape(-1))).reshape(n, C)
+            hit = val == val
+            lp = np.where(hit, (val + tails[:, j:j + 1]).astype(F32), lp)
+        res = lp.astype(np.float64)
+        res[:, cands == self._bos] = -np.inf
+        if not self.open_vocabulary:
+            res[:, cands == self._unk] = -np.inf
+        out[todo] = res
         return out
 
     def _rows_batch(self, states: list[tuple]) -> np.ndarray:
