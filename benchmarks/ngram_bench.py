@@ -91,13 +91,145 @@ def nltk_perplexity_tokens_per_s(lm, order: int, sents, budget_s: float) -> tupl
     return n / (time.perf_counter() - t), n
 
 
+def _best_interleaved(fns: dict, repeats: int) -> dict:
+    """{name: best wall time} of ``repeats`` rounds, each running every function once (after gc.collect())."""
+    best = {k: float("inf") for k in fns}
+    for _ in range(repeats):
+        for name, fn in fns.items():
+            best[name] = min(best[name], timed(fn)[1])
+    return best
+
+
+def _process_s(cmd: list[str], repeats: int) -> float:
+    """Best wall time of running ``cmd`` as a whole process (its output discarded)."""
+    import subprocess
+
+    out = float("inf")
+    for _ in range(repeats):
+        t = time.perf_counter()
+        subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True)
+        out = min(out, time.perf_counter() - t)
+    return out
+
+
+def query_rows(lm, test: list[list[str]], tmp: str, repeats: int) -> list[tuple]:
+    """(e) the query side on the 5-gram model ``lm``, each against the kenlm module side by side:
+    ARPA load, binary load, whole-text scoring, one word given a state, the candidate-set path,
+    and the ``motionlm-ngram -ppl`` / ``-help`` processes (SRILM's ``ngram`` too where
+    MOTIONLM_SRILM_BIN names its folder)."""
+    import kenlm
+
+    from motionlm.lm.ngram import NgramLM
+    from motionlm.lm.ngram.binary import read_binary, write_binary
+    from motionlm.lm.scoring import perplexity
+
+    rows = []
+    arpa, bin_path, text = (os.path.join(tmp, n) for n in ("q5.arpa", "q5.bin", "q5.test"))
+    lm.write_arpa(arpa)
+    with open(text, "w") as fh:
+        fh.write("".join(" ".join(s) + "\n" for s in test))
+    write_binary(NgramLM.read_arpa(arpa, order=lm.order), bin_path)
+    quiet = contextlib.redirect_stderr(io.StringIO())
+    with quiet:
+        km = kenlm.Model(arpa)
+        best = _best_interleaved({"ours": lambda: NgramLM.read_arpa(arpa, order=lm.order), "kenlm": lambda: kenlm.Model(arpa),
+                                  "bin": lambda: read_binary(bin_path)}, max(2, repeats // 2))
+    rows.append((f"(e) ARPA load {lm.order}-gram (s)", best["ours"], best["kenlm"], best["kenlm"] / best["ours"],
+                 "kenlm.Model(ARPA)", ">= 0.33x"))
+    rows.append(("(e) binary model load (s)", best["bin"], best["kenlm"], best["kenlm"] / best["bin"],
+                 "kenlm.Model(ARPA)", ">= 1x"))
+    model = read_binary(bin_path)
+    lines = [" ".join(s) for s in test]
+    n_ev = sum(map(len, test)) + len(test)
+    perplexity(model, test)
+    best = _best_interleaved({"ours": lambda: perplexity(model, test),
+                              "kenlm": lambda: sum(km.score(line) for line in lines)}, repeats)
+    rows.append((f"(e) scoring {lm.order}-gram (tokens/s)", n_ev / best["ours"], n_ev / best["kenlm"],
+                 best["kenlm"] / best["ours"], "kenlm score(line)", ">= 1x"))
+    # one word given a state: the (state, token) pairs of the held-out text
+    V = model.vocab
+    pairs = []
+    for s in test:
+        st = model.initial_state()
+        for w in s + ["</s>"]:
+            t = V.get(w, V.unk_id)
+            pairs.append((st, t))
+            st = model.advance(st, t)
+
+    def base_score():  # kenlm's single-word path, chained along the text (its out-state is its next in-state)
+        a, b = kenlm.State(), kenlm.State()
+        tot = 0.0
+        for s in test:
+            km.BeginSentenceWrite(a)
+            for w in s:
+                tot += km.BaseScore(a, w, b)
+                a, b = b, a
+            tot += km.BaseScore(a, "</s>", b)
+        return tot
+
+    def clear():
+        for c in (model._word_cache, model._level_cache, model._follow_cache, model._lp_cache):  # noqa: SLF001
+            c.clear()
+
+    def cold():
+        clear()
+        return sum(model.logprob(s, t) for s, t in pairs)
+
+    best = _best_interleaved({"warm": lambda: sum(model.logprob(s, t) for s, t in pairs), "kenlm": base_score,
+                              "cold": cold}, repeats)
+    q = len(pairs)
+    rows.append(("(e) logprob(state, word), memoised (q/s)", q / best["warm"], q / best["kenlm"],
+                 best["kenlm"] / best["warm"], "kenlm BaseScore", ">= 0.5x"))
+    rows.append(("(e) logprob(state, word), caches cleared (q/s)", q / best["cold"], q / best["kenlm"],
+                 best["kenlm"] / best["cold"], "kenlm BaseScore", ">= 0.5x"))
+    states = list(dict.fromkeys(s for s, _ in pairs))[:1000]
+    rng = np.random.default_rng(0)
+    cands = rng.choice(len(V), size=16, replace=False)
+
+    def cand():
+        model._lp_cache.clear()  # noqa: SLF001
+        return model.logprobs(states, candidates=cands)
+
+    best.update(_best_interleaved({"cand": cand}, repeats))
+    qc = len(states) * len(cands)
+    rows.append((f"(e) logprobs({len(states)} states, 16 candidates) (q/s)", qc / best["cand"], q / best["kenlm"],
+                 best["kenlm"] / best["cand"] * qc / q, "kenlm BaseScore", ">= 0.5x"))
+    # whole processes
+    ngram = [sys.executable, "-c", "import sys; from motionlm.lm.ngram.cli import ngram_main; sys.exit(ngram_main())"]
+    kscript = ("import sys, kenlm; m = kenlm.Model(sys.argv[1]); "
+               "print(sum(m.score(l.strip()) for l in open(sys.argv[2])))")
+    reps = max(3, repeats // 2)
+    t_bin = _process_s(ngram + ["-order", str(lm.order), "-lm", bin_path, "-ppl", text], reps)
+    t_arpa = _process_s(ngram + ["-order", str(lm.order), "-lm", arpa, "-ppl", text], 2)
+    t_k = _process_s([sys.executable, "-c", kscript, arpa, text], reps)
+    t_py = _process_s([sys.executable, "-c", "pass"], reps)
+    t_np = _process_s([sys.executable, "-c", "import numpy"], reps)
+    t_help = _process_s(ngram + ["-help"], reps)
+    srilm = os.environ.get("MOTIONLM_SRILM_BIN")
+    if srilm:
+        sng = os.path.join(srilm, "ngram")
+        t_s = _process_s([sng, "-order", str(lm.order), "-lm", arpa, "-ppl", text], reps)
+        rows.append(("(e) ngram -ppl process, binary model (s)", t_bin, t_s, t_s / t_bin, "SRILM ngram -ppl", ">= 0.5x"))
+        t_sh = _process_s([sng, "-help"], reps)
+        rows.append(("(e) ngram -help process (s)", t_help, t_sh, t_sh / t_help, "SRILM ngram -help", "<= 0.05 s"))
+    else:
+        print("(e) SRILM rows skipped: set MOTIONLM_SRILM_BIN to the folder holding SRILM's ngram")
+        rows.append(("(e) ngram -help process (s)", t_help, t_py, t_py / t_help, "python -c pass", "<= 0.05 s"))
+    rows.append(("(e) ngram -ppl process, binary model (s)", t_bin, t_k, t_k / t_bin, "python + kenlm module", "-"))
+    rows.append(("(e) ngram -ppl process, ARPA model (s)", t_arpa, t_k, t_k / t_arpa, "python + kenlm module", "-"))
+    print(f"(e) process floors: python -c pass {t_py:.3f} s, python -c 'import numpy' {t_np:.3f} s")
+    return rows
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="~200k training tokens instead of ~1M")
     ap.add_argument("--tokens", type=int, default=None, help="training tokens (overrides --quick)")
     ap.add_argument("--repeats", type=int, default=7, help="timed perplexity runs per side in (b) (best kept)")
+    ap.add_argument("--big", action="store_true", help="the issue's 10M-token corpus (default ~1M)")
+    ap.add_argument("--query-only", action="store_true", help="only (e), the query side, on the 5-gram WB model")
     args = ap.parse_args(argv)
-    n_train = args.tokens or (200_000 if args.quick else 1_000_000)
+    n_train = args.tokens or (200_000 if args.quick else 10_000_000 if args.big else 1_000_000)
     n_test = 50_000
 
     from motionlm.lm.ngram import NgramLM, estimate
@@ -105,7 +237,7 @@ def main(argv=None) -> int:
 
     print(f"motionlm n-gram benchmark: {platform.processor() or platform.machine()}, python {platform.python_version()}, "
           f"numpy {np.__version__}, {os.cpu_count()} cpus")
-    sents = generate_corpus(n_train + n_test, seed=0)
+    sents = generate_corpus(n_train + n_test, vocab_size=50_000, seed=0)  # the issue's 50k-word vocabulary
     cut, acc = 0, 0
     while acc < n_train:
         acc += len(sents[cut])
@@ -117,6 +249,11 @@ def main(argv=None) -> int:
           f"{len(set(w for s in train for w in s))} word types\n")
 
     rows = []
+    if args.query_only:
+        with tempfile.TemporaryDirectory() as tmp:
+            rows = query_rows(estimate(train, order=5, smoothing="wb"), test, tmp, args.repeats)
+        _print_rows(rows)
+        return 0
 
     # (a) estimation
     ours = {}
@@ -204,6 +341,7 @@ def main(argv=None) -> int:
                      len(batch) / dt_cached, float("nan"), "same batch again (cached)", "-"))
 
     # (d) peak memory of the 5-gram estimation
+    ours_5wb = ours[(5, "wb")][0]
     del ours
     gc.collect()
     tracemalloc.start()
@@ -217,14 +355,19 @@ def main(argv=None) -> int:
     except ImportError:  # pragma: no cover
         rss = float("nan")
 
-    print()
-    print(f"{'measure':44s} {'motionlm':>12s} {'peer':>12s} {'ratio':>8s}  {'peer':28s} target")
-    for name, a, b, r, peer, target in rows:
-        ratio = (f"{r:8.2f}x" if r < 10 else f"{r:8.1f}x") if r == r else f"{'-':>9s}"
-        print(f"{name:44s} {a:12.4g} {b:12.4g} {ratio}  {peer:28s} {target}")
+    rows += query_rows(ours_5wb, test, tmp, args.repeats)
+    _print_rows(rows)
     print(f"{'(d) peak memory 5-gram KN estimation (MB)':44s} {peak / 2**20:12.1f} {'':12s} {'':8s}   "
           f"{'(process max RSS %.0f MB)' % rss:28s} <= 2048")
     return 0
+
+
+def _print_rows(rows: list[tuple]) -> None:
+    print()
+    print(f"{'measure':48s} {'motionlm':>12s} {'peer':>12s} {'ratio':>8s}  {'peer':28s} target")
+    for name, a, b, r, peer, target in rows:
+        ratio = (f"{r:8.2f}x" if r < 10 else f"{r:8.1f}x") if r == r else f"{'-':>9s}"
+        print(f"{name:48s} {a:12.4g} {b:12.4g} {ratio}  {peer:28s} {target}")
 
 
 if __name__ == "__main__":
