@@ -121,6 +121,12 @@ class Scorer(Protocol):
     (concatenated ids, each sentence ending in ``</s>``) in one call with exactly the values
     ``logprobs``/``advance`` give; ``perplexity`` uses it when present (n-gram and neural models
     both provide it, and their tests check it against the step-by-step path).
+
+    Optional query hooks (``NgramLM`` provides them; check with ``getattr``): ``logprob(state,
+    token_id) -> float``, one entry of ``logprobs([state])`` without computing a row, and
+    ``logprobs(states, candidates=ids) -> (B, C)``, only the columns of those C token ids (the
+    same values as ``logprobs(states)[:, ids]``) at O(B x C) cost: what a planner that knows a
+    state's possible successors asks for.
     """
 
     vocab: Vocabulary
