@@ -207,3 +207,50 @@ def test_help_answers_without_numpy():
     env = dict(os.environ)
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True).stdout
     assert out.split() == ["False", "0"]
+
+
+@pytest.mark.parametrize("unk", [False, True])
+def test_compiled_kernels_equal_the_row_path_bit_for_bit_on_tables_not_closed_under_suffixes(unk):
+    """The C kernels (whole texts, one word, candidate sets) against ``logprobs`` rows, on a KN
+    model whose cutoffs leave n-grams without their suffix rows, with OOVs in the text."""
+    lm = estimate(_sentences(800, 300, 4), order=4, smoothing="kn", interpolate=True, unk=unk)
+    assert any((lm.tables[k].suffix < 0).any() for k in range(2, 5))  # the case the kernels must not assume away
+    V = lm.vocab
+    test = _sentences(60, 400, 5)  # with OOVs
+    states, step, ids = [], [], []
+    for s in test:
+        st, x = lm.initial_state(), [V.get(w, V.unk_id) for w in s] + [V.eos_id]
+        for t in x:
+            states.append(st)
+            step.append(lm.logprobs([st])[0, t])
+            st = lm.advance(st, t)
+        ids.append(x)
+    step = np.array(step)
+    flat = np.concatenate(lm.sentence_log10_probs(ids))
+    assert np.array_equal(flat.view(np.int64), step.view(np.int64))  # sign bits too
+    wids = [t for x in ids for t in x]
+    assert np.array_equal(np.array([lm.logprob(s, t) for s, t in zip(states, wids)]).view(np.int64), step.view(np.int64))
+    uniq = list(dict.fromkeys(states)) + [(V.unk_id,), (V.bos_id, V.unk_id, V.eos_id)]
+    lm._lp_cache.clear()  # noqa: SLF001 - the kernel, not sliced cached rows
+    cand = lm.logprobs(uniq, candidates=np.arange(len(V)))
+    assert np.array_equal(cand, lm.logprobs(uniq))
+    res = perplexity(lm, test)
+    assert res.oovs == sum(w not in V for s in test for w in s) * (not unk)
+
+
+def test_compiled_kernels_refuse_ids_outside_the_vocabulary_and_survive_pickling(models):
+    import pickle
+
+    lm = models[0]
+    V = len(lm.vocab)
+    with pytest.raises(IndexError, match="outside the vocabulary"):
+        lm.flat_log10_probs(np.array([1, V]), np.array([2]))
+    with pytest.raises(IndexError, match="outside the vocabulary"):
+        lm.logprob((V + 3,), 1)
+    with pytest.raises(IndexError):
+        lm.logprobs([(V,)], candidates=[1])
+    with pytest.raises(TypeError):
+        lm.logprob((1,), "w1")
+    st = lm.initial_state()
+    again = pickle.loads(pickle.dumps(lm))
+    assert again.logprob(st, 2) == lm.logprob(st, 2) == lm.logprobs([st])[0, 2]

@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from motionlm.errors import UnknownTokenError
+from motionlm.lm import _kernels
 
 BOS = "<s>"
 EOS = "</s>"
@@ -298,17 +299,14 @@ def _perplexity_from_sentence_scores(scorer, sents: list[list[str]], n_words: in
     """perplexity() for a scorer with ``flat_log10_probs(ids, lengths) -> log10 probs``: the
     concatenated token ids of all sentences (each ending in ``</s>``) scored in one call, with
     the values logprobs/advance would give. The SRILM rules below are those of perplexity()."""
-    from itertools import chain, repeat
-
     vocab = scorer.vocab
     unk_id, eos_id = vocab.unk_id, vocab.eos_id
     lengths = np.fromiter(map(len, sents), dtype=np.int64, count=len(sents)) + 1
     ends = np.cumsum(lengths)
-    tok = np.full(int(ends[-1]) if len(ends) else 0, eos_id, dtype=np.int64)
+    tok = np.empty(int(ends[-1]) if len(ends) else 0, dtype=np.int64)  # each sentence's ids, then </s>
+    _kernels.encode(sents, vocab._index, unk_id, eos_id, tok)  # noqa: SLF001 - unknown words are <unk>
     is_word = np.ones(len(tok), dtype=bool)
     is_word[ends - 1] = False
-    tok[is_word] = np.fromiter(map(vocab._index.get, chain.from_iterable(sents), repeat(unk_id)),  # noqa: SLF001
-                               dtype=np.int64, count=n_words)
     flat = np.asarray(scorer.flat_log10_probs(tok, lengths), dtype=np.float64)
     finite = np.isfinite(flat)
     oov = ~finite & (tok == unk_id) & is_word

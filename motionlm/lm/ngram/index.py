@@ -45,6 +45,11 @@ class KeyIndex:
         self._keys, self._table, self._shift = keys, table, np.uint64(shift)
         return self
 
+    @property
+    def keys(self) -> np.ndarray:
+        """The sorted int64 key array (contiguous) the rows index."""
+        return self._keys
+
     def parts(self) -> tuple[np.ndarray, int]:
         """(slot table, hash shift): what :meth:`from_parts` needs besides the keys."""
         return self._table, int(self._shift)

@@ -34,6 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from motionlm.lm import _kernels as kernels
 from motionlm.lm.ngram import arpa
 from motionlm.lm.ngram.counts import ngram_ids
 from motionlm.lm.ngram.discount import Discount
@@ -135,11 +136,7 @@ class NgramLM:
             self._fast[k] = t
         self._lp_cache: dict[tuple, np.ndarray] = {}
         self._bos = self.vocab.bos_id
-        # the single-word path (logprob): per state its context rows and bow tails, per context
-        # row its explicit followers, per (state, token) the answer
-        self._level_cache: dict = {}
-        self._follow_cache: dict = {}
-        self._word_cache: dict = {}
+        self._kern = None  # the compiled query kernels over these tables (:meth:`_kernel`)
 
     def _spans(self, k: int) -> tuple[np.ndarray, np.ndarray]:
         """(bounds, rel) of order k < order: the order-(k+1) rows continuing order-k row r are
@@ -233,114 +230,64 @@ class NgramLM:
                 cache[st] = rows[k]
         return out
 
-    def _state_levels(self, state: tuple) -> tuple[list[tuple[int, int]], list]:
-        """([(j, row of the last j ids of ``state``)] for the j that are rows, longest first;
-        tails): tails[k] the float32 sum of the bows of levels k+1.. (wordProbBO's order), which
-        a probability found at level k (k = 0: the unigram) gets added."""
-        st = tuple(state)[-(self.order - 1):] if self.order > 1 else ()
-        levels, bows = [], [F32(0)] * (len(st) + 1)
-        for j in range(1, len(st) + 1):
-            r = self._row(st[-j:])
-            if r >= 0:
-                levels.append((j, r))
-                bows[j] = self.tables[j].bow[r]
-        tails = [F32(0)] * (len(st) + 1)
-        for k in range(len(st) + 1):
-            acc = F32(0)
-            for j in range(k + 1, len(st) + 1):
-                acc = F32(acc + bows[j])
-            tails[k] = acc
-        levels.reverse()
-        return levels, tails
-
-    def _followers(self, j: int, r: int) -> dict:
-        """{word id: float32 log10 p} of the explicit (j+1)-grams continuing order-j row ``r`` (cached)."""
-        key = (j, r)
-        d = self._follow_cache.get(key)
-        if d is None:
-            s0, e0 = int(self._fstart[j][r]), int(self._fend[j][r])
-            hi = self.tables[j + 1]
-            keep = hi.has[s0:e0]
-            d = dict(zip((hi.keys[s0:e0][keep] % self.base).tolist(), hi.logp[s0:e0][keep]))
-            if len(self._follow_cache) > 200_000:
-                self._follow_cache.clear()
-            self._follow_cache[key] = d
-        return d
-
     def logprob(self, state: Hashable, token: int) -> float:
         """log10 P(token | state): one entry of :meth:`logprobs` (the same float32 value, as a
-        float), without computing a row: the explicit successors of the state's contexts are
-        looked up in per-context dicts (cached), and the result is memoised per (state, token).
+        float), without computing a row: the state's context rows and the token's n-grams are
+        looked up in the hash indexes by the compiled kernel (``motionlm/lm/_ckernels.c``), about as fast as
+        kenlm's ``BaseScore``. Raises IndexError for an id outside the vocabulary.
 
-        Good: for tok in successors: lm.logprob(state, tok)   # about a microsecond each
+        Good: for tok in successors: lm.logprob(state, tok)   # well under a microsecond each
         Bad:  for tok in successors: lm.logprobs([state])[0, tok]   # copies a V-row per call
         """
-        key = (state, token)
-        v = self._word_cache.get(key)
-        if v is not None:
-            return v
-        token = int(token)
-        if token == self._bos or (token == self._unk and not self.open_vocabulary) or not 0 <= token < self.base:
-            if not 0 <= token < self.base:
-                raise IndexError(f"token id {token} is outside the vocabulary (0..{self.base - 1})")
-            v = float("-inf")
-        else:
-            info = self._level_cache.get(state)
-            if info is None:
-                info = self._state_levels(state)
-                if len(self._level_cache) > 500_000:
-                    self._level_cache.clear()
-                self._level_cache[state] = info
-            levels, tails = info
-            for j, r in levels:
-                lp = self._followers(j, r).get(token)
-                if lp is not None:
-                    v = float(F32(lp + tails[j]))
-                    break
-            else:
-                v = float(F32(self._uni[token] + tails[0]))
-        if len(self._word_cache) > 2_000_000:
-            self._word_cache.clear()
-        self._word_cache[key] = v
-        return v
+        return self._kernel().logprob(state, token)
+
+    def _kernel(self):
+        """The compiled query kernels (``_kernels.Model``) over this model's scoring tables
+        (:meth:`_fast_tables`), built on first use. They read the arrays in place: a model's
+        values are fixed once it scores (estimation and pruning fill them before)."""
+        k = self._kern
+        if k is None:
+            orders = []
+            for j in range(2, self.order + 1):
+                index, lp_or_nan, _ = self._fast_tables(j)
+                slots, shift = index.parts()
+                orders.append((index.keys, slots, shift, lp_or_nan))
+            bows = [self._fast_tables(j)[2] for j in range(1, self.order)]
+            k = self._kern = kernels.Model(self.base, self.order, self._bos, self._unk, not self.open_vocabulary,
+                                           np.ascontiguousarray(self._uni, F32), bows, orders)
+        return k
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        state["_kern"] = None  # a compiled object: rebuilt on first use after unpickling
+        return state
 
     def _candidate_logprobs(self, states: Sequence[Hashable], cands: np.ndarray) -> np.ndarray:
-        """``logprobs(states, candidates)``: (B, C) float64, vectorised over every (state, candidate) pair."""
+        """``logprobs(states, candidates)``: (B, C) float64, every (state, candidate) pair in the
+        compiled kernel (rows already cached are sliced)."""
         S, C, B = len(states), len(cands), self.base
         if C and (cands.min() < 0 or cands.max() >= B):
             raise IndexError(f"candidate token ids must be in 0..{B - 1}")
         out = np.empty((S, C), dtype=np.float64)
-        todo, infos = [], []
+        todo, rest = [], []
         keep = self.order - 1
+        cache = self._lp_cache
         for i, st in enumerate(states):
-            row = self._lp_cache.get(tuple(st)[-keep:] if keep else ())
+            row = cache.get(tuple(st)[-keep:] if keep else ()) if cache else None
             if row is not None:
                 out[i] = row[cands]
             else:
                 todo.append(i)
-                infos.append(self._state_levels(st))
+                rest.append(st)
         if not todo or not C:
             return out
-        n = len(todo)
-        maxlen = max(len(t) for _, t in infos) - 1
-        tails = np.zeros((n, maxlen + 1), dtype=F32)
-        rows = np.full((n, maxlen + 1), -1, dtype=np.int64)
-        for i, (levels, t) in enumerate(infos):
-            tails[i, :len(t)] = t
-            for j, r in levels:
-                rows[i, j] = r
-        lp = (self._uni.take(cands)[None, :] + tails[:, :1]).astype(F32)  # (n, C)
-        for j in range(1, maxlen + 1):
-            index, lp_or_nan, _ = self._fast_tables(j + 1)
-            needles = rows[:, j:j + 1] * B + cands[None, :]  # a missing row (-1) gives negative needles: no match
-            val = lp_or_nan.take(index.rows(needles.reshape(-1))).reshape(n, C)
-            hit = val == val
-            lp = np.where(hit, (val + tails[:, j:j + 1]).astype(F32), lp)
-        res = lp.astype(np.float64)
+        res = out if len(todo) == S else np.empty((len(todo), C), dtype=np.float64)
+        self._kernel().candidates(rest, np.ascontiguousarray(cands, np.int64), res)
         res[:, cands == self._bos] = -np.inf
         if not self.open_vocabulary:
             res[:, cands == self._unk] = -np.inf
-        out[todo] = res
+        if res is not out:
+            out[todo] = res
         return out
 
     def _rows_batch(self, states: list[tuple]) -> np.ndarray:
@@ -414,42 +361,8 @@ class NgramLM:
         is_tgt[starts] = False
         seq[starts] = self.vocab.bos_id
         seq[is_tgt] = flat
-        tgt = seq[1:]  # the token at positions 1..n-1 (position 0 is a <s>, never a target)
-        lp = self._uni.take(tgt)
-        acc = np.zeros(n - 1, dtype=F32)
-        if N > 1:
-            # History cuts: no n-gram of the history may reach back over a sentence start or (closed
-            # vocabulary) over an OOV, where SRILM cuts the history. ctx[p-1] is the row of the
-            # j-gram ending at p-1 (-1: not in the model or not usable); a needle built with a
-            # negative target matches no key, so no usable n-gram ends at a cut.
-            cut = ~is_tgt[1:]
-            ctx = seq[:-1].copy()
-            if not self.open_vocabulary:
-                oov = tgt == self._unk
-                cut |= oov
-                ctx[1:][oov[:-1]] = -1
-            tgt_q = np.where(cut, -(1 << 62), tgt)
-        for j in range(1, N):
-            index, lp_or_nan, bow_pad = self._fast_tables(j + 1)
-            np.add(acc, self._fast_tables(j)[2].take(ctx), out=acc)  # row -1 reads -0.0: x + -0.0 == x
-            g = index.rows(ctx * B + tgt_q)  # ctx = -1 gives a negative needle: no match
-            val = lp_or_nan.take(g)  # NaN: no probability (row -1 reads the NaN pad)
-            # on a hit: lp = val, acc = +0.0; selected bit by bit (hits are unpredictable, and a
-            # branch per element costs more than the whole rest of the level)
-            keep = (val == val).view(np.int8).astype(np.int32)
-            keep -= 1  # 0 on a hit, all bits set elsewhere
-            vbits = val.view(np.int32)
-            sel = np.bitwise_xor(vbits, lp.view(np.int32))
-            sel &= keep
-            sel ^= vbits
-            lp = sel.view(F32)
-            acc.view(np.int32)[...] &= keep
-            if j + 1 < N:
-                ctx = np.empty(n - 1, dtype=np.int64)
-                ctx[0] = -1
-                ctx[1:] = g[:-1]
         out = np.empty(n, dtype=np.float64)
-        out[1:] = lp + acc
+        self._kernel().score(seq, is_tgt, out[1:])
         out = out[is_tgt]
         out[flat == self.vocab.bos_id] = -np.inf
         if not self.open_vocabulary:

@@ -1,0 +1,427 @@
+/* The language models' compiled kernels: token strings to ids (scoring.py), and the n-gram
+ * model's queries: scoring a whole text, one word given a state, candidate sets (ngram/model.py).
+ *
+ * A small CPython extension (no numpy C API: arrays come in through the buffer protocol), built by
+ * pip with the package (pyproject.toml, [tool.setuptools] ext-modules). It reads the tables that
+ * model.py builds and keeps -- the hash index of every order's keys (index.py), the log10
+ * probabilities with NaN where an n-gram has none, the back-off weights -- and
+ * does in one C loop what model.py did level by level in numpy, with the same float32 arithmetic
+ * in the same order (SRILM's wordProbBO), so every value is bit for bit the numpy one. The
+ * semantics are documented on the Python side (NgramLM.flat_log10_probs, logprob, logprobs);
+ * compile without -ffast-math (float additions must stay float32 and in order).
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+#define MAX_ORDER 16
+#define HASH_MULT 0x9E3779B97F4A7C15ULL
+
+typedef struct {
+    const int64_t *keys;   /* sorted keys parent_row * B + word */
+    const void *slots;     /* open-addressing table of rows, -1 empty (int32 or int64) */
+    Py_ssize_t n_slots;
+    int slot64;            /* slots are int64 */
+    unsigned shift;        /* home slot = (key * HASH_MULT) >> shift */
+    const float *lp;       /* log10 p, NaN where the n-gram has none (one entry per row) */
+} Order;
+
+typedef struct {
+    PyObject_HEAD
+    int64_t base;          /* vocabulary size B */
+    int order;             /* N */
+    int64_t bos, unk;
+    int closed;            /* closed vocabulary: <unk> is a non-event and cuts the history */
+    const float *uni;      /* (B,) unigram log10 p, -inf where none */
+    const float *bow[MAX_ORDER];  /* bow[k]: order k's back-off weights, k = 1..N-1 */
+    Py_ssize_t n_rows[MAX_ORDER + 1];
+    Order ord[MAX_ORDER + 1];     /* ord[k], k = 2..N */
+    Py_buffer views[4 * MAX_ORDER + 4];
+    int n_views;
+} Model;
+
+static inline int64_t probe(const Order *o, int64_t key) {
+    /* the row of key in o, -1 where absent; linear probing up to an empty slot (the table always
+       ends in one) */
+    if (key < 0 || o->n_slots == 0) return -1;
+    Py_ssize_t s = (Py_ssize_t)(((uint64_t)key * HASH_MULT) >> o->shift);
+    for (;;) {
+        int64_t r = o->slot64 ? ((const int64_t *)o->slots)[s] : ((const int32_t *)o->slots)[s];
+        if (r < 0) return -1;
+        if (o->keys[r] == key) return r;
+        if (++s >= o->n_slots) return -1;
+    }
+}
+
+static int take_view(Model *m, PyObject *obj, char kind, Py_ssize_t itemsize, Py_buffer **out, const char *what) {
+    Py_buffer *v = &m->views[m->n_views];
+    if (PyObject_GetBuffer(obj, v, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) return -1;
+    m->n_views++;
+    const char *f = v->format ? v->format : "B";
+    if (*f == '<' || *f == '=' || *f == '@') f++;
+    int ok = v->itemsize == itemsize && v->ndim <= 1;
+    if (kind == 'i') ok = ok && strchr("qlni", *f) != NULL && (*f != 'i' || itemsize == 4) && (*f == 'i' || itemsize == 8);
+    if (kind == 'f') ok = ok && *f == 'f';
+    if (!ok) {
+        PyErr_Format(PyExc_TypeError, "_kernels.Model: %s must be a contiguous %s array", what,
+                     kind == 'f' ? "float32" : (itemsize == 8 ? "int64" : "int32"));
+        return -1;
+    }
+    *out = v;
+    return 0;
+}
+
+static void Model_dealloc(Model *m) {
+    for (int i = 0; i < m->n_views; i++) PyBuffer_Release(&m->views[i]);
+    Py_TYPE(m)->tp_free((PyObject *)m);
+}
+
+/* Model(base, order, bos, unk, closed, uni, bows, orders):
+ *   bows: [bow of order 1, ..., order N-1] float32;
+ *   orders: [(keys int64, slots int32|int64, shift, lp float32) for k = 2..N] */
+static int Model_init(Model *m, PyObject *args, PyObject *kw) {
+    long long base, bos, unk;
+    int order, closed;
+    PyObject *uni, *bows, *orders;
+    if (!PyArg_ParseTuple(args, "LiLLpOOO", &base, &order, &bos, &unk, &closed, &uni, &bows, &orders)) return -1;
+    if (m->n_views) return PyErr_Format(PyExc_RuntimeError, "_kernels.Model: initialised twice"), -1;
+    if (order < 1 || order > MAX_ORDER || !PyList_Check(bows) || !PyList_Check(orders)
+        || PyList_GET_SIZE(bows) != order - 1 || PyList_GET_SIZE(orders) != order - 1) {
+        PyErr_SetString(PyExc_ValueError, "_kernels.Model: expected order - 1 bow arrays and order - 1 order tuples");
+        return -1;
+    }
+    m->base = base; m->order = order; m->bos = bos; m->unk = unk; m->closed = closed;
+    Py_buffer *v;
+    if (take_view(m, uni, 'f', 4, &v, "uni") < 0) return -1;
+    if (v->len / 4 != base) return PyErr_Format(PyExc_ValueError, "_kernels.Model: uni must have %lld entries", base), -1;
+    m->uni = v->buf;
+    m->n_rows[1] = base;
+    for (int k = 1; k < order; k++) {
+        if (take_view(m, PyList_GET_ITEM(bows, k - 1), 'f', 4, &v, "bow") < 0) return -1;
+        m->bow[k] = v->buf;
+        if (k == 1 && v->len / 4 < base) return PyErr_Format(PyExc_ValueError, "_kernels.Model: short bow"), -1;
+    }
+    for (int k = 2; k <= order; k++) {
+        PyObject *t = PyList_GET_ITEM(orders, k - 2);
+        PyObject *keys, *slots, *lp;
+        unsigned shift;
+        if (!PyArg_ParseTuple(t, "OOIO", &keys, &slots, &shift, &lp)) return -1;
+        Order *o = &m->ord[k];
+        if (take_view(m, keys, 'i', 8, &v, "keys") < 0) return -1;
+        o->keys = v->buf;
+        m->n_rows[k] = v->len / 8;
+        Py_buffer probe_view;
+        if (PyObject_GetBuffer(slots, &probe_view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) return -1;
+        Py_ssize_t isz = probe_view.itemsize;
+        PyBuffer_Release(&probe_view);
+        if (take_view(m, slots, 'i', isz == 8 ? 8 : 4, &v, "slots") < 0) return -1;
+        o->slots = v->buf; o->slot64 = isz == 8; o->n_slots = v->len / isz; o->shift = shift;
+        if (take_view(m, lp, 'f', 4, &v, "lp") < 0) return -1;
+        o->lp = v->buf;
+        if (v->len / 4 < m->n_rows[k]) return PyErr_Format(PyExc_ValueError, "_kernels.Model: short lp"), -1;
+        if (shift < 1 || shift > 63) return PyErr_Format(PyExc_ValueError, "_kernels.Model: bad hash shift"), -1;
+    }
+    return 0;
+}
+
+/* ------------------------------------------------------------------ whole texts */
+/* score(seq, is_tgt, out): seq int64 (n,) = <s> w1 .. </s> <s> ..., is_tgt bool (n,), out float64
+ * (n - 1,) receives log10 p of seq[1:] as flat_log10_probs computes it before its masks. */
+static PyObject *Model_score(Model *m, PyObject *args) {
+    Py_buffer s, t, o;
+    if (!PyArg_ParseTuple(args, "y*y*w*", &s, &t, &o)) return NULL;
+    PyObject *res = NULL;
+    Py_ssize_t n = s.len / 8;
+    if (s.len % 8 || t.len != n || o.len != (n > 0 ? n - 1 : 0) * 8) {
+        PyErr_SetString(PyExc_ValueError, "_kernels.Model.score: seq (n,) int64, is_tgt (n,) bool, out (n-1,) float64");
+        goto done;
+    }
+    const int64_t *seq = s.buf;
+    const char *is_tgt = t.buf;
+    double *out = o.buf;
+    const int N = m->order;
+    const int64_t B = m->base;
+    for (Py_ssize_t p = 0; p < n; p++)
+        if (seq[p] < 0 || seq[p] >= B) {
+            PyErr_Format(PyExc_IndexError, "token id %lld is outside the vocabulary (0..%lld)", (long long)seq[p],
+                         (long long)B - 1);
+            goto done;
+        }
+    const Py_ssize_t T = n > 0 ? n - 1 : 0;  /* targets: position i + 1 for i = 0..T-1 */
+    /* level by level over the whole text (as the numpy code did), so that the hash probes of
+       neighbouring positions overlap their cache misses; slots, then keys and values, are
+       prefetched a few positions ahead. ctx[i]: the row of the j-gram ending at position i (the
+       context of target i), -1 where none is usable; dead[i]: target i is a cut (a sentence start or a
+       closed-vocabulary OOV), where no n-gram ends. Every level is probed: estimation's compacted
+       tables need not be closed under suffixes, so a missing k-gram does not rule out a (k+1)-gram. */
+    int64_t *ctx = PyMem_Malloc(sizeof(int64_t) * (T + 1)), *nxt = PyMem_Malloc(sizeof(int64_t) * (T + 1));
+    float *lp = PyMem_Malloc(sizeof(float) * (T + 1)), *acc = PyMem_Malloc(sizeof(float) * (T + 1));
+    char *dead = PyMem_Malloc(T + 1);
+    if (!ctx || !nxt || !lp || !acc || !dead) {
+        PyMem_Free(ctx); PyMem_Free(nxt); PyMem_Free(lp); PyMem_Free(acc); PyMem_Free(dead);
+        PyErr_NoMemory();
+        goto done;
+    }
+    Py_BEGIN_ALLOW_THREADS
+    for (Py_ssize_t i = 0; i < T; i++) {
+        const int64_t w = seq[i + 1], c = seq[i];
+        lp[i] = m->uni[w];
+        acc[i] = 0.0f;
+        dead[i] = !is_tgt[i + 1] || (m->closed && w == m->unk);  /* a cut: no n-gram ends here */
+        ctx[i] = (i > 0 && m->closed && c == m->unk) ? -1 : c;  /* closed OOVs cut the history */
+    }
+    enum { AHEAD = 16 };
+    for (int j = 1; j < N; j++) {
+        const Order *o = &m->ord[j + 1];
+        const float *bow = m->bow[j];
+        for (Py_ssize_t i = 0; i < T; i++) {
+            if (i + AHEAD < T) {  /* stage 1: the home slot of target i + AHEAD */
+                const int64_t c2 = ctx[i + AHEAD];
+                if (c2 >= 0) {
+                    __builtin_prefetch(&bow[c2]);
+                    if (!dead[i + AHEAD]) {
+                        const uint64_t h = ((uint64_t)(c2 * B + seq[i + AHEAD + 1]) * HASH_MULT) >> o->shift;
+                        __builtin_prefetch(o->slot64 ? (const void *)((const int64_t *)o->slots + h)
+                                                     : (const void *)((const int32_t *)o->slots + h));
+                    }
+                }
+            }
+            if (i + AHEAD / 2 < T) {  /* stage 2: the key and value that slot points to */
+                const int64_t c3 = ctx[i + AHEAD / 2];
+                if (c3 >= 0 && !dead[i + AHEAD / 2]) {
+                    const uint64_t h = ((uint64_t)(c3 * B + seq[i + AHEAD / 2 + 1]) * HASH_MULT) >> o->shift;
+                    const int64_t r = o->slot64 ? ((const int64_t *)o->slots)[h] : ((const int32_t *)o->slots)[h];
+                    if (r >= 0) {
+                        __builtin_prefetch(&o->keys[r]);
+                        __builtin_prefetch(&o->lp[r]);
+                    }
+                }
+            }
+            const int64_t c = ctx[i];
+            int64_t g = -1;
+            if (c >= 0) {
+                acc[i] = acc[i] + bow[c];
+                if (!dead[i]) {
+                    g = probe(o, c * B + seq[i + 1]);
+                    if (g >= 0) {
+                        const float v = o->lp[g];
+                        if (v == v) { lp[i] = v; acc[i] = 0.0f; }  /* NaN: a row without a probability */
+                    }
+                }
+            }
+            nxt[i + 1] = g;  /* the (j+1)-gram ending at target i is the context of target i + 1 */
+        }
+        nxt[0] = -1;
+        int64_t *tmp = ctx; ctx = nxt; nxt = tmp;
+    }
+    for (Py_ssize_t i = 0; i < T; i++) out[i] = (double)(float)(lp[i] + acc[i]);
+    Py_END_ALLOW_THREADS
+    PyMem_Free(ctx); PyMem_Free(nxt); PyMem_Free(lp); PyMem_Free(acc); PyMem_Free(dead);
+    res = Py_None; Py_INCREF(res);
+done:
+    PyBuffer_Release(&s); PyBuffer_Release(&t); PyBuffer_Release(&o);
+    return res;
+}
+
+/* ------------------------------------------------------------------ one state */
+typedef struct {
+    int cnt;                     /* m: the state's last order-1 ids */
+    int64_t rows[MAX_ORDER];     /* rows[j]: the row of the state's last j ids, -1 where absent, j = 1..m */
+    float tails[MAX_ORDER];      /* tails[k]: float32 sum of the bows of levels k+1..m, left to right */
+} Levels;
+
+static int64_t row_of(const Model *m, const int64_t *ids, int k) {
+    /* row of the k-gram ids[0..k-1] (oldest first), -1 where absent */
+    int64_t r = ids[0];
+    for (int i = 1; i < k && r >= 0; i++) r = probe(&m->ord[i + 1], r * m->base + ids[i]);
+    return r;
+}
+
+/* the levels of a state: ids (its last order-1 token ids, oldest first), cnt of them (each suffix
+   looked up on its own: the tables need not be closed under suffixes) */
+static void levels_of(const Model *m, const int64_t *ids, int cnt, Levels *lv) {
+    lv->cnt = cnt;
+    float bows[MAX_ORDER];
+    for (int j = 1; j <= cnt; j++) {
+        lv->rows[j] = row_of(m, ids + cnt - j, j);
+        bows[j] = lv->rows[j] >= 0 ? m->bow[j][lv->rows[j]] : 0.0f;
+    }
+    for (int k = 0; k <= cnt; k++) {
+        float acc = 0.0f;
+        for (int j = k + 1; j <= cnt; j++) acc = acc + bows[j];
+        lv->tails[k] = acc;
+    }
+}
+
+static inline float word_lp(const Model *m, const Levels *lv, int64_t w) {
+    for (int j = lv->cnt; j >= 1; j--) {
+        if (lv->rows[j] < 0) continue;
+        const int64_t g = probe(&m->ord[j + 1], lv->rows[j] * m->base + w);
+        if (g >= 0) {
+            const float v = m->ord[j + 1].lp[g];
+            if (v == v) return v + lv->tails[j];
+        }
+    }
+    return m->uni[w] + lv->tails[0];
+}
+
+static int state_ids(const Model *m, PyObject *state, int64_t *ids, int *cnt) {
+    /* the last order-1 ids of the tuple (or sequence) state, checked to be vocabulary ids */
+    PyObject *seq = PySequence_Fast(state, "a state is a tuple of token ids");
+    if (!seq) return -1;
+    Py_ssize_t n = PySequence_Fast_GET_SIZE(seq), keep = m->order - 1;
+    Py_ssize_t from = n > keep ? n - keep : 0;
+    PyObject **items = PySequence_Fast_ITEMS(seq);
+    *cnt = (int)(n - from);
+    for (Py_ssize_t i = from; i < n; i++) {
+        long long v = PyLong_AsLongLong(items[i]);
+        if (v == -1 && PyErr_Occurred()) { Py_DECREF(seq); return -1; }
+        if (v < 0 || v >= m->base) {
+            Py_DECREF(seq);
+            PyErr_Format(PyExc_IndexError, "state token id %lld is outside the vocabulary (0..%lld)", v, (long long)m->base - 1);
+            return -1;
+        }
+        ids[i - from] = v;
+    }
+    Py_DECREF(seq);
+    return 0;
+}
+
+/* logprob(state, token) -> float: the float32 value of logprobs([state])[0, token] */
+static PyObject *Model_logprob(Model *m, PyObject *const *args, Py_ssize_t nargs) {
+    if (nargs != 2) return PyErr_Format(PyExc_TypeError, "logprob(state, token)"), NULL;
+    long long w = PyLong_AsLongLong(args[1]);
+    if (w == -1 && PyErr_Occurred()) return NULL;
+    if (w < 0 || w >= m->base)
+        return PyErr_Format(PyExc_IndexError, "token id %lld is outside the vocabulary (0..%lld)", w, (long long)m->base - 1);
+    int64_t ids[MAX_ORDER];
+    int cnt;
+    if (state_ids(m, args[0], ids, &cnt) < 0) return NULL;
+    if (w == m->bos || (m->closed && w == m->unk)) return PyFloat_FromDouble(-INFINITY);
+    Levels lv;
+    levels_of(m, ids, cnt, &lv);
+    return PyFloat_FromDouble((double)word_lp(m, &lv, w));
+}
+
+/* candidates(states, cands, out): out float64 (S, C) gets logprob(states[i], cands[c]) (bos and a
+ * closed <unk> are the caller's to mask) */
+static PyObject *Model_candidates(Model *m, PyObject *args) {
+    PyObject *states;
+    Py_buffer c, o;
+    if (!PyArg_ParseTuple(args, "Oy*w*", &states, &c, &o)) return NULL;
+    PyObject *res = NULL, *seq = PySequence_Fast(states, "states must be a sequence");
+    if (!seq) goto done;
+    Py_ssize_t S = PySequence_Fast_GET_SIZE(seq), C = c.len / 8;
+    if (c.len % 8 || o.len != S * C * 8) {
+        PyErr_SetString(PyExc_ValueError, "_kernels.Model.candidates: cands (C,) int64, out (S, C) float64");
+        goto done;
+    }
+    const int64_t *cand = c.buf;
+    for (Py_ssize_t i = 0; i < C; i++)
+        if (cand[i] < 0 || cand[i] >= m->base) {
+            PyErr_Format(PyExc_IndexError, "candidate token ids must be in 0..%lld", (long long)m->base - 1);
+            goto done;
+        }
+    double *out = o.buf;
+    for (Py_ssize_t s = 0; s < S; s++) {
+        int64_t ids[MAX_ORDER];
+        int cnt;
+        if (state_ids(m, PySequence_Fast_GET_ITEM(seq, s), ids, &cnt) < 0) goto done;
+        Levels lv;
+        levels_of(m, ids, cnt, &lv);
+        for (Py_ssize_t i = 0; i < C; i++) out[s * C + i] = (double)word_lp(m, &lv, cand[i]);
+    }
+    res = Py_None; Py_INCREF(res);
+done:
+    Py_XDECREF(seq);
+    PyBuffer_Release(&c); PyBuffer_Release(&o);
+    return res;
+}
+
+static PyMethodDef Model_methods[] = {
+    {"score", (PyCFunction)Model_score, METH_VARARGS, "score(seq, is_tgt, out): log10 p of seq[1:] into out"},
+    {"logprob", (PyCFunction)(void (*)(void))Model_logprob, METH_FASTCALL, "logprob(state, token) -> float"},
+    {"candidates", (PyCFunction)Model_candidates, METH_VARARGS, "candidates(states, cands, out): (S, C) log10 p"},
+    {NULL, NULL, 0, NULL},
+};
+
+static PyTypeObject ModelType = {
+    PyVarObject_HEAD_INIT(NULL, 0)
+    .tp_name = "motionlm.lm._ckernels.Model",
+    .tp_basicsize = sizeof(Model),
+    .tp_flags = Py_TPFLAGS_DEFAULT,
+    .tp_doc = "The query kernels over one n-gram model's tables (see model.py, NgramLM._kernel)",
+    .tp_new = PyType_GenericNew,
+    .tp_init = (initproc)Model_init,
+    .tp_dealloc = (destructor)Model_dealloc,
+    .tp_methods = Model_methods,
+};
+
+/* ------------------------------------------------------------------ token ids */
+/* encode(sentences, index, unk, eos, out): out int64 (total words + one per sentence) receives
+ * every sentence's token ids (index[word], unk where the word is absent), each followed by eos;
+ * returns the number written (the caller sized out from the sentences' lengths). */
+static PyObject *encode(PyObject *self, PyObject *args) {
+    PyObject *sents, *index;
+    long long unk, eos;
+    Py_buffer o;
+    if (!PyArg_ParseTuple(args, "OO!LLw*", &sents, &PyDict_Type, &index, &unk, &eos, &o)) return NULL;
+    PyObject *res = NULL, *outer = PySequence_Fast(sents, "sentences must be a sequence");
+    if (!outer) goto done;
+    int64_t *out = o.buf;
+    const Py_ssize_t cap = o.len / 8;
+    Py_ssize_t k = 0;
+    for (Py_ssize_t s = 0; s < PySequence_Fast_GET_SIZE(outer); s++) {
+        PyObject *sent = PySequence_Fast(PySequence_Fast_GET_ITEM(outer, s), "a sentence must be a sequence of words");
+        if (!sent) goto done;
+        const Py_ssize_t n = PySequence_Fast_GET_SIZE(sent);
+        PyObject **items = PySequence_Fast_ITEMS(sent);
+        if (k + n + 1 > cap) {
+            Py_DECREF(sent);
+            PyErr_SetString(PyExc_ValueError, "_kernels.encode: out is too short for the sentences");
+            goto done;
+        }
+        for (Py_ssize_t i = 0; i < n; i++) {
+            PyObject *v = PyDict_GetItemWithError(index, items[i]);
+            if (v == NULL) {
+                if (PyErr_Occurred()) { Py_DECREF(sent); goto done; }
+                out[k++] = unk;
+            } else {
+                long long id = PyLong_AsLongLong(v);
+                if (id == -1 && PyErr_Occurred()) { Py_DECREF(sent); goto done; }
+                out[k++] = id;
+            }
+        }
+        out[k++] = eos;
+        Py_DECREF(sent);
+    }
+    res = PyLong_FromSsize_t(k);
+done:
+    Py_XDECREF(outer);
+    PyBuffer_Release(&o);
+    return res;
+}
+
+static PyMethodDef module_methods[] = {
+    {"encode", encode, METH_VARARGS, "encode(sentences, index, unk, eos, out) -> count: token ids, eos after each sentence"},
+    {NULL, NULL, 0, NULL},
+};
+
+static struct PyModuleDef kernels_module = {
+    PyModuleDef_HEAD_INIT, "_ckernels", "The language models' compiled kernels (C; see _ckernels.c and _kernels.py)", -1, module_methods,
+};
+
+PyMODINIT_FUNC PyInit__ckernels(void) {
+    if (PyType_Ready(&ModelType) < 0) return NULL;
+    PyObject *mod = PyModule_Create(&kernels_module);
+    if (!mod) return NULL;
+    Py_INCREF(&ModelType);
+    if (PyModule_AddObject(mod, "Model", (PyObject *)&ModelType) < 0) {
+        Py_DECREF(&ModelType);
+        Py_DECREF(mod);
+        return NULL;
+    }
+    return mod;
+}
