@@ -237,8 +237,8 @@ def perplexity(
     """
     vocab = scorer.vocab
     unk_id = vocab.unk_id
-    sents = [list(s) for s in sentences]
-    n_words = sum(len(s) for s in sents)
+    sents = [s if type(s) is list else list(s) for s in sentences]  # lists are read, never changed: not copied
+    n_words = sum(map(len, sents))
     fast = getattr(scorer, "flat_log10_probs", None)
     if fast is not None:  # vectorised models (n-grams) score whole sentences at once; same rules
         return _perplexity_from_sentence_scores(scorer, sents, n_words, per_token)
