@@ -34,6 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from motionlm.lm import _kernels as kernels
 from motionlm.lm.ngram import arpa
 from motionlm.lm.ngram.counts import ngram_ids
 from motionlm.lm.ngram.discount import Discount
@@ -85,7 +86,7 @@ class NgramLM:
 
     def __init__(self, vocab: Vocabulary, order: int, tables: Sequence[OrderTable], *, unk: bool,
                  estimation_log: Sequence[str] = (), discounts: Sequence[Discount] = (),
-                 file_counts: Mapping[int, int] | None = None) -> None:
+                 file_counts: Mapping[int, int] | None = None, _precomputed: tuple | None = None) -> None:
         self.vocab = vocab
         self.order = int(order)
         self.base = len(vocab)
@@ -93,7 +94,7 @@ class NgramLM:
         self.open_vocabulary = bool(unk)
         self.estimation_log = tuple(estimation_log)
         self.discounts = tuple(discounts)
-        self._finish()
+        self._finish(*(_precomputed or ()))
         self.file_counts = dict(file_counts) if file_counts is not None else self.ngram_counts()
 
     @classmethod
@@ -108,11 +109,13 @@ class NgramLM:
         return cls(vocab, order, ngram_tables(len(vocab), order, explicit, nodes), unk=unk, file_counts=file_counts)
 
     # ---------------------------------------------------------------- internals
-    def _finish(self) -> None:
+    def _finish(self, spans: Mapping | None = None, fast: Mapping | None = None) -> None:
         """The scoring caches, per order k (lists indexed by k; the storage is ``tables``):
         ``_fstart[k]``/``_fend[k]`` the span of order-(k+1) rows continuing each order-k row,
         ``_rel[k]`` whether an order-k row is a state worth keeping (explicit followers or a bow),
-        ``_fast[k]`` :meth:`_fast_tables`; ``_uni`` the unigram log10 p (log 0 where none)."""
+        ``_fast[k]`` :meth:`_fast_tables`; ``_uni`` the unigram log10 p (log 0 where none).
+        ``spans[k]`` / ``fast[k]``: :meth:`_spans` / :meth:`_fast_tables` precomputed (the binary
+        model file stores them, ``binary.py``)."""
         n = self.order
         B = self.base
         T = self.tables
@@ -120,20 +123,31 @@ class NgramLM:
         self._fend = [None] * (n + 1)
         self._rel = [None] * (n + 1)
         for k in range(1, n):
-            rows = np.arange(len(T[k].keys), dtype=np.int64)
-            nxt = T[k + 1].keys
-            self._fstart[k] = np.searchsorted(nxt, rows * B)
-            self._fend[k] = np.searchsorted(nxt, (rows + 1) * B)
-            hasf = np.zeros(len(rows), dtype=bool)
-            hasf[nxt[T[k + 1].has] // B] = True
-            self._rel[k] = hasf | (T[k].bow != 0)
+            bounds, rel = spans[k] if spans is not None else self._spans(k)
+            self._fstart[k], self._fend[k] = bounds[:-1], bounds[1:]
+            self._rel[k] = rel
         self._uni = np.where(T[1].has, T[1].logp, NEG_INF32).astype(F32)
         self._unk = self.vocab.unk_id
         if not self.open_vocabulary:
             self._uni[self._unk] = NEG_INF32  # closed vocabulary: <unk> is a non-event
         self._row_cache: dict[tuple, int] = {(): 0}
         self._fast: list[tuple | None] = [None] * (n + 1)
+        for k, t in (fast or {}).items():
+            self._fast[k] = t
         self._lp_cache: dict[tuple, np.ndarray] = {}
+        self._bos = self.vocab.bos_id
+        self._kern = None  # the compiled query kernels over these tables (:meth:`_kernel`)
+
+    def _spans(self, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """(bounds, rel) of order k < order: the order-(k+1) rows continuing order-k row r are
+        ``bounds[r]:bounds[r + 1]`` (int64, one more than the rows); ``rel`` (bool) marks the rows
+        with explicit followers or a non-zero bow (the states :meth:`advance` keeps)."""
+        B, lo, hi = self.base, self.tables[k], self.tables[k + 1]
+        bounds = np.searchsorted(hi.keys, np.arange(len(lo.keys) + 1, dtype=np.int64) * B)
+        rel = np.zeros(len(lo.keys), dtype=bool)
+        rel[hi.keys[hi.has] // B] = True
+        rel |= lo.bow != 0
+        return bounds, rel
 
     def _row(self, ids: tuple) -> int:
         """Row of the n-gram ``ids`` in its order's table, -1 where absent (cached)."""
@@ -173,11 +187,20 @@ class NgramLM:
                 return cand
         return ()
 
-    def logprobs(self, states: Sequence[Hashable]) -> np.ndarray:
-        """(B, V) log10 P(token | state) for every token id, in SRILM's float32 arithmetic.
+    def logprobs(self, states: Sequence[Hashable], candidates: Sequence[int] | None = None) -> np.ndarray:
+        """(B, V) log10 P(token | state) for every token id, in SRILM's float32 arithmetic; with
+        ``candidates`` (C token ids) only those columns, (B, C), the same values.
 
-        Rows are computed for the whole batch at once (vectorised over states and levels) and
-        cached per state, so a planner re-expanding a state pays nothing."""
+        Full rows are computed for the whole batch at once (vectorised over states and levels)
+        and cached per state, so a planner re-expanding a state pays nothing. Candidate columns
+        cost O(B x C), not O(B x V): a planner that knows a state's possible successors asks for
+        those only (rows already cached are sliced).
+
+        Good: lm.logprobs(states, candidates=successor_ids)   # (B, C): 50k-word vocabularies too
+        Bad:  lm.logprobs(states)[:, successor_ids]           # writes B x V values first
+        """
+        if candidates is not None:
+            return self._candidate_logprobs(states, np.asarray(candidates, dtype=np.int64).reshape(-1))
         n = len(states)
         out = np.empty((n, self.base), dtype=np.float64)
         cache = self._lp_cache
@@ -205,6 +228,66 @@ class NgramLM:
                 cache.clear()
             for k, st in enumerate(uniq):
                 cache[st] = rows[k]
+        return out
+
+    def logprob(self, state: Hashable, token: int) -> float:
+        """log10 P(token | state): one entry of :meth:`logprobs` (the same float32 value, as a
+        float), without computing a row: the state's context rows and the token's n-grams are
+        looked up in the hash indexes by the compiled kernel (``motionlm/lm/_ckernels.c``), about as fast as
+        kenlm's ``BaseScore``. Raises IndexError for an id outside the vocabulary.
+
+        Good: for tok in successors: lm.logprob(state, tok)   # well under a microsecond each
+        Bad:  for tok in successors: lm.logprobs([state])[0, tok]   # copies a V-row per call
+        """
+        return self._kernel().logprob(state, token)
+
+    def _kernel(self):
+        """The compiled query kernels (``_kernels.Model``) over this model's scoring tables
+        (:meth:`_fast_tables`), built on first use. They read the arrays in place: a model's
+        values are fixed once it scores (estimation and pruning fill them before)."""
+        k = self._kern
+        if k is None:
+            orders = []
+            for j in range(2, self.order + 1):
+                index, lp_or_nan, _ = self._fast_tables(j)
+                slots, shift = index.parts()
+                orders.append((index.keys, slots, shift, lp_or_nan))
+            bows = [self._fast_tables(j)[2] for j in range(1, self.order)]
+            k = self._kern = kernels.Model(self.base, self.order, self._bos, self._unk, not self.open_vocabulary,
+                                           np.ascontiguousarray(self._uni, F32), bows, orders)
+        return k
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        state["_kern"] = None  # a compiled object: rebuilt on first use after unpickling
+        return state
+
+    def _candidate_logprobs(self, states: Sequence[Hashable], cands: np.ndarray) -> np.ndarray:
+        """``logprobs(states, candidates)``: (B, C) float64, every (state, candidate) pair in the
+        compiled kernel (rows already cached are sliced)."""
+        S, C, B = len(states), len(cands), self.base
+        if C and (cands.min() < 0 or cands.max() >= B):
+            raise IndexError(f"candidate token ids must be in 0..{B - 1}")
+        out = np.empty((S, C), dtype=np.float64)
+        todo, rest = [], []
+        keep = self.order - 1
+        cache = self._lp_cache
+        for i, st in enumerate(states):
+            row = cache.get(tuple(st)[-keep:] if keep else ()) if cache else None
+            if row is not None:
+                out[i] = row[cands]
+            else:
+                todo.append(i)
+                rest.append(st)
+        if not todo or not C:
+            return out
+        res = out if len(todo) == S else np.empty((len(todo), C), dtype=np.float64)
+        self._kernel().candidates(rest, np.ascontiguousarray(cands, np.int64), res)
+        res[:, cands == self._bos] = -np.inf
+        if not self.open_vocabulary:
+            res[:, cands == self._unk] = -np.inf
+        if res is not out:
+            out[todo] = res
         return out
 
     def _rows_batch(self, states: list[tuple]) -> np.ndarray:
@@ -278,42 +361,8 @@ class NgramLM:
         is_tgt[starts] = False
         seq[starts] = self.vocab.bos_id
         seq[is_tgt] = flat
-        tgt = seq[1:]  # the token at positions 1..n-1 (position 0 is a <s>, never a target)
-        lp = self._uni.take(tgt)
-        acc = np.zeros(n - 1, dtype=F32)
-        if N > 1:
-            # History cuts: no n-gram of the history may reach back over a sentence start or (closed
-            # vocabulary) over an OOV, where SRILM cuts the history. ctx[p-1] is the row of the
-            # j-gram ending at p-1 (-1: not in the model or not usable); a needle built with a
-            # negative target matches no key, so no usable n-gram ends at a cut.
-            cut = ~is_tgt[1:]
-            ctx = seq[:-1].copy()
-            if not self.open_vocabulary:
-                oov = tgt == self._unk
-                cut |= oov
-                ctx[1:][oov[:-1]] = -1
-            tgt_q = np.where(cut, -(1 << 62), tgt)
-        for j in range(1, N):
-            index, lp_or_nan, bow_pad = self._fast_tables(j + 1)
-            np.add(acc, self._fast_tables(j)[2].take(ctx), out=acc)  # row -1 reads -0.0: x + -0.0 == x
-            g = index.rows(ctx * B + tgt_q)  # ctx = -1 gives a negative needle: no match
-            val = lp_or_nan.take(g)  # NaN: no probability (row -1 reads the NaN pad)
-            # on a hit: lp = val, acc = +0.0; selected bit by bit (hits are unpredictable, and a
-            # branch per element costs more than the whole rest of the level)
-            keep = (val == val).view(np.int8).astype(np.int32)
-            keep -= 1  # 0 on a hit, all bits set elsewhere
-            vbits = val.view(np.int32)
-            sel = np.bitwise_xor(vbits, lp.view(np.int32))
-            sel &= keep
-            sel ^= vbits
-            lp = sel.view(F32)
-            acc.view(np.int32)[...] &= keep
-            if j + 1 < N:
-                ctx = np.empty(n - 1, dtype=np.int64)
-                ctx[0] = -1
-                ctx[1:] = g[:-1]
         out = np.empty(n, dtype=np.float64)
-        out[1:] = lp + acc
+        self._kernel().score(seq, is_tgt, out[1:])
         out = out[is_tgt]
         out[flat == self.vocab.bos_id] = -np.inf
         if not self.open_vocabulary:
