@@ -5,7 +5,9 @@ model.checkpoint=PATH, or ``model.from_run=DIR``: the model a train, sweep-job o
 fitted on its whole corpus and saved (DIR/model/model.json). The corpus (translations, catalogue):
 ``corpus`` in the sweep's shape (``corpus.source=prepare corpus.path=DIR`` reads a prepare run's
 corpus.json and catalogue.json); with from_run, the corpus the model was fitted on. Writes plan.md,
-plan.json, plan.png, metrics.json, config.yaml into the Hydra run directory. A bad configuration
+plan.json, plan.png, metrics.json, config.yaml into the Hydra run directory; ``motion=true`` also
+the plan's synthesised whole-body motion: motion.trc, motion.json (with plan_tokens and
+resegmented_tokens), motion.bvh and motion.gif (metrics.json gets its closed-loop figures). A bad configuration
 value exits 1 with one line. A failed plan (no plan found: budget exhausted, end unreachable, ...)
 still writes its run directory (metrics.json with ``status: failed`` and the reason), prints
 ``plan failed: <reason>: <message>`` and exits 1.
@@ -25,21 +27,32 @@ import motionlm.pipeline.schema  # noqa: F401  (the typed configs; $PROJECT_ROOT
 def main(cfg: DictConfig) -> float:
     from hydra.core.hydra_config import HydraConfig
 
-    from motionlm._io import atomic_write_text, provenance
+    from motionlm._io import atomic_write_json, atomic_write_text, provenance
     from motionlm.pipeline.jobs import app_config, exit_failed, plan_inputs
-    from motionlm.pipeline.plan import run_plan
+    from motionlm.pipeline.plan import plan_motion_inputs, run_plan, write_plan_motion
+    from motionlm.planning.plan import Plan
 
     typed = app_config(cfg, "plan")
     run_dir = Path(HydraConfig.get().runtime.output_dir)
     atomic_write_text(run_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True) +
                       "# provenance: " + str(provenance(int(cfg.seed))) + "\n")
     plain = OmegaConf.to_container(cfg, resolve=True)
-    scorer, translation, catalogue, used = plan_inputs(plain)
+    if typed.motion:
+        scorer, translation, catalogue, used, durations_s = plan_motion_inputs(plain)
+    else:
+        scorer, translation, catalogue, used = plan_inputs(plain)
     metrics = run_plan(task=typed.task, scorer=scorer, translation=translation, planner_cfg=typed.planner,
                        run_dir=run_dir, model_kind=str(used.get("kind")), config=plain, seed=typed.seed,
                        representatives=catalogue.representatives_ if catalogue is not None else None,
                        skeletons=catalogue.skeletons_ if catalogue is not None else None,
                        x_stretch=typed.figure.x_stretch, tensorboard=typed.tensorboard, model=used)
+    if typed.motion and metrics["status"] == "ok":
+        metrics["motion"] = write_plan_motion(plan_result=Plan.read_json(run_dir / "plan.json"), task=typed.task,
+                                              translation=translation, catalogue=catalogue, durations_s=durations_s,
+                                              run_dir=run_dir)
+        atomic_write_json(run_dir / "metrics.json", metrics)
+        print(f"motion: token accuracy {metrics['motion']['token_accuracy']:.3f}, support poses "
+              f"{'exact' if metrics['motion']['support_exact'] else 'DIFFER'} -> motion.trc/json/bvh/gif")
     print(f"{typed.task.name}: {metrics['status']} score={metrics.get('score')} -> {run_dir}")
     if metrics["status"] != "ok":
         exit_failed(f"plan failed: {metrics.get('reason')}: {metrics.get('error')}")

@@ -37,6 +37,7 @@ import io
 import math
 import os
 import re
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
@@ -331,7 +332,152 @@ def read_index(out_dir: str | os.PathLike) -> pd.DataFrame:
     return frame
 
 
+# --------------------------------------------------------------------------------------------
+# BVH
+# --------------------------------------------------------------------------------------------
+
+#: world (x forward, y left, z up) -> BVH file axes (y up): x_f = x, y_f = z, z_f = -y; the BVH
+#: reader's ``up_axis="y"`` undoes it
+_WORLD_TO_YUP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
+#: a bone whose length varies more than this over the frames cannot be written as BVH
+BVH_LENGTH_TOL_M = 1e-6
+#: the length units write_bvh writes, in metres
+BVH_UNITS_M = {"m": 1.0, "cm": 0.01}
+
+
+def _min_rotation(a: NDArray, b: NDArray) -> NDArray:
+    """(T, 3, 3) the smallest rotation taking unit vector ``a`` (3,) to each unit vector of ``b`` (T, 3)."""
+    axis = np.cross(np.broadcast_to(a, b.shape), b)
+    s = np.linalg.norm(axis, axis=1)
+    c = np.clip(b @ a, -1.0, 1.0)
+    k = np.where(s[:, None] > 1e-12, axis / np.maximum(s, 1e-12)[:, None], 0.0)
+    flip = (s <= 1e-12) & (c < 0)  # opposite: half a turn about any axis normal to a
+    if np.any(flip):
+        normal = np.cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 1.0, 0.0])
+        k[flip] = normal / np.linalg.norm(normal)
+    K = np.zeros((len(b), 3, 3))
+    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -k[:, 2], k[:, 1], -k[:, 0]
+    K[:, 1, 0], K[:, 2, 0], K[:, 2, 1] = k[:, 2], -k[:, 1], k[:, 0]
+    angle = np.arctan2(s, c)[:, None, None]
+    return np.eye(3)[None] + np.sin(angle) * K + (1.0 - np.cos(angle)) * (K @ K)
+
+
+def _zxy_deg(R: NDArray) -> NDArray:
+    """(T, 3) Z, X, Y euler angles (degrees) with R = Rz(a) @ Rx(b) @ Ry(c), R (T, 3, 3)."""
+    b = np.arcsin(np.clip(R[:, 2, 1], -1.0, 1.0))
+    a = np.arctan2(-R[:, 0, 1], R[:, 1, 1])
+    c = np.arctan2(-R[:, 2, 0], R[:, 2, 2])
+    return np.degrees(np.stack([a, b, c], axis=1))
+
+
+@dataclass(eq=False)
+class _BvhNode:
+    name: str
+    offset_m: NDArray  # (3,) world axes, rest pose
+    R_world: NDArray  # (T, 3, 3)
+    children: list["_BvhNode"]
+    end_site_m: NDArray | None = None  # (3,) for a leaf
+
+
+def write_bvh(motion: Motion, path: str | os.PathLike, *, units: str = "cm", motion_id: str | None = None) -> Path:
+    """Write ``motion``'s skeleton as a BVH file (y up, lengths in ``units``: cm or m); atomic.
+
+    The skeleton must have one root (the pelvis) and fixed bone lengths (within
+    ``BVH_LENGTH_TOL_M``; raises ExportError naming the bone). Rest pose: the first frame's bone
+    vectors (all rotations zero gives frame 0). The root has six channels (``Xposition Yposition
+    Zposition Zrotation Xrotation Yrotation``: the pelvis position and the body frame
+    ``R_world_body``); every other joint three rotations (ZXY, degrees): the smallest rotation
+    that turns its bone from the rest direction to the frame's (the bones of this skeleton have no
+    twist). The root and every joint with several children (the neck: head and shoulders) get a
+    zero-offset joint ``<child>_base`` per child bone, so each bone turns on its own; a leaf ends
+    in an ``End Site`` a tenth of its bone further along. ``read_bvh(path)`` (with a ``mapping``
+    naming the joints) gives every joint back as ``joint/<name>`` within the 6 decimals written.
+    """
+    path = Path(path)
+    who = motion_id or path.stem
+    sk = motion.skeleton
+    if sk is None:
+        raise ExportError(f"motion {who!r}: no skeleton to write as BVH")
+    if units not in BVH_UNITS_M:
+        raise ConfigError(f"write_bvh: units must be one of {sorted(BVH_UNITS_M)}, got {units!r}")
+    names, parents = list(sk.names), list(sk.parents)
+    roots = [j for j, p in enumerate(parents) if p < 0]
+    if len(roots) != 1:
+        raise ExportError(f"motion {who!r}: a BVH skeleton needs exactly one root joint, got {[names[j] for j in roots]}")
+    P = sk.p_world_m  # (T, J, 3)
+    if not np.all(np.isfinite(P)):
+        raise ExportError(f"motion {who!r}: the skeleton holds NaN or inf; a BVH file needs every joint in every frame")
+    kids = {j: [c for c, p in enumerate(parents) if p == j] for j in range(len(names))}
+    rest, bone_R = {}, {}
+    for c, p in enumerate(parents):
+        if p < 0:
+            continue
+        v = P[:, c] - P[:, p]
+        length = np.linalg.norm(v, axis=1)
+        if float(np.ptp(length)) > BVH_LENGTH_TOL_M:
+            raise ExportError(f"motion {who!r}: bone {names[p]} -> {names[c]} changes length by {np.ptp(length):.3g} m "
+                              f"over the frames; BVH needs fixed bone lengths (at most {BVH_LENGTH_TOL_M} m)")
+        rest[c] = v[0]
+        bone_R[c] = _min_rotation(v[0] / max(float(length[0]), 1e-12), v / np.maximum(length, 1e-12)[:, None])
+
+    def expand(j: int, node: _BvhNode, split: bool) -> None:
+        if not kids[j]:
+            node.end_site_m = 0.1 * rest[j]
+            return
+        if len(kids[j]) == 1 and not split:
+            c = kids[j][0]
+            node.R_world = bone_R[c]  # j's own rotation turns its one bone
+            child = _BvhNode(names[c], rest[c], node.R_world, [])
+            node.children.append(child)
+            expand(c, child, False)
+            return
+        for c in kids[j]:
+            base = _BvhNode(f"{names[c]}_base", np.zeros(3), bone_R[c], [])
+            child = _BvhNode(names[c], rest[c], bone_R[c], [])
+            base.children.append(child)
+            node.children.append(base)
+            expand(c, child, False)
+
+    root = roots[0]
+    tree = _BvhNode(names[root], P[0, root], np.asarray(motion.R_world_body), [])
+    expand(root, tree, True)
+    scale = 1.0 / BVH_UNITS_M[units]
+    A = _WORLD_TO_YUP
+    lines = ["HIERARCHY"]
+    columns = [np.einsum("ij,tj->ti", A, P[:, root]) * scale]
+
+    def fmt(v: NDArray) -> str:
+        return " ".join(f"{float(x):.6f}" for x in A @ np.asarray(v) * scale)
+
+    def write(node: _BvhNode, R_parent: NDArray | None, depth: int) -> None:
+        pad = "\t" * depth
+        lines.append(f"{pad}{'ROOT' if R_parent is None else 'JOINT'} {node.name}")
+        lines.append(f"{pad}{{")
+        lines.append(f"{pad}\tOFFSET {fmt(node.offset_m)}")
+        if R_parent is None:
+            lines.append(f"{pad}\tCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation")
+            R_local = node.R_world
+        else:
+            lines.append(f"{pad}\tCHANNELS 3 Zrotation Xrotation Yrotation")
+            R_local = np.transpose(R_parent, (0, 2, 1)) @ node.R_world
+        columns.append(_zxy_deg(A @ R_local @ A.T))
+        for child in node.children:
+            write(child, node.R_world, depth + 1)
+        if node.end_site_m is not None:
+            lines.extend([f"{pad}\tEnd Site", f"{pad}\t{{", f"{pad}\t\tOFFSET {fmt(node.end_site_m)}", f"{pad}\t}}"])
+        lines.append(f"{pad}}}")
+
+    write(tree, None, 0)
+    frame_time = 1.0 / frame_rate_for(motion)
+    lines += ["MOTION", f"Frames: {motion.n_frames}", f"Frame Time: {frame_time:.8f}"]
+    table = np.concatenate(columns, axis=1)
+    buf = io.StringIO()
+    np.savetxt(buf, table, fmt="%.6f", delimiter=" ", newline="\n")
+    return atomic_write_text(path, "\n".join(lines) + "\n" + buf.getvalue())
+
+
 __all__ = [
     "INDEX_COLUMNS", "FIXED_MARKERS", "ExportError", "motion_id_for", "contact_intervals_s", "trc_markers",
-    "frame_rate_for", "write_trc", "motion_record", "write_motion_json", "export_motions", "read_index",
+    "frame_rate_for", "write_trc", "motion_record", "write_motion_json", "export_motions", "read_index", "write_bvh",
+    "BVH_UNITS_M",
 ]

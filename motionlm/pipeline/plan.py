@@ -2,6 +2,8 @@
 
 Writes ``plan.md`` (Table III), ``plan.json``, ``plan.png`` (Fig. 5 style) and ``metrics.json``
 (a plan's schema, :func:`plan_metrics`; ``status: failed`` with the reason when no plan was found).
+With ``motion=true`` the app also writes the plan's whole-body motion (:func:`write_plan_motion`:
+``motion.trc``, ``motion.json``, ``motion.bvh``, ``motion.gif``; its inputs: :func:`plan_motion_inputs`).
 """
 
 from __future__ import annotations
@@ -11,7 +13,7 @@ from pathlib import Path
 from typing import Mapping
 
 from motionlm._io import atomic_write_json, atomic_write_text, provenance
-from motionlm.errors import NoPlanFound
+from motionlm.errors import ConfigError, NoPlanFound
 from motionlm.lm.scoring import Scorer
 from motionlm.planning.plan import Plan
 from motionlm.planning.options import planner_options
@@ -121,3 +123,52 @@ def _log_plan(run_dir: Path, task: Task, strategy: str, model_kind: str, summary
     with SummaryWriter(log_dir=str(run_dir / "tb")) as writer:
         log_png(writer, f"plan/{task.name or 'task'}", run_dir / "plan.png")
         writer.add_hparams(hparams, values, run_name=".")
+
+
+def plan_motion_inputs(cfg: Mapping) -> tuple[Scorer, TranslationModel, object | None, dict, dict[str, float]]:
+    """:func:`motionlm.pipeline.jobs.plan_inputs` plus the corpus's mean duration per support pose
+    (:func:`motionlm.synthesis.support_durations_s`), for ``motion=true``."""
+    from motionlm.pipeline.jobs import model_inputs
+    from motionlm.planning.translation import fit_translation
+    from motionlm.synthesis import support_durations_s
+
+    scorer, corpus, catalogue, used = model_inputs(cfg)
+    translation = fit_translation(corpus, cfg.get("translation"),
+                                  representatives=catalogue.representatives_ if catalogue is not None else None)
+    return scorer, translation, catalogue, used, support_durations_s(corpus)
+
+
+def write_plan_motion(*, plan_result: Plan, task: Task, translation: TranslationModel, catalogue,
+                      durations_s: Mapping[str, float] | None, run_dir: str | Path, fps: float = 100.0,
+                      animation: bool = True) -> dict:
+    """Synthesise ``plan_result``'s whole-body motion (:func:`motionlm.synthesis.synthesise_plan`)
+    and write into ``run_dir``: ``motion.trc`` and ``motion.json`` (the corpus export format,
+    :mod:`motionlm.motion.export`; the JSON also holds ``plan_tokens``, ``resegmented_tokens``,
+    ``token_accuracy``, ``support_exact`` and the physical checks), ``motion.bvh``
+    (:func:`~motionlm.motion.export.write_bvh`) and, with ``animation``, ``motion.gif``
+    (:func:`motionlm.viz.motion_anim.animate_motion`). Returns the closed loop's summary (what
+    the JSON adds, without the contact intervals)."""
+    from motionlm.motion.export import motion_record, write_bvh, write_trc
+    from motionlm.synthesis import closed_loop, synthesise_plan
+
+    if catalogue is None:
+        raise ConfigError("motion=true needs the shape-pose catalogue of the model's corpus (its representatives); "
+                          "this model came without one (an ARPA file alone): give corpus=... too")
+    run_dir = Path(run_dir)
+    task = task.resolve_neutral(catalogue.representatives_)
+    motion = synthesise_plan(plan_result, task, translation=translation, representatives=catalogue.representatives_,
+                             durations_s=durations_s, skeletons=catalogue.skeletons_, fps=fps)
+    loop = closed_loop(motion, catalogue, plan_result.tokens)
+    contacts_s = loop.pop("contacts_s")
+    write_trc(motion, run_dir / "motion.trc", motion_id="motion")
+    record = motion_record(motion, motion_id="motion", contacts_s=contacts_s)
+    summary = {"plan_tokens": list(plan_result.tokens), **loop,
+               "ik_clamped_frames": motion.meta["ik_clamped_frames"],
+               "held_beyond_reach_frames": motion.meta["held_beyond_reach_frames"]}
+    atomic_write_json(run_dir / "motion.json", {**record, **summary})
+    write_bvh(motion, run_dir / "motion.bvh")
+    if animation:
+        from motionlm.viz.motion_anim import animate_motion
+
+        animate_motion(motion, run_dir / "motion.gif", title=task.name or None)
+    return summary

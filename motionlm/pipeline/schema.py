@@ -121,7 +121,8 @@ class FigureSettings:
 @dataclass(frozen=True, kw_only=True)
 class PlanApp:
     """experiments/plan.py: plan ``task`` with ``model`` (fitted on ``corpus``, loaded from a file,
-    or ``model.from_run=DIR``: the full-corpus model a train, sweep or reproduce run saved)."""
+    or ``model.from_run=DIR``: the full-corpus model a train, sweep or reproduce run saved);
+    ``motion=true`` also writes the plan's synthesised whole-body motion (motionlm.synthesis)."""
 
     paths: Paths = field(default_factory=Paths)
     task: Task
@@ -132,6 +133,7 @@ class PlanApp:
     translation: TranslationSettings = field(default_factory=TranslationSettings)
     figure: FigureSettings = field(default_factory=FigureSettings)
     tensorboard: bool = True
+    motion: bool = False  # also synthesise the plan's whole-body motion (motion.trc/json/bvh/gif)
 
     def __post_init__(self) -> None:
         _seed(self.seed)

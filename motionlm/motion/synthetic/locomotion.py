@@ -275,6 +275,31 @@ def com_lateral_target(plan: FootPlan, sway_gain: float, fps: float) -> NDArray:
     return mid + sway_gain * (smooth(target, win) - smooth(mid, win))
 
 
+def leg_reach_cap(model: BodyModel, body: BodyParams, cap: NDArray, *, soles: dict[str, NDArray],
+                  stance: dict[str, NDArray], knee_flex_min_rad: dict[str, NDArray], pelvis_uv: NDArray,
+                  left: NDArray) -> NDArray:
+    """``cap`` (T,) lowered to the highest pelvis at which each hip reaches its foot's ankle with
+    ``body.leg_reach_margin_m`` to spare, both feet, every frame: a stance foot may raise its
+    heel up to ``body.max_heel_rise_rad``, a swing foot (toe-off, the knee folding in swing) up
+    to twice that, a landing foot its toes up to ``body.max_toe_rise_rad``.
+
+    soles: foot -> (T, 3) flat sole points; stance: foot -> (T,) bool; knee_flex_min_rad: foot ->
+    (T,) the leg's least knee flexion; pelvis_uv: (T, 2) the pelvis' horizontal path; left: (T, 3)
+    the heading's left axis. Shared by :func:`pelvis_height` and ``motionlm.synthesis``."""
+    grid = np.linspace(0.0, 1.0, 9)
+    for f, side in (("LF", 1.0), ("RF", -1.0)):
+        stance_pitch = np.concatenate([body.max_heel_rise_rad * grid, -body.max_toe_rise_rad * grid[1:]])
+        swing_pitch = np.concatenate([2.0 * body.max_heel_rise_rad * grid, -body.max_toe_rise_rad * grid[1:]])
+        off_stance, off_swing = model.foot_offsets(stance_pitch)["ankle"], model.foot_offsets(swing_pitch)["ankle"]
+        ankle = soles[f][:, None, :] + np.where(stance[f][:, None, None], off_stance[None], off_swing[None])
+        reach = (model.hip_ankle_m(knee_flex_min_rad[f]) - body.leg_reach_margin_m)[:, None]  # (T, 1)
+        hip_uv = pelvis_uv + side * model.hip_half_m * left[:, :2]
+        horiz2 = np.sum((hip_uv[:, None, :] - ankle[..., :2]) ** 2, axis=-1)
+        horiz2 = np.minimum(horiz2, (0.999 * reach) ** 2)
+        cap = np.minimum(cap, np.max(ankle[..., 2] + np.sqrt(reach ** 2 - horiz2), axis=1))
+    return cap
+
+
 def pelvis_height(plan: FootPlan, model: BodyModel, body: BodyParams, pelvis_uv: NDArray, left: NDArray,
                   drop_m: NDArray, fps: float, bob_m: float) -> NDArray:
     """The pelvis height (T,): standing height less the knee flexion and the posture's ``drop_m``,
@@ -282,20 +307,8 @@ def pelvis_height(plan: FootPlan, model: BodyModel, body: BodyParams, pelvis_uv:
     every frame; a foot may raise its heel up to ``body.max_heel_rise_rad`` for it), opened and
     smoothed over ``pelvis_smooth_s``."""
     z_nominal = plan.ground_z_m + model.ankle_m + model.leg_m - body.knee_flex_m
-    cap = np.full(plan.times_s.shape, z_nominal) - drop_m
-    grid = np.linspace(0.0, 1.0, 9)
-    for f, side in (("LF", 1.0), ("RF", -1.0)):
-        # a stance foot may raise its heel up to max_heel_rise_rad, a swing foot (toe-off, and the
-        # knee folding in swing) up to twice that; a landing foot its toes up to max_toe_rise_rad
-        stance_pitch = np.concatenate([body.max_heel_rise_rad * grid, -body.max_toe_rise_rad * grid[1:]])
-        swing_pitch = np.concatenate([2.0 * body.max_heel_rise_rad * grid, -body.max_toe_rise_rad * grid[1:]])
-        off_stance, off_swing = model.foot_offsets(stance_pitch)["ankle"], model.foot_offsets(swing_pitch)["ankle"]
-        ankle = plan.soles[f][:, None, :] + np.where(plan.stance[f][:, None, None], off_stance[None], off_swing[None])
-        reach = (model.hip_ankle_m(plan.knee_flex_min_rad[f]) - body.leg_reach_margin_m)[:, None]  # (T, 1)
-        hip_uv = pelvis_uv + side * model.hip_half_m * left[:, :2]
-        horiz2 = np.sum((hip_uv[:, None, :] - ankle[..., :2]) ** 2, axis=-1)
-        horiz2 = np.minimum(horiz2, (0.999 * reach) ** 2)
-        cap = np.minimum(cap, np.max(ankle[..., 2] + np.sqrt(reach ** 2 - horiz2), axis=1))
+    cap = leg_reach_cap(model, body, np.full(plan.times_s.shape, z_nominal) - drop_m, soles=plan.soles,
+                        stance=plan.stance, knee_flex_min_rad=plan.knee_flex_min_rad, pelvis_uv=pelvis_uv, left=left)
     # the planned rise and fall: lowest between two mid single supports (double support)
     mids = plan.liftoff_s + 0.5 * plan.swing_s
     t = plan.times_s
@@ -307,5 +320,5 @@ def pelvis_height(plan: FootPlan, model: BodyModel, body: BodyParams, pelvis_uv:
     return opened_smooth(np.minimum(cap, z_nominal - drop_m - dip), width)
 
 
-__all__ = ["FEET", "FootPlan", "com_forward_target", "com_lateral_target", "minjerk", "opened_smooth", "other",
-           "pelvis_height", "plan_feet", "preswing_profile", "smooth", "swing_profile"]
+__all__ = ["FEET", "FootPlan", "com_forward_target", "com_lateral_target", "leg_reach_cap", "minjerk", "opened_smooth",
+           "other", "pelvis_height", "plan_feet", "preswing_profile", "smooth", "swing_profile"]

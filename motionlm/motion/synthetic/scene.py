@@ -52,6 +52,22 @@ class Scene:
         return HandSupport(kind=kind, u_start_m=ua, u_end_m=ub, v_m=walker_side * lat_abs, z_m=zc)
 
 
+def handrail_surface(side: int, x0_m: float, x1_m: float, *, lateral_m: float, axis_z_m: float,
+                     radius_m: float) -> Surface:
+    """The handrail on world side ``side`` (+1: y > 0, named ``handrail_left``; -1: ``handrail_right``)
+    from x0_m to x1_m along the walk: its axis at ``|y| = lateral_m``, height ``axis_z_m``."""
+    return Surface(name=f"handrail_{'left' if side > 0 else 'right'}", kind="handrail", shape="segment",
+                   p0_m=(x0_m, side * lateral_m, axis_z_m), p1_m=(x1_m, side * lateral_m, axis_z_m), radius_m=radius_m)
+
+
+def table_surface(side: int, x0_m: float, x1_m: float, *, near_edge_m: float, depth_m: float, top_m: float) -> Surface:
+    """The table top on world side ``side`` (``table_left`` / ``table_right``) from x0_m to x1_m along
+    the walk: near edge at ``|y| = near_edge_m``, ``depth_m`` deep, top at ``top_m``."""
+    return Surface(name=f"table_{'left' if side > 0 else 'right'}", kind="table", shape="box",
+                   center_m=((x0_m + x1_m) / 2, side * (near_edge_m + depth_m / 2), top_m),
+                   half_extent_m=((x1_m - x0_m) / 2, depth_m / 2))
+
+
 def build_scene(cfg: SyntheticConfig, task: TaskSpec, rng: np.random.Generator, walk_m: float, dirn: int) -> Scene:
     """Surfaces in the world frame and the hand supports per world side (+1: y > 0, -1: y < 0)."""
     geo, hands = cfg.geometry, cfg.hands
@@ -78,18 +94,15 @@ def build_scene(cfg: SyntheticConfig, task: TaskSpec, rng: np.random.Generator, 
             lat = uniform(rng, geo.handrail_lateral_m)
             r = geo.handrail_radius_m
             zc = top - r
-            surfaces.append(Surface(name=f"handrail_{'left' if side > 0 else 'right'}", kind="handrail",
-                                    shape="segment", p0_m=(x0, side * lat, zc), p1_m=(x1, side * lat, zc), radius_m=r))
+            surfaces.append(handrail_surface(side, x0, x1, lateral_m=lat, axis_z_m=zc, radius_m=r))
             sides[side] = ("handrail", x0, x1, lat, top + hands.contact_offset_m)
         else:
             top = uniform(rng, geo.table_height_m)
             edge = uniform(rng, geo.table_near_edge_m)
             depth = geo.table_depth_m
-            surfaces.append(Surface(name=f"table_{'left' if side > 0 else 'right'}", kind="table", shape="box",
-                                    center_m=((x0 + x1) / 2, side * (edge + depth / 2), top),
-                                    half_extent_m=((x1 - x0) / 2, depth / 2)))
+            surfaces.append(table_surface(side, x0, x1, near_edge_m=edge, depth_m=depth, top_m=top))
             sides[side] = ("table", x0, x1, edge + hands.table_inset_m, top + hands.contact_offset_m)
     return Scene(surfaces=tuple(surfaces), ground_z_m=ground_z, supports=sides)
 
 
-__all__ = ["HandSupport", "Scene", "build_scene", "uniform"]
+__all__ = ["HandSupport", "Scene", "build_scene", "handrail_surface", "table_surface", "uniform"]
