@@ -10,28 +10,30 @@ is the world frame (no turning).
 1. **Timing** (:func:`motionlm.synthesis.layout.timeline`): pose i lasts the corpus's mean
    duration of its support pose (:func:`motionlm.synthesis.closed_loop.support_durations_s`);
    the first and last pose last at least ``stand_s`` (standing still).
-2. **Placement** (:func:`motionlm.synthesis.layout.place_poses`): at the middle of pose i the
-   pelvis is at the planned CoM position and every limb at the representative's offset from it
-   (body frame), up to the least-squares compromise between the poses of one hold: a limb in
-   contact stays at one world point for its whole hold (floor, or the rail or table of its hand
-   window).
-3. **Paths**: the pelvis follows a monotone cubic (:func:`~motionlm.synthesis.layout.pchip`)
-   through the poses' pelvis positions, at rest at both ends; the trunk lean is the
-   representative's skeleton's (neck over pelvis), interpolated the same way. A swing foot
-   follows the generator's minimum-jerk swing (``swing_profile``: it leaves and lands moving a
-   little, as at toe-off and heel strike) with a ``swing_height_m`` clearance arc
-   ``sin(pi tau)^lift_power``; it lifts at the end of its hold and lands at the start of the next.
-   A free hand follows the representatives' offsets from the pelvis (monotone cubic through the
-   poses' middles); it moves onto and off a support along a minimum-jerk blend between its hold
-   point and that free path, lasting at most ``hand_move_max_s`` (half the gap between two holds
-   when shorter), with the generator's lift arc (``lift_bump``, ``hand_lift_m`` high) so it
-   clears the rail or the table's edge.
+2. **Placement** (:func:`motionlm.synthesis.layout.place_for_readback`): at the middle of pose i
+   the pelvis is placed so that the pose's CoM (its catalogue skeleton's) is at the planned
+   position, and every limb at the representative's offset from the pelvis (body frame), up to
+   the least-squares compromise between the poses of one hold: a limb in contact stays at one
+   world point for its whole hold (the floor, or the rail or table of its hand window).
+3. **Paths**: the pelvis and the trunk lean (the representative's skeleton's neck over its
+   pelvis) follow a monotone cubic (:func:`~motionlm.synthesis.layout.pchip`) through the poses'
+   middle times, at rest at both ends. Every limb follows the same kind of cubic through its hold
+   points (at each hold's start and end) and, in every pose where it is free, pelvis + the
+   representative's offset at the pose's middle (the swing foot and the moving hand are where
+   the representative has them), plus the generator's minimum-jerk lift arc (``lift_bump``:
+   ``swing_lift_m`` for a foot, ``hand_lift_m`` for a hand) on each move off and onto a hold, so
+   it clears the floor, the rail or the table's edge.
 4. **Body**: the generator's IK (:func:`~motionlm.motion.synthetic.body.solve_body`: fixed segment
    lengths, knees off the singularity through its pre-swing profile, feet pitching where the leg
-   needs it, a hand target beyond reach pulled in and counted in ``meta["ik_clamped_frames"]``);
-   the pelvis height is capped where a hip would not reach its stance foot
-   (:func:`~motionlm.motion.synthetic.locomotion.leg_reach_cap`, then opened and smoothed as the
-   generator does), so a standing foot never slides.
+   needs it, a target beyond reach pulled in and counted in ``meta["ik_clamped_frames"]``); the
+   pelvis lowered where a hip would not reach its stance foot
+   (:func:`~motionlm.motion.synthetic.locomotion.leg_reach_cap`, opened and smoothed as the
+   generator does), so a standing foot never slides; a hand hold moved along the walk into the
+   range its shoulder reaches for the whole hold, and the trunk leaned after a hand it still
+   does not reach (``meta["held_beyond_reach_frames"]`` counts what even that leaves).
+5. **Detector timing**: two passes; the second moves each limb's lift-offs and landings by the
+   lag the contact detector showed on the first (:func:`_event_shifts`), so the detected support
+   intervals match the planned ones.
 
 Continuing a walk: ``start_time_s`` and ``start_position_m`` place the plan's first pose at a
 time and a position along the walk, so a plan computed from the state at the end of an executed
@@ -67,16 +69,16 @@ from motionlm.motion.synthetic.hands import lift_bump
 from motionlm.motion.synthetic.locomotion import leg_reach_cap, opened_smooth, preswing_profile
 from motionlm.motion.synthetic.scene import handrail_surface, table_surface
 from motionlm.planning.plan import Plan
-from motionlm.segmentation.contacts import ContactConfig, detect_contacts
 from motionlm.planning.task import Task
 from motionlm.planning.translation import TranslationModel
+from motionlm.segmentation.contacts import ContactConfig, detect_contacts
 from motionlm.synthesis.layout import Placement, Timeline, pchip, place_for_readback, timeline
 
 #: Mean interval duration (s) per support pose of the default synthetic corpus (seed 0), the
 #: first and last interval of each motion (standing) left out:
 #: ``support_durations_s(default_corpus(0)[0])`` rounded to 10 ms; used when no corpus is given.
 DEFAULT_DURATIONS_S: dict[str, float] = {
-    "LF": 0.42, "RF": 0.41, "LFRF": 0.17, "LFLH": 0.25, "LFRH": 0.29, "RFLH": 0.30, "RFRH": 0.30,
+    "LF": 0.42, "RF": 0.41, "LFRF": 0.20, "LFLH": 0.25, "LFRH": 0.29, "RFLH": 0.30, "RFRH": 0.30,
     "LFRFLH": 0.20, "LFRFRH": 0.19, "LFLHRH": 0.28, "RFLHRH": 0.25, "LFRFLHRH": 0.30,
 }
 
@@ -101,6 +103,9 @@ class SynthesisSettings:
     support_margin_m: a built rail or table reaches this far beyond its outermost grasp and the
         window it stands for.
     trunk_lean_rad: the forward trunk lean where the catalogue has no skeletons.
+    position_weight: inf (the default) puts every pose's CoM at its planned position; a finite
+        weight lets the placement trade the planned positions against the holds' consistency
+        (:func:`~motionlm.synthesis.layout.place_poses`).
     """
 
     stand_s: float = 0.6
@@ -116,6 +121,9 @@ class SynthesisSettings:
             v = getattr(self, name)
             if not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
                 raise ConfigError(f"synthesis.{name} must be a finite number >= 0, got {v!r}")
+        if not self.position_weight > 0:
+            raise ConfigError(f"synthesis.position_weight must be > 0 (inf: the planned positions exactly), "
+                              f"got {self.position_weight!r}")
         bad = {k: v for k, v in self.support_kinds.items() if k not in ("LH", "RH") or v not in _HAND_KINDS}
         if bad:
             raise ConfigError(f"synthesis.support_kinds: expected LH/RH -> one of {_HAND_KINDS}, got {bad}")
@@ -419,9 +427,12 @@ def synthesise_plan(plan: Plan, task: Task, *, translation: TranslationModel, re
     its CoM position along the walk (world x), to continue a walk. body: anthropometrics (default
     the generator's).
 
-    Returns a Motion with ``contacts_truth`` = the planned holds and meta holding the plan's tokens,
-    the times of every pose (``pose_start_s``, ``pose_end_s``), the placement residual per pose,
-    and the IK clamps (frames whose target was out of reach; zero when the plan is reachable).
+    Returns a Motion with ``contacts_truth`` = the holds as synthesised (where each limb rests) and
+    meta holding ``plan_tokens``, ``plan_positions_m``, the planned times of every pose
+    (``pose_start_s``, ``pose_end_s``), ``placement_residual_m`` (per pose, the largest distance
+    between a held limb's representative offset and its hold point), ``com_error_at_poses_m``
+    (per pose, the synthesised CoM's x at the pose's middle minus ``start_position_m`` + the
+    planned position), ``ik_clamped_frames`` and ``held_beyond_reach_frames``.
     """
     settings = settings or SynthesisSettings()
     body = body or BodyParams()
@@ -434,7 +445,7 @@ def synthesise_plan(plan: Plan, task: Task, *, translation: TranslationModel, re
     offsets = _representative_offsets(tokens, representatives, scale)
     # the pelvis is placed so that each pose's CoM (its skeleton's) is at the planned position
     com_off = _com_offsets(tokens, skeletons, scale)
-    positions = tuple(float(p) for p in np.asarray(plan.positions_m()) - (com_off - com_off[0]))
+    positions = tuple(float(p) for p in np.asarray(plan.positions_m()) - com_off)
     line = timeline(tokens, DEFAULT_DURATIONS_S if durations_s is None else durations_s, start_time_s=start_time_s,
                     stand_s=settings.stand_s)
     geometry, hands = GeometryParams(), HandParams()
@@ -442,11 +453,10 @@ def synthesise_plan(plan: Plan, task: Task, *, translation: TranslationModel, re
     fixed = _fixed_from_scene(scene, lines, hands) if scene is not None else None
     ground_z = 0.0
     place = place_for_readback(line, offsets, positions, representatives, scale=scale, ground_z_m=ground_z,
-                               hold_support=hold_line, n_supports=len(lines),
-                        fixed_support_yz_m=fixed, start_position_m=start_position_m,
-                        position_weight=settings.position_weight)
-    model = BodyModel.of(body, translation.subject_height_m_ * scale) if hasattr(translation, "subject_height_m_") \
-        else BodyModel.of(body)
+                               hold_support=hold_line, n_supports=len(lines), fixed_support_yz_m=fixed,
+                               start_position_m=start_position_m, position_weight=settings.position_weight)
+    translation.scale(None)  # raises NotFittedError for a translation model that is not fitted
+    model = BodyModel.of(body, translation.subject_height_m_ * scale)
 
     # ---- frames, the pelvis and the trunk ------------------------------------------------------
     n_frames = int(math.floor((line.end_s[-1] - start_time_s) * fps + 1e-9)) + 1
@@ -523,7 +533,7 @@ def synthesise_plan(plan: Plan, task: Task, *, translation: TranslationModel, re
             "pose_end_s": [round(float(t), 6) for t in line.end_s],
             "placement_residual_m": [round(float(r), 6) for r in place.residual_m],
             "com_error_at_poses_m": [round(float(e), 6) for e in
-                                     (com[mid_idx, 0] - com[mid_idx[0], 0]) - np.asarray(plan.positions_m())],
+                                     com[mid_idx, 0] - (start_position_m + np.asarray(plan.positions_m()))],
             "start_time_s": float(start_time_s),
             "start_position_m": float(start_position_m),
             "subject_height_m": round(model.height_m, 6),
