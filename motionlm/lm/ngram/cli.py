@@ -226,23 +226,30 @@ def ngram_count_main(argv: list[str] | None = None) -> int:
     if not 1 <= o["order"] <= MAX_ORDER:
         print(f"motionlm-ngram-count: -order {o['order']}: order={o['order']} is outside 1..{MAX_ORDER} (SRILM's maximum)", file=err)
         return 1
-    from motionlm.lm.ngram.counts import count_sentences, read_counts, read_text, read_vocab, write_counts, write_vocab
+    from motionlm.lm.ngram.arpa import _gc_paused
+
+    with _gc_paused():  # big arrays and strings, no cycles: the collector's passes would only churn
+        return _ngram_count(o, err)
+
+
+def _ngram_count(o: dict, err) -> int:
+    """ngram_count_main's work, once the arguments are read (returns the exit status)."""
+    from motionlm.lm.ngram.counts import count_text, read_counts, read_vocab, write_counts, write_vocab
     from motionlm.lm.ngram.estimation import estimate_counts
 
     try:
         vocab = read_vocab(o["vocab"]) if o["vocab"] else None
         if o["read"] is not None:
             counts = read_counts(o["read"], o["order"], vocab_words=vocab, limit_vocab=o["limit-vocab"])
-            sents = None
+            stats = None
         else:
-            sents, nlines = read_text(o["text"])
-            if not sents:
+            counts, stats = count_text(o["text"], o["order"], vocab)
+            if not stats.sentences:
                 print(f"motionlm-ngram-count: {o['text']}: no training sentences: every line is empty", file=err)
                 return 1
-            counts = count_sentences(sents, o["order"], vocab)
-        if o["debug"] >= 1 and sents is not None:
-            words = sum(len(s) for s in sents)
-            print(f"{o['text']}: line {nlines}: {len(sents)} sentences, {words} words, {counts.oovs} OOVs", file=err)
+        if o["debug"] >= 1 and stats is not None:
+            print(f"{o['text']}: line {stats.lines}: {stats.sentences} sentences, {stats.words} words, {counts.oovs} OOVs",
+                  file=err)
             print("0 zeroprobs, logprob= 0 ppl= 1 ppl1= 1", file=err)
         if o["write-vocab"]:
             write_vocab(counts.vocab.tokens, o["write-vocab"])

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import gzip
 import os
+import re
 from itertools import chain, repeat
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,6 +26,8 @@ from motionlm.errors import CorpusFormatError
 from motionlm.lm.scoring import BOS, EOS, UNK, Vocabulary
 
 MAX_ORDER = 9
+# characters str.split() takes for whitespace that SRILM keeps inside a word (as arpa._OTHER_WS)
+_SPLIT_ONLY_WS = re.compile("[\x0b\x0c\x1c-\x1f\x85\xa0\u1680\u2000-\u200a\u2028\u2029\u202f\u205f\u3000]")
 
 
 @dataclass(frozen=True)
@@ -63,16 +66,25 @@ def encode(sentences: list[list[str]], vocab: Vocabulary) -> tuple[np.ndarray, n
     lengths = np.fromiter(map(len, sentences), dtype=np.int64, count=len(sentences))
     n_words = int(lengths.sum())
     ids = np.fromiter(map(index.get, chain.from_iterable(sentences), repeat(-1)), dtype=np.int64, count=n_words)
-    oovs = int(np.count_nonzero(ids < 0))
+    return pad_sentences(ids, lengths, vocab)
+
+
+def pad_sentences(ids: np.ndarray, lengths: np.ndarray, vocab: Vocabulary) -> tuple[np.ndarray, np.ndarray, int]:
+    """:func:`encode` from the word ids of every sentence end to end (``ids``, -1 for a word outside
+    ``vocab``: it becomes <unk>) and the sentences' ``lengths`` (all > 0)."""
+    ids = np.asarray(ids, dtype=np.int64)
+    n_words = len(ids)
+    oov = ids < 0
+    oovs = int(np.count_nonzero(oov))
     if oovs:
-        ids[ids < 0] = vocab.unk_id
+        ids = np.where(oov, vocab.unk_id, ids)
     padded = lengths + 2
     ends = np.cumsum(padded)
     starts = ends - padded
     seq = np.empty(int(ends[-1]) if len(ends) else 0, dtype=np.int64)
     seq[starts] = vocab.bos_id
     seq[ends - 1] = vocab.eos_id
-    sent_of_word = np.repeat(np.arange(len(sentences), dtype=np.int64), lengths)
+    sent_of_word = np.repeat(np.arange(len(lengths), dtype=np.int64), lengths)
     seq[np.arange(n_words, dtype=np.int64) + 2 * sent_of_word + 1] = ids
     sent_end = np.repeat(ends, padded)
     return seq, sent_end, oovs
@@ -218,6 +230,79 @@ def count_sentences(sentences: list[list[str]], order: int, vocab_words: list[st
     return NgramCounts(voc, count_ngrams(seq, sent_end, order, len(voc)), oovs)
 
 
+@dataclass(frozen=True)
+class TextStats:
+    """What ``ngram-count -debug 1`` reports of a ``-text`` file: its lines, non-empty sentences, words."""
+
+    lines: int
+    sentences: int
+    words: int
+
+
+_LINE_END = "\x00"  # stands for a line end in the split text: no text holds a NUL (_input_text refuses it)
+_TEXT_CHUNK_CHARS = 1 << 23  # the text is split into words 8M characters at a time (bounded memory)
+
+
+def count_text(path: str | os.PathLike, order: int, vocab_words: list[str] | None = None) -> tuple[NgramCounts, TextStats]:
+    """``ngram-count -text PATH``: count the text file as :func:`count_sentences` counts
+    ``read_text(path)``'s sentences (the same counts, vocabulary and OOVs), but straight into
+    int32 word ids, a chunk of lines at a time, with no Python list per sentence.
+
+    Returns (counts, TextStats). Raises CorpusFormatError as :func:`read_text` does."""
+    from motionlm._io import BOM
+
+    text = _input_text(path, "SRILM text: one sentence per line")
+    if text.startswith(BOM):
+        text = text[1:]
+    open_last = bool(text) and not text.endswith("\n")  # the last line has no newline
+    n_lines = text.count("\n") + open_last
+    if _SPLIT_ONLY_WS.search(text):  # str.split() would break words SRILM keeps whole: the line-by-line reader
+        sents = [ws for _, ws in srilm_sentences(text)]
+        words = sum(map(len, sents))
+        return count_sentences(sents, order, vocab_words), TextStats(n_lines, len(sents), words)
+    first_seen: dict[str, int] = {_LINE_END: 0}  # word -> id in order of first occurrence
+    chunks = []
+    start = 0
+    while start < len(text):
+        stop = text.find("\n", min(start + _TEXT_CHUNK_CHARS, len(text)) - 1)
+        stop = len(text) if stop < 0 else stop + 1
+        toks = text[start:stop].replace("\n", " " + _LINE_END + " ").split()
+        new = set(toks)
+        new.difference_update(first_seen)
+        first_seen.update(zip(new, range(len(first_seen), len(first_seen) + len(new))))
+        chunks.append(np.fromiter(map(first_seen.__getitem__, toks), dtype=np.int32, count=len(toks)))
+        start = stop
+    del text
+    if open_last:
+        chunks.append(np.zeros(1, np.int32))
+    tmp = np.concatenate(chunks) if chunks else np.zeros(0, np.int32)
+    del chunks
+    # ---- lines: drop an explicit <s> first and </s> last, as SRILM adds them only where missing
+    ends = np.flatnonzero(tmp == 0)
+    starts = np.concatenate((np.zeros(min(1, len(ends)), np.int64), ends[:-1] + 1))
+    keep = tmp != 0
+    bos_t, eos_t = first_seen.get(BOS, -1), first_seen.get(EOS, -1)
+    drop_bos = (starts < ends) & (tmp[starts] == bos_t)  # tmp[starts] is the line end for an empty line
+    last = np.maximum(ends - 1, 0)
+    drop_eos = (starts + drop_bos < ends) & (tmp[last] == eos_t)
+    keep[starts[drop_bos]] = False
+    keep[last[drop_eos]] = False
+    line_of = np.cumsum(tmp == 0) - (tmp == 0)
+    lengths = np.bincount(line_of[keep], minlength=len(ends)).astype(np.int64)
+    lengths = lengths[lengths > 0]
+    # ---- the vocabulary and the final ids
+    words = [w for w, _ in sorted(first_seen.items(), key=lambda kv: kv[1])][1:]
+    if vocab_words is not None and PAUSE in first_seen and np.any(tmp[keep] == first_seen[PAUSE]):
+        vocab_words = list(vocab_words) + [PAUSE]
+    voc = Vocabulary.build(words if vocab_words is None else vocab_words)  # <s>, </s>: always in it
+    remap = np.fromiter(map(voc._index.get, [_LINE_END] + words, repeat(-1)), dtype=np.int64, count=len(words) + 1)  # noqa: SLF001
+    ids = remap[tmp[keep]]
+    del tmp, keep
+    seq, sent_end, oovs = pad_sentences(ids, lengths, voc)
+    stats = TextStats(n_lines, len(lengths), len(ids))
+    return NgramCounts(voc, count_ngrams(seq, sent_end, order, len(voc)), oovs), stats
+
+
 def read_counts(path: str | os.PathLike, order: int, *, vocab_words: list[str] | None = None,
                 limit_vocab: bool = False) -> NgramCounts:
     """SRILM ``-read``: a counts file, one ``w1 ... wk<TAB>count`` per line (any whitespace between
@@ -345,4 +430,4 @@ def write_vocab(vocab_words, path: str | os.PathLike) -> Path:
 
 __all__ = ["write_counts", "write_vocab", "read_counts", "read_vocab", "count_sentences", "tables_from_ngrams",
            "NgramCounts", "split_words", "WORD_SEPARATORS", "PAUSE", "BOS", "EOS", "UNK", "MAX_ORDER", "CountTable",
-           "build_vocabulary", "encode", "count_ngrams", "kn_modified_counts", "first_words", "ngram_ids", "read_text"]
+           "build_vocabulary", "encode", "pad_sentences", "count_text", "TextStats", "count_ngrams", "kn_modified_counts", "first_words", "ngram_ids", "read_text"]

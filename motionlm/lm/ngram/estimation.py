@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from motionlm.errors import ConfigError, EstimationError
+from motionlm.lm.ngram.arpa import _gc_paused
 from motionlm.lm.ngram.backoff import (
     bo_lookup, compute_bows, context_text, distribute_unigram_mass, lp2p, nonevent_mask, p2lp,
 )
@@ -147,8 +148,9 @@ def estimate(
     specs = resolve_specs(order, smoothing, interpolate, cutoffs, gtmax, cdiscount, addsmooth)
     if not sents:
         raise EstimationError("no training sentences: every sentence is empty; give at least one non-empty sentence")
-    counts = count_sentences(sents, len(specs), None if vocab is None else [str(w) for w in vocab])
-    return _estimate(counts, specs, unk=unk, log=log)
+    with _gc_paused():  # bulk arrays and the sentences' lists: no cycles, nothing for the collector to find
+        counts = count_sentences(sents, len(specs), None if vocab is None else [str(w) for w in vocab])
+        return _estimate(counts, specs, unk=unk, log=log)
 
 
 def _strip_tags(s: list) -> list:
@@ -183,7 +185,8 @@ def estimate_counts(
         counts = NgramCounts(counts.vocab, counts.tables[: len(specs) + 1], counts.oovs)
     if int(counts.tables[1].counts.sum()) == 0:
         raise EstimationError("no n-gram counts: the counts are empty; give a counts file with 'w1 ... wk<TAB>count' lines")
-    return _estimate(counts, specs, unk=unk, log=log)
+    with _gc_paused():
+        return _estimate(counts, specs, unk=unk, log=log)
 
 
 def _estimate(counts: NgramCounts, specs: list[OrderSpec], *, unk: bool, log: list | None) -> NgramLM:

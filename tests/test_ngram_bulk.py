@@ -1,0 +1,74 @@
+"""The bulk paths of ``motionlm-ngram-count``: the vectorised ARPA writer (byte-identical to the
+line-by-line one) and ``-text`` read straight into id arrays (the same counts as read_text +
+count_sentences, for every way a line can be written)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from motionlm.lm.ngram import estimate
+from motionlm.lm.ngram import arpa, counts as counts_mod
+from motionlm.lm.ngram.counts import count_sentences, count_text, read_text
+
+_RNG = np.random.default_rng(3)
+_WORDS = [f"w{i}" for i in range(30)] + ["é", "ü", "日本", "語", "-pau-"]
+CORPUS = [[_WORDS[min(int(j), len(_WORDS) - 1)] for j in _RNG.zipf(1.3, size=n)] for n in _RNG.integers(1, 12, size=300)]
+
+
+@pytest.mark.parametrize("smoothing,order", [("wb", 3), ("kn", 3), ("gt", 2), ("ukn", 4)])
+def test_vectorised_writer_is_the_line_writer(smoothing, order):
+    methods = {k: smoothing for k in range(2, order + 1)}  # unigrams: Good-Turing (KN needs more data there)
+    lm = estimate(CORPUS, order=order, smoothing=methods, interpolate=smoothing != "gt", cutoffs="none")
+    assert arpa.arpa_bytes(lm) == arpa._arpa_text_lines(lm).encode("utf-8")  # noqa: SLF001
+    assert arpa.arpa_text(lm) == arpa._arpa_text_lines(lm)  # noqa: SLF001
+
+
+def test_writer_keeps_signed_zero_log0_and_tiny_chunks(monkeypatch):
+    lm = estimate(CORPUS, order=2, smoothing="wb", cutoffs="none")
+    t1 = lm.tables[1]
+    t1.bow[np.flatnonzero(t1.node)[:2]] = np.float32(-0.0)  # "%.7g" writes -0 and 0 apart
+    t1.logp[np.flatnonzero(t1.has)[-1]] = np.float32(-120.0)  # log 0: -99
+    monkeypatch.setattr(arpa, "_CHUNK_BYTES", 40)  # one row a chunk
+    got = arpa.arpa_text(lm)
+    assert got == arpa._arpa_text_lines(lm)  # noqa: SLF001
+    assert "\t-0\n" in got and "-99\t" in got
+
+
+def test_writer_with_a_nul_in_a_word_falls_back():
+    lm = estimate([["a\x00b", "c"], ["c", "a\x00b"]], order=2, smoothing="wb", cutoffs="none")
+    assert "a\x00b c" in arpa.arpa_text(lm)
+
+
+TRICKY = ("\ufeffa b c\r\n\n  \t \n<s> a b </s>\n<s>\n</s>\n<s> </s>\n</s> a <s>\na </s> b\n<s> <s> a\na b </s> </s>\n"
+          "x\ty\tz\n-pau- a\nlast line")
+
+
+@pytest.mark.parametrize("vocab", [None, ["a", "b", "x"]])
+@pytest.mark.parametrize("chunk", [1 << 23, 7])
+def test_count_text_equals_read_text_then_count(tmp_path, monkeypatch, vocab, chunk):
+    p = tmp_path / "t.txt"
+    p.write_text(TRICKY, encoding="utf-8")
+    monkeypatch.setattr(counts_mod, "_TEXT_CHUNK_CHARS", chunk)
+    sents, n_lines = read_text(p)
+    want = count_sentences(sents, 3, vocab)
+    got, stats = count_text(p, 3, vocab)
+    assert (stats.lines, stats.sentences, stats.words) == (n_lines, len(sents), sum(map(len, sents)))
+    assert got.vocab == want.vocab and got.oovs == want.oovs
+    for a, b in zip(got.tables, want.tables):
+        for f in ("keys", "counts", "suffix"):
+            np.testing.assert_array_equal(getattr(a, f), getattr(b, f))
+
+
+def test_count_text_keeps_unicode_spaces_inside_words(tmp_path):
+    p = tmp_path / "nbsp.txt"
+    p.write_text("a\xa0b c\nc a\xa0b\n", encoding="utf-8")  # a no-break space is part of a word (SRILM)
+    got, stats = count_text(p, 2)
+    assert "a\xa0b" in got.vocab and stats.words == 4
+
+
+def test_count_text_of_empty_text(tmp_path):
+    p = tmp_path / "empty.txt"
+    p.write_text("\n \n\t\n", encoding="utf-8")
+    _, stats = count_text(p, 3)
+    assert (stats.lines, stats.sentences, stats.words) == (3, 0, 0)
