@@ -29,7 +29,7 @@ from motionlm.corpus import PoseCorpus
 from motionlm.lm.scoring import Scorer
 from motionlm.planning.translation import TranslationModel, fit_translation
 from motionlm.study.compare import CompareOutputs, scan_runs, write_comparison
-from motionlm.study.data import CorpusSpec, CVConfig, load_corpus, load_corpus_and_catalogue
+from motionlm.study.data import CorpusSpec, CVConfig, cached_corpus_and_catalogue, load_corpus, load_corpus_and_catalogue
 from motionlm.study.jobs import (ERROR_FILE, FAILURE_ERROR, METRICS_FILE, TB_DIR, CVSettings, JobOutcome,
                                  failure_kind, record_job_error, run_cv_job, write_sweep_hparams)
 
@@ -457,7 +457,7 @@ def model_inputs(cfg: Mapping) -> tuple[Scorer, PoseCorpus, object | None, dict]
         used = {"source": "run", "from_run": str(model_cfg["from_run"]),
                 "model_dir": str(saved_model_dir(model_cfg["from_run"]).resolve()),
                 **dict(record.get("model") or {}), "config": record.get("config")}
-    corpus, catalogue = load_corpus_and_catalogue(spec)
+    corpus, catalogue = cached_corpus_and_catalogue(spec, corpus_cache_dir(cfg))
     if model_cfg.get("from_run"):
         sha = record.get("corpus_sha256")
         if sha:
@@ -474,6 +474,12 @@ def model_inputs(cfg: Mapping) -> tuple[Scorer, PoseCorpus, object | None, dict]
         scorer = fit_scorer(model_cfg, corpus.token_lists(), seed=int(cfg["seed"]))
         used = model_description(model_cfg, scorer)
     return scorer, corpus, catalogue, used
+
+
+def corpus_cache_dir(cfg: Mapping) -> str | None:
+    """Where an app keeps generated corpora (``paths.cache_dir``; None, no cache, where it is null or absent)."""
+    paths = cfg.get("paths") or {}
+    return paths.get("cache_dir") or None
 
 
 def plan_inputs(cfg: Mapping) -> tuple[Scorer, TranslationModel, object | None, dict]:

@@ -110,14 +110,12 @@ def plan_metrics(*, task: Task, strategy: str, options: Mapping, summary: Mappin
 
 
 def _log_plan(run_dir: Path, task: Task, strategy: str, model_kind: str, summary: Mapping) -> None:
-    from torch.utils.tensorboard import SummaryWriter
-
-    from motionlm.viz.tensorboard import log_png
+    from motionlm.viz.tensorboard import EventWriter, log_png  # no torch: tensorboard's protocol buffers only
 
     hparams = {"task": str(task.name), "strategy": strategy, "model": model_kind}
     values = {"plan/score": float(summary["score"]), "plan/distance_m": float(summary["distance_m"]),
               "plan/n_poses": float(summary["n_poses"]),
               "plan/iterations": float(summary["stats"].get("iterations", float("nan")))}
-    with SummaryWriter(log_dir=str(run_dir / "tb")) as writer:
+    with EventWriter(run_dir / "tb") as writer:
         log_png(writer, f"plan/{task.name or 'task'}", run_dir / "plan.png")
-        writer.add_hparams(hparams, values, run_name=".")
+        writer.add_hparams(hparams, values)

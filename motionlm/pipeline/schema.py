@@ -63,6 +63,9 @@ class Paths:
     root_dir: str = "${oc.env:PROJECT_ROOT}"  # register() sets it: the project root, from any working directory
     output_dir: str = "${hydra:runtime.output_dir}"
     shared_dir: str = "${paths.root_dir}/../shared"
+    # generated corpora, kept by the hash of their config and code (motionlm.study.data.cached_corpus_and_catalogue);
+    # null: regenerate every time
+    cache_dir: str | None = "${paths.root_dir}/outputs/cache"
 
 
 def _seed(value: Any, what: str = "seed") -> None:

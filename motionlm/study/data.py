@@ -115,6 +115,64 @@ def load_corpus_and_catalogue(spec: CorpusSpec | Mapping):
     return load_corpus(spec), None
 
 
+#: version of a corpus cache file (:func:`cached_corpus_and_catalogue`); a new one rebuilds old caches
+CORPUS_CACHE_VERSION = 1
+# the packages whose code makes a generated corpus: any change to them invalidates its cache
+_GENERATOR_CODE = ("motion", "segmentation", "prepare.py", "corpus.py", "paper.py")
+
+
+def corpus_cache_key(spec: CorpusSpec) -> str:
+    """The sha256 (hex) naming a generated corpus's cache file: the spec, the cache version, the
+    package version and the bytes of the generator's code (motionlm/motion, segmentation,
+    prepare.py, corpus.py, paper.py), so a change to any of them gives another key."""
+    import hashlib
+    import json
+
+    import motionlm
+
+    root = Path(motionlm.__file__).resolve().parent
+    h = hashlib.sha256(json.dumps({"spec": spec.to_dict(), "cache_version": CORPUS_CACHE_VERSION,
+                                   "motionlm": getattr(motionlm, "__version__", "")}, sort_keys=True).encode())
+    for name in _GENERATOR_CODE:
+        where = root / name
+        for f in sorted(where.rglob("*.py")) if where.is_dir() else [where]:
+            h.update(f.relative_to(root).as_posix().encode() + b"\0" + f.read_bytes() + b"\0")
+    return h.hexdigest()
+
+
+def cached_corpus_and_catalogue(spec: CorpusSpec | Mapping, cache_dir: str | Path | None):
+    """:func:`load_corpus_and_catalogue`, with a generated corpus (``default``, ``synthetic``) kept
+    on disk: ``cache_dir/corpus-<key>.json`` (:func:`corpus_cache_key`) holds the corpus and its
+    catalogue as prepare writes them, written atomically after the first build and read instead of
+    regenerating. A file that does not read back (truncated, edited, another key inside) is
+    rebuilt with a warning, never used. Other sources and ``cache_dir=None`` read as usual."""
+    if not isinstance(spec, CorpusSpec):
+        spec = CorpusSpec.from_mapping(spec)
+    if cache_dir is None or spec.source not in ("default", "synthetic"):
+        return load_corpus_and_catalogue(spec)
+    import json
+    import warnings
+
+    from motionlm._io import atomic_write_json
+    from motionlm.errors import MotionLMError
+    from motionlm.segmentation.shapes import ShapePoseCatalogue
+
+    key = corpus_cache_key(spec)
+    path = Path(cache_dir) / f"corpus-{key[:32]}.json"
+    if path.is_file():
+        try:
+            obj = json.loads(path.read_text(encoding="utf-8"))
+            if not isinstance(obj, dict) or obj.get("key") != key:
+                raise ValueError(f"its key is {obj.get('key') if isinstance(obj, dict) else None!r}, expected {key!r}")
+            return PoseCorpus.from_json(obj["corpus"]), ShapePoseCatalogue.from_dict(obj["catalogue"], where=str(path))
+        except (OSError, ValueError, KeyError, TypeError, AttributeError, MotionLMError) as exc:
+            warnings.warn(f"{path}: unreadable corpus cache ({exc}); rebuilding it", RuntimeWarning, stacklevel=2)
+    corpus, catalogue = load_corpus_and_catalogue(spec)
+    atomic_write_json(path, {"key": key, "spec": spec.to_dict(), "corpus": corpus.to_json(),
+                             "catalogue": catalogue.to_dict()}, indent=None)
+    return corpus, catalogue
+
+
 def _default_corpus(seed: int) -> PoseCorpus:
     from motionlm.prepare import default_corpus
 
@@ -130,4 +188,5 @@ def synthetic_corpus(n_motions: int, *, seed: int = 0) -> PoseCorpus:
     return corpus
 
 
-__all__ = ["CorpusSpec", "CVConfig", "load_corpus", "load_corpus_and_catalogue", "synthetic_corpus", "SOURCES"]
+__all__ = ["CorpusSpec", "CVConfig", "load_corpus", "load_corpus_and_catalogue", "cached_corpus_and_catalogue",
+           "corpus_cache_key", "CORPUS_CACHE_VERSION", "synthetic_corpus", "SOURCES"]
