@@ -2,6 +2,7 @@
 
     python benchmarks/ngram_bench.py            # ~1M training tokens (a few minutes at most)
     python benchmarks/ngram_bench.py --quick    # ~200k tokens
+    MOTIONLM_SRILM_BIN=DIR python benchmarks/ngram_bench.py --estimation   # + ngram-count vs SRILM (ngram_estimation_bench.py)
 
 (a) estimating 3- and 5-gram Witten-Bell and Kneser-Ney models vs nltk.lm fitting the same data
     (nltk's fit only counts, identically for WB and KN, so it is timed once per order);
@@ -96,6 +97,8 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="~200k training tokens instead of ~1M")
     ap.add_argument("--tokens", type=int, default=None, help="training tokens (overrides --quick)")
     ap.add_argument("--repeats", type=int, default=7, help="timed perplexity runs per side in (b) (best kept)")
+    ap.add_argument("--estimation", action="store_true",
+                    help="also run benchmarks/ngram_estimation_bench.py (ngram-count vs SRILM's, whole processes)")
     args = ap.parse_args(argv)
     n_train = args.tokens or (200_000 if args.quick else 1_000_000)
     n_test = 50_000
@@ -224,6 +227,12 @@ def main(argv=None) -> int:
         print(f"{name:44s} {a:12.4g} {b:12.4g} {ratio}  {peer:28s} {target}")
     print(f"{'(d) peak memory 5-gram KN estimation (MB)':44s} {peak / 2**20:12.1f} {'':12s} {'':8s}   "
           f"{'(process max RSS %.0f MB)' % rss:28s} <= 2048")
+    if args.estimation:  # SRILM rows where MOTIONLM_SRILM_BIN names its binaries, else skipped with a note
+        print()
+        sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+        from ngram_estimation_bench import main as estimation_main
+
+        estimation_main(["--tokens", str(n_train)])
     return 0
 
 

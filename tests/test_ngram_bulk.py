@@ -72,3 +72,13 @@ def test_count_text_of_empty_text(tmp_path):
     p.write_text("\n \n\t\n", encoding="utf-8")
     _, stats = count_text(p, 3)
     assert (stats.lines, stats.sentences, stats.words) == (3, 0, 0)
+
+
+@pytest.mark.parametrize("k", [1, 2, 3, 6, 7, 9])
+def test_packed_sort_order_is_lexsorts(k):
+    rng = np.random.default_rng(k)
+    rank = rng.permutation(1000)  # 10 bits a word: orders >= 7 take np.lexsort itself
+    ids = np.unique(rng.integers(0, 1000, size=(5000, k)), axis=0)
+    rng.shuffle(ids)
+    want = np.lexsort([rank[ids[:, k - 1]]] + [rank[ids[:, j]] for j in range(k - 1)])
+    np.testing.assert_array_equal(arpa._strcmp_order(rank, ids), want)  # noqa: SLF001

@@ -75,6 +75,22 @@ def _section_bytes(tok_first: np.ndarray, tok_next: np.ndarray, ids: np.ndarray,
     return b"".join(parts)
 
 
+def _strcmp_order(rank: np.ndarray, ids: np.ndarray) -> np.ndarray:
+    """The order SRILM writes the n-grams ``ids`` (n, k) in: ``np.lexsort`` of the words' byte ranks,
+    keys (last word, w1, ..., w(k-1)), w(k-1) the primary one. Where the ranks of all k words fit in
+    63 bits they are packed into one int64 and sorted once (n-grams are distinct: the same order)."""
+    k = ids.shape[1]
+    keys = [rank[ids[:, k - 1]]] + [rank[ids[:, j]] for j in range(0, k - 1)]
+    bits = max(1, int(len(rank) - 1).bit_length())
+    if k * bits > 63:
+        return np.lexsort(keys)
+    packed = np.zeros(len(ids), dtype=np.int64)
+    for key in reversed(keys):  # the primary key in the highest bits
+        packed <<= bits
+        packed |= key
+    return np.argsort(packed)
+
+
 def arpa_bytes(lm) -> bytes:
     """The ARPA file SRILM's ``ngram-count -lm`` writes for ``lm``, UTF-8 encoded: n-grams sorted
     by their words' bytes (strcmp), the last word first; numbers as ``%.7g`` of the float32 values
@@ -96,7 +112,7 @@ def arpa_bytes(lm) -> bytes:
         out.append(f"\n\\{k}-grams:\n".encode("ascii"))
         ids, lp, bow = lm.ngrams(k)
         if len(ids):
-            perm = np.lexsort([rank[ids[:, k - 1]]] + [rank[ids[:, j]] for j in range(0, k - 1)])
+            perm = _strcmp_order(rank, ids)
             out.append(_section_bytes(tok_first, tok_next, ids[perm], lp[perm], bow[perm]))
     out.append(b"\n\\end\\\n")
     return b"".join(out)

@@ -269,6 +269,7 @@ def _ngram_count(o: dict, err) -> int:
                                  gtmax=o["gtmax"] or None, unk=o["unk"], log=log,
                                  cdiscount={k: v for k, v in const.items() if smoothing[k] == "cdiscount"} or None,
                                  addsmooth={k: v for k, v in const.items() if smoothing[k] == "addsmooth"} or None)
+            counts = None  # the model holds what it needs: the count tables go before pruning and writing
         except MotionLMError as e:
             if getattr(e, "srilm_message", None):
                 lines = log if o["debug"] >= 1 else [ln for ln in log if _ALWAYS.match(ln)] + [

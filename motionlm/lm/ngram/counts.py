@@ -71,48 +71,73 @@ def encode(sentences: list[list[str]], vocab: Vocabulary) -> tuple[np.ndarray, n
 
 def pad_sentences(ids: np.ndarray, lengths: np.ndarray, vocab: Vocabulary) -> tuple[np.ndarray, np.ndarray, int]:
     """:func:`encode` from the word ids of every sentence end to end (``ids``, -1 for a word outside
-    ``vocab``: it becomes <unk>) and the sentences' ``lengths`` (all > 0)."""
-    ids = np.asarray(ids, dtype=np.int64)
-    n_words = len(ids)
-    oov = ids < 0
-    oovs = int(np.count_nonzero(oov))
-    if oovs:
-        ids = np.where(oov, vocab.unk_id, ids)
-    padded = lengths + 2
+    ``vocab``: it becomes <unk>) and the sentences' ``lengths`` (all > 0). ``seq`` is int32 (word
+    ids), ``sent_end`` int32 below 2**31 positions, else int64."""
+    padded = np.asarray(lengths, dtype=np.int64) + 2
     ends = np.cumsum(padded)
+    n = int(ends[-1]) if len(ends) else 0
+    pos_type = np.int32 if n < 2**31 else np.int64
     starts = ends - padded
-    seq = np.empty(int(ends[-1]) if len(ends) else 0, dtype=np.int64)
+    seq = np.empty(n, dtype=np.int32)
     seq[starts] = vocab.bos_id
     seq[ends - 1] = vocab.eos_id
-    sent_of_word = np.repeat(np.arange(len(lengths), dtype=np.int64), lengths)
-    seq[np.arange(n_words, dtype=np.int64) + 2 * sent_of_word + 1] = ids
-    sent_end = np.repeat(ends, padded)
+    inner = np.ones(n, dtype=bool)
+    inner[starts] = False
+    inner[ends - 1] = False
+    seq[inner] = ids  # the words, in order, between each <s> and </s>
+    del inner
+    oov = seq < 0
+    oovs = int(np.count_nonzero(oov))
+    if oovs:
+        seq[oov] = vocab.unk_id
+    del oov
+    sent_end = np.repeat(ends.astype(pos_type), padded)
     return seq, sent_end, oovs
 
 
+def _group(key: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``np.unique(key, return_inverse=True, return_counts=True)`` with fewer temporaries (the
+    inverse as int32): (sorted distinct keys, group of every key, counts)."""
+    perm = np.argsort(key)
+    sk = key[perm]
+    new = np.empty(len(sk), dtype=bool)
+    new[:1] = True
+    np.not_equal(sk[1:], sk[:-1], out=new[1:])
+    firsts = np.flatnonzero(new)
+    keys = sk[firsts]
+    del sk
+    counts = np.diff(np.append(firsts, len(key))).astype(np.int64)
+    inv = np.empty(len(key), dtype=np.int32)
+    inv[perm] = np.cumsum(new, dtype=np.int32) - 1
+    return keys, inv, counts
+
+
 def count_ngrams(seq: np.ndarray, sent_end: np.ndarray, order: int, base: int) -> list[CountTable]:
-    """Count every n-gram of orders 1..order; tables[0] is the empty context."""
+    """Count every n-gram of orders 1..order; tables[0] is the empty context. Row numbers per
+    position are int32 (a table holds fewer than 2**31 rows) to keep the working set small."""
     n = len(seq)
-    positions = np.arange(n, dtype=np.int64)
+    left = np.arange(n, dtype=sent_end.dtype)
+    np.subtract(sent_end, left, out=left)  # positions to the sentence end
     tables: list[CountTable] = [CountTable(0, np.zeros(1, np.int64), np.array([n], np.int64), np.zeros(1, np.int64), base)]
-    row_prev = np.zeros(n, dtype=np.int64)  # row of the (k-1)-gram starting at each position
+    row_prev = np.zeros(n, dtype=np.int32)  # row of the (k-1)-gram starting at each position
     for k in range(1, order + 1):
-        valid = positions + k <= sent_end
-        idx = positions[valid]
         if k == 1:
             keys = np.arange(base, dtype=np.int64)
             counts = np.bincount(seq, minlength=base).astype(np.int64)
-            row = seq.copy()
+            row = seq.astype(np.int32)
             suffix = np.zeros(base, dtype=np.int64)
         else:
-            key = row_prev[idx] * base + seq[idx + k - 1]
-            keys, inv, counts = np.unique(key, return_inverse=True, return_counts=True)
-            inv = inv.reshape(-1)
-            counts = counts.astype(np.int64)
-            row = np.full(n, -1, dtype=np.int64)
+            idx = np.flatnonzero(left >= k)
+            key = row_prev[idx].astype(np.int64)
+            key *= base
+            key += seq[idx + (k - 1)]
+            keys, inv, counts = _group(key)
+            del key
+            row = np.full(n, -1, dtype=np.int32)
             row[idx] = inv
             suffix = np.empty(len(keys), dtype=np.int64)
             suffix[inv] = row_prev[idx + 1]  # the (k-1)-gram starting one position later
+            del idx, inv
         tables.append(CountTable(k, keys.astype(np.int64), counts, suffix, base))
         row_prev = row
     return tables
@@ -240,7 +265,7 @@ class TextStats:
 
 
 _LINE_END = "\x00"  # stands for a line end in the split text: no text holds a NUL (_input_text refuses it)
-_TEXT_CHUNK_CHARS = 1 << 23  # the text is split into words 8M characters at a time (bounded memory)
+_TEXT_CHUNK_CHARS = 1 << 20  # the text is split into words 1M characters at a time (bounded memory)
 
 
 def count_text(path: str | os.PathLike, order: int, vocab_words: list[str] | None = None) -> tuple[NgramCounts, TextStats]:
@@ -287,20 +312,23 @@ def count_text(path: str | os.PathLike, order: int, vocab_words: list[str] | Non
     drop_eos = (starts + drop_bos < ends) & (tmp[last] == eos_t)
     keep[starts[drop_bos]] = False
     keep[last[drop_eos]] = False
-    line_of = np.cumsum(tmp == 0) - (tmp == 0)
+    line_of = np.cumsum(tmp == 0, dtype=np.int32)
+    line_of -= tmp == 0  # the line of every word: the line ends before it
     lengths = np.bincount(line_of[keep], minlength=len(ends)).astype(np.int64)
+    del line_of
     lengths = lengths[lengths > 0]
     # ---- the vocabulary and the final ids
     words = [w for w, _ in sorted(first_seen.items(), key=lambda kv: kv[1])][1:]
     if vocab_words is not None and PAUSE in first_seen and np.any(tmp[keep] == first_seen[PAUSE]):
         vocab_words = list(vocab_words) + [PAUSE]
     voc = Vocabulary.build(words if vocab_words is None else vocab_words)  # <s>, </s>: always in it
-    remap = np.fromiter(map(voc._index.get, [_LINE_END] + words, repeat(-1)), dtype=np.int64, count=len(words) + 1)  # noqa: SLF001
+    remap = np.fromiter(map(voc._index.get, [_LINE_END] + words, repeat(-1)), dtype=np.int32, count=len(words) + 1)  # noqa: SLF001
     ids = remap[tmp[keep]]
     del tmp, keep
+    n_words = len(ids)
     seq, sent_end, oovs = pad_sentences(ids, lengths, voc)
-    stats = TextStats(n_lines, len(lengths), len(ids))
-    return NgramCounts(voc, count_ngrams(seq, sent_end, order, len(voc)), oovs), stats
+    del ids
+    return NgramCounts(voc, count_ngrams(seq, sent_end, order, len(voc)), oovs), TextStats(n_lines, len(lengths), n_words)
 
 
 def read_counts(path: str | os.PathLike, order: int, *, vocab_words: list[str] | None = None,

@@ -201,13 +201,15 @@ def _estimate(counts: NgramCounts, specs: list[OrderSpec], *, unk: bool, log: li
     V = int(B - nonevent.sum())
 
     # ---- counts used per order (KN-modified below the top order) and the discounts
-    used = [None] * (N + 1)
+    def used_counts(k: int) -> np.ndarray:  # made again where needed: one order's array alive at a time
+        modified = specs[k - 1].method in ("kn", "ukn") and k < N
+        return kn_modified_counts(tables, k, nonevent, B) if modified else tables[k].counts
+
     discounts: list[Discount] = []
     for k in range(1, N + 1):
         sp = specs[k - 1]
         modified = sp.method in ("kn", "ukn") and k < N
-        c = kn_modified_counts(tables, k, nonevent, B) if modified else tables[k].counts
-        used[k] = c
+        c = used_counts(k)
         ev = ~nonevent[tables[k].words] & (c > 0)
         try:
             d = estimate_discount(sp.method, k, c[ev], gtmin=sp.gtmin, gtmax=sp.gtmax,
@@ -230,8 +232,10 @@ def _estimate(counts: NgramCounts, specs: list[OrderSpec], *, unk: bool, log: li
         disc = discounts[k - 1]
         w, par = t.words, t.parent
         n_ctx = len(tables[k - 1])
-        c = used[k].astype(np.float64)
-        ev = ~nonevent[w] & (used[k] > 0)
+        used = used_counts(k)
+        c = used.astype(np.float64)
+        ev = ~nonevent[w] & (used > 0)
+        del used
         if k > 1:
             prev = tables[k - 1]
             ctx_last = prev.keys % B
@@ -248,6 +252,12 @@ def _estimate(counts: NgramCounts, specs: list[OrderSpec], *, unk: bool, log: li
         obs = np.bincount(vpar, minlength=n_ctx).astype(np.float64)
         min2 = np.bincount(vpar[vc >= 2], minlength=n_ctx).astype(np.float64)
         min3 = np.bincount(vpar[vc >= 3], minlength=n_ctx).astype(np.float64)
+        n_cut = 0
+        if disc.gtmin > 1:  # below the cutoff d = 0: not in the model, only in the totals above (the same result, less work)
+            above = vc >= disc.gtmin
+            n_cut = len(vi) - int(np.count_nonzero(above))
+            vi, vpar, vc = vi[above], vpar[above], vc[above]
+            del above
         if disc.interpolate:
             if k == 1:
                 lower = np.full(len(vi), float(lp2p(uniform_lp)))
@@ -290,7 +300,7 @@ def _estimate(counts: NgramCounts, specs: list[OrderSpec], *, unk: bool, log: li
             tabs[1].has[ne] = True
         if n_disc_ctx:
             logbuf.append(f"discarded {n_disc_ctx} {k}-gram contexts containing pseudo-events")
-        n_zero = int(np.sum(~kept))
+        n_zero = n_cut + int(np.sum(~kept))
         if n_zero:
             logbuf.append(f"discarded {n_zero} {k}-gram probs discounted to zero")
         if k == 1:  # SRILM's computeBOWs(k - 1)
