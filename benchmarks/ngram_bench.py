@@ -2,6 +2,7 @@
 
     python benchmarks/ngram_bench.py            # ~1M training tokens (a few minutes at most)
     python benchmarks/ngram_bench.py --quick    # ~200k tokens
+    MOTIONLM_SRILM_BIN=DIR python benchmarks/ngram_bench.py --estimation   # + ngram-count vs SRILM (ngram_estimation_bench.py)
 
 (a) estimating 3- and 5-gram Witten-Bell and Kneser-Ney models vs nltk.lm fitting the same data
     (nltk's fit only counts, identically for WB and KN, so it is timed once per order);
@@ -217,6 +218,8 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=7, help="timed perplexity runs per side in (b) (best kept)")
     ap.add_argument("--big", action="store_true", help="the issue's 10M-token corpus (default ~1M)")
     ap.add_argument("--query-only", action="store_true", help="only (e), the query side, on the 5-gram WB model")
+    ap.add_argument("--estimation", action="store_true",
+                    help="also run benchmarks/ngram_estimation_bench.py (ngram-count vs SRILM's, whole processes)")
     args = ap.parse_args(argv)
     n_train = args.tokens or (200_000 if args.quick else 10_000_000 if args.big else 1_000_000)
     n_test = 50_000
@@ -348,6 +351,12 @@ def main(argv=None) -> int:
     _print_rows(rows)
     print(f"{'(d) peak memory 5-gram KN estimation (MB)':44s} {peak / 2**20:12.1f} {'':12s} {'':8s}   "
           f"{'(process max RSS %.0f MB)' % rss:28s} <= 2048")
+    if args.estimation:  # SRILM rows where MOTIONLM_SRILM_BIN names its binaries, else skipped with a note
+        print()
+        sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+        from ngram_estimation_bench import main as estimation_main
+
+        estimation_main(["--tokens", str(n_train)])
     return 0
 
 
