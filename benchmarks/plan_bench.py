@@ -1,7 +1,8 @@
 """Planner benchmark on the paper's three tasks, side by side in one run.
 
     python benchmarks/plan_bench.py [--repeats 20] [--cold-repeats 3] [--seed 0] [--exhaustive-s 20]
-                                    [--skip-neural] [--long 6,12,24,48] [--long-s 30] [--json PATH]
+                                    [--skip-neural] [--long 6,12,24,48] [--long-s 30] [--long-context 3]
+                                    [--long-cell-m 0.01] [--json PATH]
 
 Model: the 5-gram Witten-Bell n-gram (conf/model/ngram.yaml) of the default corpus
 (motionlm.prepare.default_corpus). Prints, per task: best_first (Algorithm 1, pruned) and astar
@@ -10,12 +11,14 @@ per second (heuristic cached: computed once per Problem, kept in its ``heuristic
 time (heuristic included: a fresh Problem, median of ``--cold-repeats``); A* under the context-1, 2
 and 4 bounds must give the same optimum. Then the long walks (:func:`motionlm.planning.long_walk_task`:
 a right-hand window of 2 m every 4 m): A* within ``--long-s`` seconds and the beam (width 16) with
-its certified gap (its cost minus the certified lower bound; 0 proves it optimal). Then beam with
+its certified gap (its cost minus the certified lower bound; 0 proves it optimal), both with the bound
+of ``--long-context`` poses and ``--long-cell-m`` cells (any values give an admissible bound, so A*
+stays exact; a finer cell and a longer context tighten it and cost more to build). Then beam with
 the n-gram against beam with an LSTM scorer (same width, same heuristic).
 
 ``--json PATH`` writes ``{"paper_task1": {"astar_cold_ms_median", "astar_cached_ms_median",
 "best_first_ms_median"}, ..., "long": {"6": {"astar_ms", "beam_gap"}, ...}}`` (``astar_ms`` null
-where A* ran out of its budget).
+where A* ran out of its budget; it includes building the bound).
 """
 
 from __future__ import annotations
@@ -47,6 +50,8 @@ def main(argv=None) -> int:
     ap.add_argument("--cold-repeats", type=int, default=3, help="fresh Problems timed per task (A* cold)")
     ap.add_argument("--long", default="6,12,24,48", help="distances (m) of the long walks; '' skips them")
     ap.add_argument("--long-s", type=float, default=30.0, help="A* time budget per long walk (s)")
+    ap.add_argument("--long-context", type=int, default=3, help="poses of context of the long walks' bound (1..4)")
+    ap.add_argument("--long-cell-m", type=float, default=0.01, help="distance cell of the long walks' bound (m)")
     ap.add_argument("--json", default=None, metavar="PATH", help="write the medians as JSON to PATH")
     args = ap.parse_args(argv)
 
@@ -127,18 +132,18 @@ def main(argv=None) -> int:
     distances = [float(d) for d in args.long.split(",") if d.strip()]
     if distances:
         print(f"\nlong walks (right hand 2 m every 4 m, 5-gram WB): A* within {args.long_s:g} s, beam width 16 "
-              "with its certified gap")
+              f"with its certified gap; bound: context {args.long_context}, cell {args.long_cell_m:g} m")
         print(f"{'distance':>8} {'bound ms':>9} {'A* it':>8} {'A* ms':>9} {'A* cost':>9} {'beam ms':>8} "
               f"{'beam cost':>9} {'beam gap':>8} {'bound':>9}")
     for d in distances:
         task = long_walk_task(d).resolve_neutral(reps)
         problem = Problem(task, lm, tm)
         t0 = time.perf_counter()
-        build_heuristic(problem)  # kept by the problem; A* below reuses it
+        bound = build_heuristic(problem, context=args.long_context, cell_m=args.long_cell_m)
         t_h = time.perf_counter() - t0
         t0 = time.perf_counter()
         try:
-            a = astar(problem, max_iterations=100_000_000, time_limit_s=args.long_s)
+            a = astar(problem, heuristic=bound, max_iterations=100_000_000, time_limit_s=args.long_s)
             t_a, a_it, a_cost = time.perf_counter() - t0, a.stats.iterations, f"{-a.score:9.4f}"
             if validate(a, task, translation=tm, scorer=lm):
                 ok = False
@@ -147,7 +152,7 @@ def main(argv=None) -> int:
             t_a, a_cost = None, f"({exc.reason})"
             a_it = exc.best_partial.stats.iterations if exc.best_partial is not None else 0
         t0 = time.perf_counter()
-        b = beam(problem, width=16)
+        b = beam(problem, width=16, heuristic=bound)
         t_b = time.perf_counter() - t0
         if validate(b, task, translation=tm, scorer=lm) or b.certified_gap < 0:
             ok = False
