@@ -15,28 +15,20 @@ still writes its run directory (metrics.json with ``status: failed`` and the rea
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import hydra
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
 import motionlm.pipeline.schema  # noqa: F401  (the typed configs; $PROJECT_ROOT)
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="plan")
 def main(cfg: DictConfig) -> float:
-    from hydra.core.hydra_config import HydraConfig
-
-    from motionlm._io import atomic_write_json, atomic_write_text, provenance
-    from motionlm.pipeline.jobs import app_config, exit_failed, plan_inputs
+    from motionlm._io import atomic_write_json
+    from motionlm.pipeline.jobs import exit_failed, plan_inputs, start_app_run
     from motionlm.pipeline.plan import plan_motion_inputs, run_plan, write_plan_motion
     from motionlm.planning.plan import Plan
 
-    typed = app_config(cfg, "plan")
-    run_dir = Path(HydraConfig.get().runtime.output_dir)
-    atomic_write_text(run_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True) +
-                      "# provenance: " + str(provenance(int(cfg.seed))) + "\n")
-    plain = OmegaConf.to_container(cfg, resolve=True)
+    typed, run_dir, plain = start_app_run(cfg, "plan")
     if typed.motion:
         scorer, translation, catalogue, used, durations_s = plan_motion_inputs(plain)
     else:

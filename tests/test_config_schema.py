@@ -42,6 +42,7 @@ EXPECTED = {
     "sweep": {"model": NgramConfig()},
     "train": {"model": LSTMConfig()},
     "plan": {"model": NgramConfig(), "planner": AStarOptions(), "task": Task.from_config(PAPER_TASKS[1])},
+    "walk": {"model": NgramConfig(), "planner": AStarOptions(), "task": Task.from_config(PAPER_TASKS[1])},
     "compare": {},
     "reproduce": {"models": {"ngram": NgramConfig(), "lstm": LSTMConfig(), "transformer": TransformerConfig()},
                   "planner": AStarOptions()},
@@ -110,13 +111,13 @@ def test_corpus_and_cv_have_one_shape_in_every_app():
 
 WRONG_TYPE = {"sweep": "model.order=3.5", "train": "model.dropout=high", "plan": "planner.cell_m=wide",
               "compare": "paper=maybe", "reproduce": "cv.n_folds=five", "prepare": "data.trials_per_task=true",
-              "sample": "n=many"}
+              "sample": "n=many", "walk": "replan_every_pose=often"}
 UNKNOWN_KEY = {"sweep": "+model.bogus=1", "train": "+model.hidden=64", "plan": "+task.bogus=1",
                "compare": "+bogus=1", "reproduce": "+table2.order=3", "prepare": "+segmentation.support.min_s=1",
-               "sample": "+temp=1"}
+               "sample": "+temp=1", "walk": "+events.0.bogus=1"}
 OUT_OF_RANGE = {"sweep": "model.order=0", "train": "cv.n_folds=1", "plan": "task.distance_m=-3",
                 "compare": "value=median", "reproduce": "stages=[table9]", "prepare": "data.noise_std_m=0.5",
-                "sample": "temperature=0"}
+                "sample": "temperature=0", "walk": "events.0.early_m=-0.5"}
 
 
 @pytest.mark.parametrize("app", APP_NAMES)

@@ -160,6 +160,22 @@ def app_config(cfg: Any, app: str, *, run_dir: str | Path | None = None, multiru
         exit_failed(f"configuration error: {exc}")
 
 
+def start_app_run(cfg: Any, app: str) -> tuple[Any, Path, dict]:
+    """An app's (typed config, Hydra run directory, plain resolved config), with ``config.yaml``
+    (the resolved config and its provenance) written into the run directory first: the start of
+    experiments/plan.py and walk.py. A bad value exits 1 with one line (:func:`app_config`)."""
+    from hydra.core.hydra_config import HydraConfig
+    from omegaconf import OmegaConf
+
+    from motionlm._io import atomic_write_text, provenance
+
+    typed = app_config(cfg, app)
+    run_dir = Path(HydraConfig.get().runtime.output_dir)
+    atomic_write_text(run_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True) +
+                      "# provenance: " + str(provenance(int(cfg.seed))) + "\n")
+    return typed, run_dir, OmegaConf.to_container(cfg, resolve=True)
+
+
 @dataclasses.dataclass(frozen=True)
 class CVAppRun:
     """Where a job of experiments/sweep.py or train.py runs: its Hydra run directory, whether it

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import asdict
 from pathlib import Path
-from typing import Mapping
+from typing import Mapping, Sequence
 
 from motionlm._io import atomic_write_json, atomic_write_text, provenance
 from motionlm.errors import ConfigError, NoPlanFound
@@ -138,14 +138,19 @@ def plan_motion_inputs(cfg: Mapping) -> tuple[Scorer, TranslationModel, object |
 
 def write_plan_motion(*, plan_result: Plan, task: Task, translation: TranslationModel, catalogue,
                       durations_s: Mapping[str, float] | None, run_dir: str | Path, fps: float = 100.0,
-                      animation: bool = True) -> dict:
+                      animation: bool = True, pose_events: Sequence[tuple[int, str]] = (),
+                      marks_m: Sequence[tuple[float, str]] = (), settings: object | None = None) -> dict:
     """Synthesise ``plan_result``'s whole-body motion (:func:`motionlm.synthesis.synthesise_plan`)
     and write into ``run_dir``: ``motion.trc`` and ``motion.json`` (the corpus export format,
     :mod:`motionlm.motion.export`; the JSON also holds ``plan_tokens``, ``resegmented_tokens``,
     ``token_accuracy``, ``support_exact`` and the physical checks), ``motion.bvh``
     (:func:`~motionlm.motion.export.write_bvh`) and, with ``animation``, ``motion.gif``
     (:func:`motionlm.viz.motion_anim.animate_motion`). Returns the closed loop's summary (what
-    the JSON adds, without the contact intervals)."""
+    the JSON adds, without the contact intervals).
+
+    pose_events: (pose index k, text) shown in the animation from the moment pose k begins (the
+    walk app's scene changes); marks_m: (x along the walk, label) drawn as dotted lines. settings: a :class:`motionlm.synthesis.SynthesisSettings` (which
+    hand support is a rail or a table, ...)."""
     from motionlm.motion.export import motion_record, write_bvh, write_trc
     from motionlm.synthesis import closed_loop, synthesise_plan
 
@@ -155,7 +160,7 @@ def write_plan_motion(*, plan_result: Plan, task: Task, translation: Translation
     run_dir = Path(run_dir)
     task = task.resolve_neutral(catalogue.representatives_)
     motion = synthesise_plan(plan_result, task, translation=translation, representatives=catalogue.representatives_,
-                             durations_s=durations_s, skeletons=catalogue.skeletons_, fps=fps)
+                             durations_s=durations_s, skeletons=catalogue.skeletons_, fps=fps, settings=settings)
     loop = closed_loop(motion, catalogue, plan_result.tokens)
     contacts_s = loop.pop("contacts_s")
     write_trc(motion, run_dir / "motion.trc", motion_id="motion")
@@ -168,5 +173,7 @@ def write_plan_motion(*, plan_result: Plan, task: Task, translation: Translation
     if animation:
         from motionlm.viz.motion_anim import animate_motion
 
-        animate_motion(motion, run_dir / "motion.gif", title=task.name or None)
+        starts = motion.meta["pose_start_s"]
+        animate_motion(motion, run_dir / "motion.gif", title=task.name or None, event_show_s=2.5,
+                       events=[(float(starts[k]), text) for k, text in pose_events], marks_m=marks_m)
     return summary

@@ -34,6 +34,7 @@ from motionlm.errors import ConfigError
 from motionlm.lm.config import MODEL_CONFIGS
 from motionlm.study.options import PlanningQualitySettings
 from motionlm.planning.options import PLANNER_OPTIONS
+from motionlm.planning.events import SceneEvent
 from motionlm.planning.task import Task
 from motionlm.planning.translation import TranslationSettings
 from motionlm.pipeline.prepare import PrepareConfig
@@ -122,10 +123,8 @@ class FigureSettings:
 
 
 @dataclass(frozen=True, kw_only=True)
-class PlanApp:
-    """experiments/plan.py: plan ``task`` with ``model`` (fitted on ``corpus``, loaded from a file,
-    or ``model.from_run=DIR``: the full-corpus model a train, sweep or reproduce run saved);
-    ``motion=true`` also writes the plan's synthesised whole-body motion (motionlm.synthesis)."""
+class _PlanningApp:
+    """What the planning apps share: the task, the planner, the model and its corpus."""
 
     paths: Paths = field(default_factory=Paths)
     task: Task
@@ -134,12 +133,42 @@ class PlanApp:
     seed: int = 0
     corpus: CorpusSpec = field(default_factory=CorpusSpec)
     translation: TranslationSettings = field(default_factory=TranslationSettings)
+
+    def __post_init__(self) -> None:
+        _seed(self.seed)
+
+
+@dataclass(frozen=True, kw_only=True)
+class PlanApp(_PlanningApp):
+    """experiments/plan.py: plan ``task`` with ``model`` (fitted on ``corpus``, loaded from a file,
+    or ``model.from_run=DIR``: the full-corpus model a train, sweep or reproduce run saved);
+    ``motion=true`` also writes the plan's synthesised whole-body motion (motionlm.synthesis)."""
+
     figure: FigureSettings = field(default_factory=FigureSettings)
     tensorboard: bool = True
     motion: bool = False  # also synthesise the plan's whole-body motion (motion.trc/json/bvh/gif)
 
-    def __post_init__(self) -> None:
-        _seed(self.seed)
+
+#: the walk demo's default events on paper task 1 (right-hand support 1-3 m): the handrail ends
+#: 0.5 m early, seen at 1.5 m; a table appears on the left at 4.0-5.0 m, seen at 3.2 m
+DEFAULT_WALK_EVENTS: tuple[SceneEvent, ...] = (
+    SceneEvent(at_m=1.5, kind="window_ends", limb="RH", early_m=0.5, label="the handrail ends 0.5 m early"),
+    SceneEvent(at_m=3.2, kind="window_added", limb="LH", start_m=4.0, end_m=5.0, surface="table",
+               label="a table appears on the left at 4-5 m"),
+)
+
+
+@dataclass(frozen=True, kw_only=True)
+class WalkApp(_PlanningApp):
+    """experiments/walk.py: a receding-horizon walk of ``task`` (motionlm.pipeline.walk): plan,
+    execute pose by pose, re-plan at every pose (``replan_every_pose``) and where the scene changes
+    (``events``: motionlm.planning.events.SceneEvent); ``motion`` writes the executed walk's
+    whole-body motion and its animation with the events marked."""
+
+    events: tuple[SceneEvent, ...] = DEFAULT_WALK_EVENTS
+    replan_every_pose: bool = True
+    motion: bool = True
+    animation: bool = True
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -329,7 +358,7 @@ class PrepareApp(PrepareConfig):
 
 
 #: config name -> its app schema
-APPS: dict[str, type] = {"sweep": SweepApp, "train": TrainApp, "plan": PlanApp, "compare": CompareApp,
+APPS: dict[str, type] = {"sweep": SweepApp, "train": TrainApp, "plan": PlanApp, "walk": WalkApp, "compare": CompareApp,
                          "reproduce": ReproduceApp, "prepare": PrepareApp,
                          "sample": SampleApp}
 

@@ -54,7 +54,7 @@ def _draw_surfaces(ax_side, ax_top, motion: Motion) -> None:
 def animate_motion(motion: Motion, path: str | os.PathLike, *, fps: float = 10.0, width_px: int = 640,
                    window_m: float = 3.0, contacts: Mapping[str, Sequence[bool]] | None = None,
                    events: Sequence[tuple[float, str]] = (), event_show_s: float = 1.5, title: str | None = None,
-                   dpi: int = 80) -> Path:
+                   dpi: int = 80, marks_m: Sequence[tuple[float, str]] = ()) -> Path:
     """Write the side-and-top animation of ``motion`` to ``path`` (.gif or .mp4); returns the path.
 
     contacts: limb -> (T,) bool, the contacts to mark (default ``motion.contacts_truth``; none
@@ -97,6 +97,11 @@ def animate_motion(motion: Motion, path: str | os.PathLike, *, fps: float = 10.0
     ax_top.set_ylabel("y (m)", fontsize=8)
     ax_top.set_xlabel("x along the walk (m)", fontsize=8)
     _draw_surfaces(ax_side, ax_top, motion)
+    for x_m, text in marks_m:
+        for ax in (ax_side, ax_top):
+            ax.axvline(x_m, color="tab:blue", ls=":", lw=1.2)
+        ax_side.text(x_m, 1.02, text, transform=ax_side.get_xaxis_transform(), fontsize=7, color="tab:blue",
+                     ha="center", va="bottom", clip_on=True)
     bones = [(j, p) for j, p in enumerate(sk.parents) if p >= 0]
     contact_bone = {limb: [k for k, (j, _) in enumerate(bones) if names[j] in _LIMB_JOINTS[limb]] for limb in LIMBS}
     side_lines = [ax_side.plot([], [], color=BODY_COLOUR, lw=2)[0] for _ in bones]
