@@ -404,8 +404,294 @@ done:
     return res;
 }
 
+/* ------------------------------------------------------------------ ARPA files */
+/* parse_arpa(text, order, max_order): the n-grams of an ARPA file's text (arpa.py, read_ngrams'
+ * fast path), or None where the file is anything but regular; the Python reader then runs and
+ * raises its error (or reads a legal file this parser leaves to it: a \N-grams: section before
+ * \1-grams:, a word that is not a unigram). It accepts exactly what arpa.py accepts (the rules
+ * above its read_ngrams) and gives the same values: fields split on " \t\r", numbers through
+ * PyOS_string_to_double (Python's float(), correctly rounded), the same range checks, -99 and
+ * below read as log 0, float32 as numpy's astype rounds. order: 0 for the file's, else the top
+ * order read (higher sections are only counted and laid out, as arpa.py does).
+ * Returns (use_n, words, orders): words the unigrams' words in file order (str), orders[k - 1] =
+ * (pos, lp, bw) for k = 1..use_n, bytearrays: pos int32 (n, k) the words' unigram positions, lp
+ * float32 log10 p, bw float32 back-off weights (NaN where none) or None at the top order. */
+
+#define IS_SEP(c) ((c) == ' ' || (c) == '\t' || (c) == '\r')
+
+typedef struct { const char *p; Py_ssize_t n; } Tok;
+
+static inline int is_digit(char c) { return c >= '0' && c <= '9'; }
+
+/* the number tok as arpa.py's _column takes it, into *out (float64); 0 where it would refuse it
+   (C decimal syntax; "-inf" for a log10 probability only; float32 range; a probability <= 0) */
+static int arpa_number(Tok t, int is_lp, double *out) {
+    const char *s = t.p, *e = t.p + t.n;
+    if (is_lp && t.n == 4 && memcmp(s, "-inf", 4) == 0) { *out = -INFINITY; return 1; }
+    const char *q = s;
+    if (q < e && (*q == '-' || *q == '+')) q++;
+    const char *d0 = q;
+    while (q < e && is_digit(*q)) q++;
+    int intd = q > d0, fracd = 0;
+    if (q < e && *q == '.') {
+        q++;
+        const char *f0 = q;
+        while (q < e && is_digit(*q)) q++;
+        fracd = q > f0;
+    }
+    if (!intd && !fracd) return 0;
+    if (q < e && (*q == 'e' || *q == 'E')) {
+        q++;
+        if (q < e && (*q == '-' || *q == '+')) q++;
+        const char *x0 = q;
+        while (q < e && is_digit(*q)) q++;
+        if (q == x0) return 0;
+    }
+    if (q != e) return 0;
+    char *end = NULL;
+    double v = PyOS_string_to_double(s, &end, NULL);  /* the token is followed by a separator or NUL */
+    if (v == -1.0 && PyErr_Occurred()) { PyErr_Clear(); return 0; }
+    if (end != e) return 0;
+    if (isinf((float)v)) return 0;  /* outside the float32 range (or 1e999) */
+    if (is_lp && v > 0) return 0;
+    *out = v;
+    return 1;
+}
+
+static inline uint64_t word_hash(const char *p, Py_ssize_t n) {
+    uint64_t h = 0xcbf29ce484222325ULL;  /* FNV-1a */
+    for (Py_ssize_t i = 0; i < n; i++) h = (h ^ (unsigned char)p[i]) * 0x100000001b3ULL;
+    return h ^ (h >> 29);
+}
+
+typedef struct {
+    Tok *words;         /* the unigrams' words, file order */
+    int32_t *slots;     /* open addressing, -1 empty */
+    uint64_t mask;
+    Py_ssize_t n;
+} WordTable;
+
+/* the unigram position of word t, -1 where absent; with add, insert it (-2: already there) */
+static int32_t word_find(WordTable *wt, Tok t, int add) {
+    uint64_t s = word_hash(t.p, t.n) & wt->mask;
+    for (;;) {
+        const int32_t r = wt->slots[s];
+        if (r < 0) break;
+        if (wt->words[r].n == t.n && memcmp(wt->words[r].p, t.p, t.n) == 0) return add ? -2 : r;
+        s = (s + 1) & wt->mask;
+    }
+    if (!add) return -1;
+    wt->words[wt->n] = t;
+    wt->slots[s] = (int32_t)wt->n;
+    return (int32_t)wt->n++;
+}
+
+/* the line [p, e) without " \t\r" at either end */
+static inline Tok stripped(const char *p, const char *e) {
+    while (p < e && IS_SEP(*p)) p++;
+    while (e > p && IS_SEP(e[-1])) e--;
+    Tok t = {p, e - p};
+    return t;
+}
+
+/* digits [p, e) as a count (at most 18 of them), -1 otherwise */
+static long long parse_count(const char **pp, const char *e) {
+    const char *p = *pp;
+    long long v = 0;
+    int nd = 0;
+    while (p < e && is_digit(*p)) {
+        if (++nd > 18) return -1;
+        v = v * 10 + (*p - '0');
+        p++;
+    }
+    if (!nd) return -1;
+    *pp = p;
+    return v;
+}
+
+/* "ngram K=C" (the stripped line t) into k, c; 0 where it is not one */
+static int header_line(Tok t, long long *k, long long *c) {
+    const char *p = t.p, *e = t.p + t.n;
+    if (t.n < 5 || memcmp(p, "ngram", 5) != 0) return 0;
+    p += 5;
+    if (p >= e || (*p != ' ' && *p != '\t')) return 0;
+    while (p < e && (*p == ' ' || *p == '\t')) p++;
+    if ((*k = parse_count(&p, e)) < 0) return 0;
+    while (p < e && (*p == ' ' || *p == '\t')) p++;
+    if (p >= e || *p != '=') return 0;
+    p++;
+    while (p < e && (*p == ' ' || *p == '\t')) p++;
+    if ((*c = parse_count(&p, e)) < 0) return 0;
+    return p == e;
+}
+
+/* "\K-grams:" (the stripped line t): K, or -1 */
+static long long section_line(Tok t) {
+    const char *p = t.p, *e = t.p + t.n;
+    if (t.n < 2 || *p != '\\') return -1;
+    p++;
+    long long k = parse_count(&p, e);
+    if (k < 0 || e - p != 7 || memcmp(p, "-grams:", 7) != 0) return -1;
+    return k;
+}
+
+static inline const char *line_end(const char *p, const char *end) {
+    const char *q = memchr(p, '\n', end - p);
+    return q ? q : end;
+}
+
+static PyObject *parse_arpa(PyObject *self, PyObject *args) {
+    PyObject *text;
+    int order, max_order;
+    if (!PyArg_ParseTuple(args, "Uii", &text, &order, &max_order)) return NULL;
+    if (max_order < 1 || max_order > MAX_ORDER) return PyErr_Format(PyExc_ValueError, "parse_arpa: max_order"), NULL;
+    Py_ssize_t size;
+    const char *buf = PyUnicode_AsUTF8AndSize(text, &size);
+    if (!buf) return NULL;
+    const char *end = buf + size, *p = buf;
+    long long declared[MAX_ORDER + 1];
+    int seen[MAX_ORDER + 1];
+    PyObject *arr[MAX_ORDER + 1][3];
+    memset(arr, 0, sizeof arr);
+    memset(seen, 0, sizeof seen);
+    for (int k = 0; k <= MAX_ORDER; k++) declared[k] = -1;
+    WordTable wt = {NULL, NULL, 0, 0};
+    PyObject *res = NULL, *words = NULL, *orders = NULL;
+    int max_k = 0, use_n = 0, ok = 0;
+    /* ---- \data\ and the header */
+    for (;;) {
+        if (p >= end) goto out;
+        const char *le = line_end(p, end);
+        Tok s = stripped(p, le);
+        p = le + 1;
+        if (s.n == 6 && memcmp(s.p, "\\data\\", 6) == 0) break;
+    }
+    Tok s;
+    const char *le;
+    for (;;) {
+        if (p >= end) goto out;  /* no section, no \end\ */
+        le = line_end(p, end);
+        s = stripped(p, le);
+        if (s.n == 0) { p = le + 1; continue; }
+        long long k, c;
+        if (!header_line(s, &k, &c)) break;
+        if (k < 1 || k > max_order || declared[k] >= 0) goto out;
+        declared[k] = c;
+        if (k > max_k) max_k = (int)k;
+        p = le + 1;
+    }
+    if (!max_k) goto out;
+    for (int k = 1; k <= max_k; k++) {
+        if (declared[k] < 0) goto out;
+        if (declared[k] > size / (2 * k + 1) + 1) goto out;  /* more entries than the file can hold */
+    }
+    use_n = order > 0 && order < max_k ? order : max_k;
+    /* the arrays, sized from the header (a section with another count is refused) */
+    for (int k = 1; k <= use_n; k++) {
+        const Py_ssize_t n = (Py_ssize_t)declared[k];
+        if (!(arr[k][0] = PyByteArray_FromStringAndSize(NULL, n * k * 4))) goto out;
+        if (!(arr[k][1] = PyByteArray_FromStringAndSize(NULL, n * 4))) goto out;
+        if (k < use_n && !(arr[k][2] = PyByteArray_FromStringAndSize(NULL, n * 4))) goto out;
+    }
+    {
+        Py_ssize_t n1 = (Py_ssize_t)declared[1], cap = 4;
+        if (declared[1] > INT32_MAX / 4) goto out;
+        while (cap < 2 * n1) cap <<= 1;
+        wt.words = PyMem_Malloc(sizeof(Tok) * (n1 + 1));
+        wt.slots = PyMem_Malloc(sizeof(int32_t) * cap);
+        if (!wt.words || !wt.slots) { PyErr_NoMemory(); goto out; }
+        memset(wt.slots, 0xff, sizeof(int32_t) * cap);
+        wt.mask = (uint64_t)cap - 1;
+    }
+    /* ---- the sections: p is at the first line after the header, non-blank */
+    for (;;) {
+        /* p: a line that must be a mark (\N-grams: or \end\) */
+        if (p >= end) goto out;
+        le = line_end(p, end);
+        s = stripped(p, le);
+        if (s.n == 0 || *s.p != '\\') goto out;
+        if (s.n == 5 && memcmp(s.p, "\\end\\", 5) == 0) break;
+        long long kk = section_line(s);
+        if (kk < 1 || kk > max_k || seen[kk]) goto out;
+        const int k = (int)kk;
+        seen[k] = 1;
+        if (k <= use_n && k > 1 && !seen[1]) goto out;  /* the words are not known yet */
+        const int parse = k <= use_n;
+        const long long want = declared[k];
+        int32_t *pos = parse ? (int32_t *)PyByteArray_AS_STRING(arr[k][0]) : NULL;
+        float *lp = parse ? (float *)PyByteArray_AS_STRING(arr[k][1]) : NULL;
+        float *bw = parse && arr[k][2] ? (float *)PyByteArray_AS_STRING(arr[k][2]) : NULL;
+        long long row = 0;
+        p = le + 1;
+        for (;;) {
+            if (p >= end) goto out;  /* no \end\ */
+            le = line_end(p, end);
+            const char *q = p;
+            while (q < le && IS_SEP(*q)) q++;
+            if (q < le && *q == '\\') break;  /* the next mark */
+            Tok f[MAX_ORDER + 2];
+            int nf = 0;
+            while (q < le) {
+                if (nf == k + 2) goto out;
+                const char *t0 = q;
+                while (q < le && !IS_SEP(*q)) q++;
+                f[nf].p = t0; f[nf].n = q - t0; nf++;
+                while (q < le && IS_SEP(*q)) q++;
+            }
+            p = le + 1;
+            if (nf == 0) continue;
+            if (nf < k + 1 || row >= want) goto out;
+            if (parse) {
+                double v;
+                if (!arpa_number(f[0], 1, &v)) goto out;
+                lp[row] = v <= -99.0 ? -INFINITY : (float)v;
+                if (nf == k + 2) {
+                    if (!arpa_number(f[k + 1], 0, &v)) goto out;
+                    if (bw) bw[row] = v <= -99.0 ? -INFINITY : (float)v;
+                } else if (bw) {
+                    bw[row] = NAN;
+                }
+                for (int j = 0; j < k; j++) {
+                    const int32_t w = word_find(&wt, f[1 + j], k == 1);
+                    if (w < 0) goto out;  /* a duplicate unigram, or a word that is none */
+                    pos[row * k + j] = w;
+                }
+            }
+            row++;
+        }
+        if (row != want) goto out;
+    }
+    for (int k = 1; k <= max_k; k++)
+        if (!seen[k] && declared[k] != 0) goto out;
+    /* ---- the result */
+    if (!(words = PyList_New(wt.n))) goto out;
+    for (Py_ssize_t i = 0; i < wt.n; i++) {
+        PyObject *w = PyUnicode_DecodeUTF8(wt.words[i].p, wt.words[i].n, "strict");
+        if (!w) goto out;
+        PyList_SET_ITEM(words, i, w);
+    }
+    if (!(orders = PyList_New(use_n))) goto out;
+    for (int k = 1; k <= use_n; k++) {
+        PyObject *t = PyTuple_Pack(3, arr[k][0], arr[k][1], arr[k][2] ? arr[k][2] : Py_None);
+        if (!t) goto out;
+        PyList_SET_ITEM(orders, k - 1, t);
+    }
+    ok = 1;
+    res = Py_BuildValue("(iOO)", use_n, words, orders);
+out:
+    PyMem_Free(wt.words);
+    PyMem_Free(wt.slots);
+    for (int k = 0; k <= MAX_ORDER; k++)
+        for (int j = 0; j < 3; j++) Py_XDECREF(arr[k][j]);
+    Py_XDECREF(words);
+    Py_XDECREF(orders);
+    if (!ok && !PyErr_Occurred()) Py_RETURN_NONE;
+    return res;
+}
+
 static PyMethodDef module_methods[] = {
     {"encode", encode, METH_VARARGS, "encode(sentences, index, unk, eos, out) -> count: token ids, eos after each sentence"},
+    {"parse_arpa", parse_arpa, METH_VARARGS, "parse_arpa(text, order, max_order) -> (use_n, words, orders) or None"},
     {NULL, NULL, 0, NULL},
 };
 

@@ -1,14 +1,16 @@
 """The language models' compiled kernels (``_ckernels.c``, a small C extension pip builds with the
 package): ``encode`` maps token strings to ids (``scoring.perplexity``), ``Model`` runs an n-gram
 model's queries over its tables (``ngram/model.py``: whole texts, one word given a state,
-candidate sets), with the float32 arithmetic of the numpy code they replaced. Why C and not numpy
+candidate sets), with the float32 arithmetic of the numpy code they replaced; ``parse_arpa``
+parses a regular ARPA file's text (``ngram/arpa.py``, which falls back to its Python reader, and
+its messages, for anything else). Why C and not numpy
 or numba: docs/ngram.md."""
 
 try:
-    from motionlm.lm._ckernels import Model, encode
+    from motionlm.lm._ckernels import Model, encode, parse_arpa
 except ImportError as e:  # pragma: no cover - a checkout whose extension was never built
     raise ImportError("motionlm's compiled kernels (motionlm/lm/_ckernels.c) are not built: reinstall the package "
                       "from its folder (pip install -e '.[test]', which needs a C compiler), or build them in place: "
                       "python -c 'from setuptools import setup; setup()' build_ext --inplace") from e
 
-__all__ = ["Model", "encode"]
+__all__ = ["Model", "encode", "parse_arpa"]

@@ -25,6 +25,7 @@ import numpy as np
 
 from motionlm._io import input_name, open_input, write_output
 from motionlm.errors import ArpaFormatError
+from motionlm.lm import _kernels as kernels
 from motionlm.lm.ngram.counts import MAX_ORDER
 from motionlm.lm.ngram.rows import first_repeat
 from motionlm.lm.scoring import UNK, Vocabulary
@@ -470,9 +471,37 @@ def read_ngrams(path: str | os.PathLike, order: int | None = None) -> ArpaNgrams
         raise ArpaFormatError(f"{name}: order={order!r}: expected an integer from 1 to {MAX_ORDER}")
     text = _load(path, name)
     with _gc_paused():
+        fast = _read_fast(text, order)
+        if fast is not None:
+            return fast
         use_n, sections = _parse(text, name, order)
         del text
         return _build(sections, use_n, name)
+
+
+def _read_fast(text: str, order: int | None) -> ArpaNgrams | None:
+    """What :func:`_parse` and :func:`_build` read from ``text``, parsed by the C module
+    (``_kernels.parse_arpa``: the same rules, fields, numbers and float32 values), or None where the
+    file is not plainly regular (any error, a section before ``\\1-grams:``, a word that is not a
+    unigram, a duplicate n-gram): the Python reader then reads it and raises its exact message."""
+    got = kernels.parse_arpa(text, 0 if order is None else int(order), MAX_ORDER)
+    if got is None:
+        return None
+    use_n, words, orders = got
+    vocab = Vocabulary.build(words)
+    index = vocab._index  # noqa: SLF001
+    vocab_id = np.fromiter(map(index.__getitem__, words), np.int64, count=len(words))  # unigram position -> id
+    B = len(vocab)
+    explicit: dict[int, tuple] = {}
+    for k, (pos, lp, bw) in enumerate(orders, 1):
+        ids = vocab_id[np.frombuffer(pos, np.int32).reshape(-1, k)]
+        if k > 1 and first_repeat(ids, B) is not None:  # (the C parser refuses a duplicate unigram)
+            return None
+        explicit[k] = (ids, np.frombuffer(lp, F32), None if bw is None else np.frombuffer(bw, F32))
+    ids1, lp1, _ = explicit[1]
+    j = np.flatnonzero(ids1[:, 0] == index[UNK])
+    unk_open = bool(len(j) and np.isfinite(lp1[j[0]]))
+    return ArpaNgrams(vocab, use_n, explicit, unk_open, {k: len(explicit[k][1]) for k in explicit})
 
 
 def _build(sections: dict[int, _Section], use_n: int, path: str) -> ArpaNgrams:
