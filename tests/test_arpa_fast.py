@@ -166,3 +166,34 @@ def test_mutated_files_fast_path_agrees_with_python_or_defers(edits, order):
 
 def test_max_order_is_the_readers():
     assert MAX_ORDER <= 16  # the C parser's MAX_ORDER
+
+
+def test_numbers_are_pythons_float_bit_for_bit():
+    """Every spelling of the fast path (<= 15 digits, exponents to 22) and of the slow one (more
+    digits, larger exponents, subnormals, the float32 edge) gives float()'s value, then float32's."""
+    rng = np.random.default_rng(3)
+    toks = []
+    for _ in range(3000):
+        digits = "".join(rng.choice(list("0123456789"), size=int(rng.integers(1, 20))))
+        point = int(rng.integers(0, len(digits) + 1))
+        mant = digits[:point] + "." + digits[point:] if rng.random() < 0.8 else digits
+        if mant == ".":
+            mant = "0."
+        exp = f"{'eE'[int(rng.integers(2))]}{rng.choice(['', '+', '-'])}{int(rng.integers(0, 45)):0{int(rng.integers(1, 4))}d}" \
+            if rng.random() < 0.5 else ""
+        toks.append("-" + mant + exp)
+    toks += ["-1e-45", "-1.4e-45", "-7e-46", "-3.4028235e38", "-3.4028235677973e38", "-2.2250738585072014e-308", "-0", "+0", "-.5",
+             "-5.", "-0000000000000000000001.5", "-1.00000000000000000000001", "-9007199254740993", "-123456789012345e-22",
+             "-123456789012345e22", "-1234567890123456e-22", "-0.1e-9999"]
+    with np.errstate(over="ignore"):
+        toks = [t for t in toks if np.isfinite(np.float32(float(t)))]  # the rest are errors (outside float32)
+    assert len(toks) > 2000
+    lines = "".join(f"{t}\tw{i}\t{t[1:] if i % 2 else t}\n" for i, t in enumerate(toks))
+    text = f"\\data\\\nngram 1={len(toks)}\nngram 2=0\n\n\\1-grams:\n{lines}\n\\2-grams:\n\n\\end\\\n"
+    fast = arpa._read_fast(text, None)
+    assert fast is not None
+    _same(fast, _python(text))
+    lp = fast.explicit[1][1][np.argsort(fast.explicit[1][0][:, 0])]
+    want = [np.float32(float(t)) if float(t) > -99 else np.float32(-np.inf) for _, t in sorted(
+        (fast.vocab.tokens.index(f"w{i}"), t) for i, t in enumerate(toks))]
+    assert lp.view(np.uint32).tolist() == np.array(want, np.float32).view(np.uint32).tolist()

@@ -423,35 +423,61 @@ typedef struct { const char *p; Py_ssize_t n; } Tok;
 
 static inline int is_digit(char c) { return c >= '0' && c <= '9'; }
 
+static const double POW10[23] = {1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14,
+                                  1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+
 /* the number tok as arpa.py's _column takes it, into *out (float64); 0 where it would refuse it
-   (C decimal syntax; "-inf" for a log10 probability only; float32 range; a probability <= 0) */
+   (C decimal syntax; "-inf" for a log10 probability only; float32 range; a probability <= 0).
+   The value is Python's float() of the token: Clinger's fast path where it is exact (at most 15
+   significant digits, so the digits are an exact double, and a power of ten up to 1e22, also
+   exact: one correctly rounded multiplication or division), else PyOS_string_to_double (float()'s
+   own, correctly rounded, routine). */
 static int arpa_number(Tok t, int is_lp, double *out) {
     const char *s = t.p, *e = t.p + t.n;
     if (is_lp && t.n == 4 && memcmp(s, "-inf", 4) == 0) { *out = -INFINITY; return 1; }
     const char *q = s;
-    if (q < e && (*q == '-' || *q == '+')) q++;
+    int neg = 0;
+    if (q < e && (*q == '-' || *q == '+')) neg = *q++ == '-';
+    uint64_t mant = 0;
+    int sig = 0, frac = 0;  /* significant digits in mant, digits after the point */
     const char *d0 = q;
-    while (q < e && is_digit(*q)) q++;
+    for (; q < e && is_digit(*q); q++)
+        if (sig || *q != '0') { if (sig < 19) mant = mant * 10 + (uint64_t)(*q - '0'); sig++; }
     int intd = q > d0, fracd = 0;
     if (q < e && *q == '.') {
         q++;
         const char *f0 = q;
-        while (q < e && is_digit(*q)) q++;
+        for (; q < e && is_digit(*q); q++, frac++)
+            if (sig || *q != '0') { if (sig < 19) mant = mant * 10 + (uint64_t)(*q - '0'); sig++; }
         fracd = q > f0;
     }
     if (!intd && !fracd) return 0;
+    long long ex = 0;
     if (q < e && (*q == 'e' || *q == 'E')) {
         q++;
-        if (q < e && (*q == '-' || *q == '+')) q++;
+        int xneg = 0;
+        if (q < e && (*q == '-' || *q == '+')) xneg = *q++ == '-';
         const char *x0 = q;
-        while (q < e && is_digit(*q)) q++;
+        for (; q < e && is_digit(*q); q++)
+            if (ex < 100000) ex = ex * 10 + (*q - '0');
         if (q == x0) return 0;
+        if (xneg) ex = -ex;
     }
     if (q != e) return 0;
-    char *end = NULL;
-    double v = PyOS_string_to_double(s, &end, NULL);  /* the token is followed by a separator or NUL */
-    if (v == -1.0 && PyErr_Occurred()) { PyErr_Clear(); return 0; }
-    if (end != e) return 0;
+    double v;
+    const long long e10 = ex - frac;
+    if (sig == 0) {
+        v = 0.0;
+    } else if (sig <= 15 && e10 >= -22 && e10 <= 22) {
+        v = e10 >= 0 ? (double)mant * POW10[e10] : (double)mant / POW10[-e10];
+    } else {
+        char *end = NULL;
+        v = PyOS_string_to_double(s, &end, NULL);  /* the token is followed by a separator or NUL */
+        if (v == -1.0 && PyErr_Occurred()) { PyErr_Clear(); return 0; }
+        if (end != e) return 0;
+        neg = 0;
+    }
+    if (neg) v = -v;
     if (isinf((float)v)) return 0;  /* outside the float32 range (or 1e999) */
     if (is_lp && v > 0) return 0;
     *out = v;
@@ -471,13 +497,19 @@ typedef struct {
     Py_ssize_t n;
 } WordTable;
 
+static inline int same_bytes(const char *a, const char *b, Py_ssize_t n) {
+    for (Py_ssize_t i = 0; i < n; i++)
+        if (a[i] != b[i]) return 0;
+    return 1;
+}
+
 /* the unigram position of word t, -1 where absent; with add, insert it (-2: already there) */
 static int32_t word_find(WordTable *wt, Tok t, int add) {
     uint64_t s = word_hash(t.p, t.n) & wt->mask;
     for (;;) {
         const int32_t r = wt->slots[s];
         if (r < 0) break;
-        if (wt->words[r].n == t.n && memcmp(wt->words[r].p, t.p, t.n) == 0) return add ? -2 : r;
+        if (wt->words[r].n == t.n && same_bytes(wt->words[r].p, t.p, t.n)) return add ? -2 : r;
         s = (s + 1) & wt->mask;
     }
     if (!add) return -1;
