@@ -12,6 +12,7 @@
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#include <float.h>
 #include <math.h>
 #include <stdint.h>
 #include <string.h>
@@ -423,6 +424,13 @@ typedef struct { const char *p; Py_ssize_t n; } Tok;
 
 static inline int is_digit(char c) { return c >= '0' && c <= '9'; }
 
+/* Clinger's fast path needs double arithmetic rounded to double (not x87's extended precision) */
+#if defined(FLT_EVAL_METHOD) && FLT_EVAL_METHOD == 0
+#define FAST_DECIMALS 1
+#else
+#define FAST_DECIMALS 0
+#endif
+
 static const double POW10[23] = {1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14,
                                   1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
 
@@ -468,7 +476,7 @@ static int arpa_number(Tok t, int is_lp, double *out) {
     const long long e10 = ex - frac;
     if (sig == 0) {
         v = 0.0;
-    } else if (sig <= 15 && e10 >= -22 && e10 <= 22) {
+    } else if (FAST_DECIMALS && sig <= 15 && e10 >= -22 && e10 <= 22) {
         v = e10 >= 0 ? (double)mant * POW10[e10] : (double)mant / POW10[-e10];
     } else {
         char *end = NULL;
@@ -579,7 +587,11 @@ static PyObject *parse_arpa(PyObject *self, PyObject *args) {
     if (max_order < 1 || max_order > MAX_ORDER) return PyErr_Format(PyExc_ValueError, "parse_arpa: max_order"), NULL;
     Py_ssize_t size;
     const char *buf = PyUnicode_AsUTF8AndSize(text, &size);
-    if (!buf) return NULL;
+    if (!buf) {  /* a lone surrogate (not from a decoded file): the Python reader's business */
+        if (!PyErr_ExceptionMatches(PyExc_UnicodeEncodeError)) return NULL;
+        PyErr_Clear();
+        Py_RETURN_NONE;
+    }
     const char *end = buf + size, *p = buf;
     long long declared[MAX_ORDER + 1];
     int seen[MAX_ORDER + 1];

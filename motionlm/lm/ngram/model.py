@@ -19,8 +19,8 @@ probabilities are double (``Prob``). See shared/docs/srilm-compat.md.
 
 Also here, the table routines every model maker shares: building the tables of explicit n-grams
 (:func:`ngram_tables`: :meth:`NgramLM.from_ngrams`, the ARPA reader, the static mixture), dropping
-unused rows (:func:`compact_tables`: estimation and pruning) and key lookups (:func:`find_keys`,
-:func:`rows_of`). Estimation is ``estimation.py``; SRILM's backoff weights (computeBOW,
+unused rows (:func:`compact_tables`: estimation and pruning) and key lookups (:func:`find_keys`).
+Estimation is ``estimation.py``; SRILM's backoff weights (computeBOW,
 distributeProb, recomputeBOWs) and the vectorised wordProbBO the model makers use are
 ``backoff.py``; the ARPA format is ``arpa.py``, which knows no model: :meth:`NgramLM.read_arpa`
 builds one from the n-grams it reads.
@@ -462,22 +462,6 @@ def find_keys(keys: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return pos, keys[pos] == q
 
 
-def rows_of(keys, ids: np.ndarray, base: int) -> np.ndarray:
-    """Rows of the n-grams ``ids`` ((n, k) word ids, oldest first), all known to be in the tables
-    (which are closed under prefixes), in their order's key table ``keys[k]``. Unsorted needles are
-    sorted first (several times faster, as in :func:`find_keys`)."""
-    r = ids[:, 0].astype(np.int64)
-    for j in range(1, ids.shape[1]):
-        q = r * base + ids[:, j]
-        if len(q) > 256 and not (q[1:] >= q[:-1]).all():
-            o = np.argsort(q)
-            r = np.empty(len(q), dtype=np.int64)
-            r[o] = np.searchsorted(keys[j + 1], q[o])
-        else:
-            r = np.searchsorted(keys[j + 1], q)
-    return r
-
-
 def ngram_tables(base: int, order: int, explicit: Mapping, nodes: Mapping | None = None) -> list[OrderTable]:
     """The tables of orders 0..order (see the module doc) of the explicit n-grams ``explicit[k] =
     (ids (n, k), float32 log10 p, float32 bow with NaN where an n-gram carries none, or None: no
@@ -492,28 +476,41 @@ def ngram_tables(base: int, order: int, explicit: Mapping, nodes: Mapping | None
     empty = (np.zeros((0, 0), np.int64), np.zeros(0, F32), None)
     expl = [None] + [explicit.get(k, empty) for k in range(1, order + 1)]
     extra = {k: v for k, v in (nodes or {}).items() if 1 <= k < order and len(v)}
-    # ---- closed (prefix and suffix) row sets per order, each in key (= lexicographic id) order
+    # ---- closed (prefix and suffix) row sets per order, each in key (= lexicographic id) order;
+    # the rows in order k's table of the parts deduplicated into sets[k] (its row i is sets[k][i]):
+    # the explicit n-grams and nodes, and the prefixes and suffixes of order k+1's rows
     sets: list = [None] * (order + 2)
     sets[order + 1] = np.zeros((0, order + 1), dtype=np.int64)
+    expl_rows: list = [None] * (order + 2)
+    extra_rows: dict[int, np.ndarray] = {}
+    prefix_rows: list = [None] * (order + 2)  # prefix_rows[k]: the rows (order k-1) of sets[k][:, :-1]
+    suffix_rows: list = [None] * (order + 2)  # suffix_rows[k]: the rows (order k-1) of sets[k][:, 1:]
     for k in range(order, 1, -1):
         hi = sets[k + 1]
         parts = [expl[k][0].reshape(-1, k), hi[:, :-1], hi[:, 1:]]
         if k in extra:
             parts.append(extra[k])
-        sets[k] = unique_rows(np.concatenate(parts, axis=0), B)
+        sets[k], inv = unique_rows(np.concatenate(parts, axis=0), B, return_inverse=True)
+        ends = np.cumsum([len(x) for x in parts])
+        expl_rows[k], prefix_rows[k + 1], suffix_rows[k + 1] = inv[:ends[0]], inv[ends[0]:ends[1]], inv[ends[1]:ends[2]]
+        if k in extra:
+            extra_rows[k] = inv[ends[2]:]
+    expl_rows[1] = expl[1][0].reshape(-1, 1)[:, 0].astype(np.int64)  # order 1 is dense: a word's row is its id
+    if 1 in extra:
+        extra_rows[1] = extra[1][:, 0].astype(np.int64)
+    prefix_rows[2], suffix_rows[2] = sets[2][:, 0].astype(np.int64), sets[2][:, 1].astype(np.int64)
     keys = [np.zeros(1, np.int64), np.arange(B, dtype=np.int64)]
     suffix = [np.zeros(1, np.int64), np.zeros(B, np.int64)]
-    for k in range(2, order + 1):
-        ids = sets[k]  # lexicographic order: the parents' rows ascend, so the keys come out sorted
-        keys.append(rows_of(keys, ids[:, :-1], B) * B + ids[:, -1])
-        suffix.append(rows_of(keys, ids[:, 1:], B))
+    for k in range(2, order + 1):  # lexicographic order: the parents' rows ascend, so the keys come out sorted
+        keys.append(prefix_rows[k] * B + sets[k][:, -1])
+        suffix.append(suffix_rows[k])
     # ---- values and node flags
     tables = [OrderTable.root()]
     for k in range(1, order + 1):
         t = OrderTable.blank(keys[k], suffix[k])
         ids, lp, bw = expl[k]
         if len(ids):
-            r = rows_of(keys, ids, B)
+            r = expl_rows[k]
             t.logp[r] = lp
             t.has[r] = True
             if bw is not None and k < order:
@@ -521,7 +518,7 @@ def ngram_tables(base: int, order: int, explicit: Mapping, nodes: Mapping | None
                 t.bow[r[okb]] = bw[okb]
                 t.node[r[okb]] = True
         if k in extra:
-            t.node[rows_of(keys, extra[k], B)] = True
+            t.node[extra_rows[k]] = True
         tables.append(t)
     for k in range(order - 1, 0, -1):
         nd, hi = tables[k].node, tables[k + 1]

@@ -42,14 +42,20 @@ def _sorted_repeats(a: np.ndarray, base: int) -> tuple[np.ndarray, np.ndarray]:
     return o, same
 
 
-def unique_rows(a: np.ndarray, base: int) -> np.ndarray:
-    """``np.unique(a, axis=0)`` (the distinct rows, lexicographically sorted) for ids < base, 2-3x faster."""
+def unique_rows(a: np.ndarray, base: int, *, return_inverse: bool = False):
+    """``np.unique(a, axis=0)`` (the distinct rows, lexicographically sorted) for ids < base, 2-3x
+    faster; with ``return_inverse``, (rows, inverse): ``rows[inverse[i]]`` is ``a[i]`` (int64)."""
     if len(a) < 2:
-        return a.copy()
+        return (a.copy(), np.zeros(len(a), np.int64)) if return_inverse else a.copy()
     o, same = _sorted_repeats(a, base)
     new = np.ones(len(a), bool)
     new[1:] = ~same
-    return a[o[new]]
+    rows = a[o[new]]
+    if not return_inverse:
+        return rows
+    inverse = np.empty(len(a), np.int64)
+    inverse[o] = np.cumsum(new) - 1
+    return rows, inverse
 
 
 def first_repeat(a: np.ndarray, base: int) -> int | None:
