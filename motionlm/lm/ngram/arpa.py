@@ -2,7 +2,9 @@
 ``-99`` for log 0) and a strict reader for SRILM's and KenLM's files (``-99`` or ``0`` for ``<s>``,
 missing backoff weights, ``<unk>`` present or not; plain, gzip-compressed or standard input).
 Malformed files raise ArpaFormatError with ``file:line`` (the rules are listed above
-:func:`read_ngrams`).
+:func:`read_ngrams`). A regular file is parsed by the C module (``_kernels.parse_arpa``, the same
+rules and values); anything else -- every error included -- by the Python reader here, which
+gives the messages.
 
 This module knows the file format only: the writer takes any model with ``vocab``, ``order``,
 ``ngram_counts()`` and ``ngrams(k)``, the reader gives the file's n-grams (:class:`ArpaNgrams`).
