@@ -29,7 +29,7 @@ from motionlm.corpus import PoseCorpus
 from motionlm.lm.scoring import Scorer
 from motionlm.planning.translation import TranslationModel, fit_translation
 from motionlm.study.compare import CompareOutputs, scan_runs, write_comparison
-from motionlm.study.data import CorpusSpec, CVConfig, load_corpus, load_corpus_and_catalogue
+from motionlm.study.data import CorpusSpec, CVConfig, cached_corpus_and_catalogue, load_corpus, load_corpus_and_catalogue
 from motionlm.study.jobs import (ERROR_FILE, FAILURE_ERROR, METRICS_FILE, TB_DIR, CVSettings, JobOutcome,
                                  failure_kind, record_job_error, run_cv_job, write_sweep_hparams)
 
@@ -158,6 +158,22 @@ def app_config(cfg: Any, app: str, *, run_dir: str | Path | None = None, multiru
             record_job_error(Path(run_dir), exc, kind=_kind_of(cfg), config={"error": "configuration"})
             return None
         exit_failed(f"configuration error: {exc}")
+
+
+def start_app_run(cfg: Any, app: str) -> tuple[Any, Path, dict]:
+    """An app's (typed config, Hydra run directory, plain resolved config), with ``config.yaml``
+    (the resolved config and its provenance) written into the run directory first: the start of
+    experiments/plan.py and walk.py. A bad value exits 1 with one line (:func:`app_config`)."""
+    from hydra.core.hydra_config import HydraConfig
+    from omegaconf import OmegaConf
+
+    from motionlm._io import atomic_write_text, provenance
+
+    typed = app_config(cfg, app)
+    run_dir = Path(HydraConfig.get().runtime.output_dir)
+    atomic_write_text(run_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True) +
+                      "# provenance: " + str(provenance(int(cfg.seed))) + "\n")
+    return typed, run_dir, OmegaConf.to_container(cfg, resolve=True)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -457,7 +473,7 @@ def model_inputs(cfg: Mapping) -> tuple[Scorer, PoseCorpus, object | None, dict]
         used = {"source": "run", "from_run": str(model_cfg["from_run"]),
                 "model_dir": str(saved_model_dir(model_cfg["from_run"]).resolve()),
                 **dict(record.get("model") or {}), "config": record.get("config")}
-    corpus, catalogue = load_corpus_and_catalogue(spec)
+    corpus, catalogue = cached_corpus_and_catalogue(spec, corpus_cache_dir(cfg))
     if model_cfg.get("from_run"):
         sha = record.get("corpus_sha256")
         if sha:
@@ -474,6 +490,12 @@ def model_inputs(cfg: Mapping) -> tuple[Scorer, PoseCorpus, object | None, dict]
         scorer = fit_scorer(model_cfg, corpus.token_lists(), seed=int(cfg["seed"]))
         used = model_description(model_cfg, scorer)
     return scorer, corpus, catalogue, used
+
+
+def corpus_cache_dir(cfg: Mapping) -> str | None:
+    """Where an app keeps generated corpora (``paths.cache_dir``; None, no cache, where it is null or absent)."""
+    paths = cfg.get("paths") or {}
+    return paths.get("cache_dir") or None
 
 
 def plan_inputs(cfg: Mapping) -> tuple[Scorer, TranslationModel, object | None, dict]:
