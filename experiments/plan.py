@@ -7,7 +7,9 @@ fitted on its whole corpus and saved (DIR/model/model.json). The corpus (transla
 corpus.json and catalogue.json); with from_run, the corpus the model was fitted on. Writes plan.md,
 plan.json, plan.png, metrics.json, config.yaml into the Hydra run directory; ``motion=true`` also
 the plan's synthesised whole-body motion: motion.trc, motion.json (with plan_tokens and
-resegmented_tokens), motion.bvh and motion.gif (metrics.json gets its closed-loop figures). A bad configuration
+resegmented_tokens), motion.bvh and motion.gif (metrics.json gets its closed-loop figures); a task without
+``max_slip_m`` is then planned with motionlm.pipeline.plan.MOTION_MAX_SLIP_M (printed, and in metrics.json's
+``notes``), so that each held limb's poses agree on where its contact is. A bad configuration
 value exits 1 with one line. A failed plan (no plan found: budget exhausted, end unreachable, ...)
 still writes its run directory (metrics.json with ``status: failed`` and the reason), prints
 ``plan failed: <reason>: <message>`` and exits 1.
@@ -29,7 +31,7 @@ def main(cfg: DictConfig) -> float:
 
     from motionlm._io import atomic_write_json, atomic_write_text, provenance
     from motionlm.pipeline.jobs import app_config, exit_failed, plan_inputs
-    from motionlm.pipeline.plan import plan_motion_inputs, run_plan, write_plan_motion
+    from motionlm.pipeline.plan import motion_task, plan_motion_inputs, run_plan, write_plan_motion
     from motionlm.planning.plan import Plan
 
     typed = app_config(cfg, "plan")
@@ -37,17 +39,22 @@ def main(cfg: DictConfig) -> float:
     atomic_write_text(run_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True) +
                       "# provenance: " + str(provenance(int(cfg.seed))) + "\n")
     plain = OmegaConf.to_container(cfg, resolve=True)
+    task, note = typed.task, None
     if typed.motion:
         scorer, translation, catalogue, used, durations_s = plan_motion_inputs(plain)
+        task, note = motion_task(task)
+        if note:
+            print(note)
     else:
         scorer, translation, catalogue, used = plan_inputs(plain)
-    metrics = run_plan(task=typed.task, scorer=scorer, translation=translation, planner_cfg=typed.planner,
+    metrics = run_plan(task=task, scorer=scorer, translation=translation, planner_cfg=typed.planner,
                        run_dir=run_dir, model_kind=str(used.get("kind")), config=plain, seed=typed.seed,
                        representatives=catalogue.representatives_ if catalogue is not None else None,
                        skeletons=catalogue.skeletons_ if catalogue is not None else None,
-                       x_stretch=typed.figure.x_stretch, tensorboard=typed.tensorboard, model=used)
+                       x_stretch=typed.figure.x_stretch, tensorboard=typed.tensorboard, model=used,
+                       notes=[note] if note else ())
     if typed.motion and metrics["status"] == "ok":
-        metrics["motion"] = write_plan_motion(plan_result=Plan.read_json(run_dir / "plan.json"), task=typed.task,
+        metrics["motion"] = write_plan_motion(plan_result=Plan.read_json(run_dir / "plan.json"), task=task,
                                               translation=translation, catalogue=catalogue, durations_s=durations_s,
                                               run_dir=run_dir)
         atomic_write_json(run_dir / "metrics.json", metrics)

@@ -63,10 +63,11 @@ class NoPlanFound(MotionLMError, RuntimeError):
     """The planner could not find a plan.
 
     ``reason`` is one of ``"end_unreachable"``, ``"budget"``, ``"distance_unreachable"``,
-    ``"hold_limit"``; ``best_partial`` carries the best partial path found (or ``None``).
+    ``"hold_limit"``, ``"slip_limit"`` (a task's ``max_slip_m`` refused some paths and none is
+    left); ``best_partial`` carries the best partial path found (or ``None``).
     """
 
-    REASONS = ("end_unreachable", "budget", "distance_unreachable", "hold_limit")
+    REASONS = ("end_unreachable", "budget", "distance_unreachable", "hold_limit", "slip_limit")
 
     def __init__(self, message: str, *, reason: str, best_partial: object = None) -> None:
         super().__init__(message)

@@ -20,7 +20,8 @@ from motionlm.motion.readers import read_motion
 from motionlm.motion.readers.bvh import read_bvh
 from motionlm.motion.record import Motion, Skeleton
 from motionlm.motion.synthetic import SKELETON_NAMES, SyntheticConfig, generate_trial, trial_plan, trial_rngs
-from motionlm.planning import ContactWindow, Task, TranslationModel, paper_task, plan
+from motionlm.pipeline.plan import MOTION_MAX_SLIP_M, motion_task
+from motionlm.planning import ContactWindow, Task, TranslationModel, paper_task, plan, validate
 from motionlm.synthesis import (
     DEFAULT_DURATIONS_S,
     closed_loop,
@@ -59,12 +60,19 @@ def _synthesise(setup, task, p, **kw):
                            durations_s=setup["durations"], skeletons=cat.skeletons_, **kw)
 
 
+def _plan(setup, task):
+    """The A* plan of ``task`` as ``motion=true`` plans it (the slip limit set where the task has none)."""
+    cat = setup["catalogue"]
+    return plan(motion_task(task)[0], setup["lm"], setup["tm"], strategy="astar", representatives=cat.representatives_,
+                skeletons=cat.skeletons_)
+
+
 @pytest.fixture(scope="module")
 def paper(setup):
     out = {}
     for n in (1, 2, 3):
         task = paper_task(n, setup["catalogue"].representatives_)
-        p = plan(task, setup["lm"], setup["tm"], strategy="astar")
+        p = _plan(setup, task)
         out[n] = (task, p, _synthesise(setup, task, p))
     return out
 
@@ -113,16 +121,32 @@ def test_support_durations_leave_out_the_standing_ends(setup):
 # ---- the closed loop ---------------------------------------------------------------------------
 
 
+def test_the_slip_limit_is_what_task_3_needed(setup, paper):
+    """Paper tasks 1 and 2 keep their optimum under motion=true's slip limit; task 3's free optimum
+    breaks it (validate names the hand), and its plan under the limit is valid."""
+    cat = setup["catalogue"]
+    for n in (1, 2, 3):
+        task, p, _ = paper[n]
+        free = plan(task, setup["lm"], setup["tm"], strategy="astar")
+        errs = validate(free, motion_task(task)[0], translation=setup["tm"], scorer=setup["lm"],
+                        representatives=cat.representatives_, skeletons=cat.skeletons_)
+        assert validate(p, motion_task(task)[0], translation=setup["tm"], scorer=setup["lm"],
+                        representatives=cat.representatives_, skeletons=cat.skeletons_) == []
+        if n == 3:
+            assert any(e.startswith("RH holds one contact") for e in errs) and p.score < free.score
+        else:
+            assert errs == [] and p.tokens == free.tokens
+
+
 @pytest.mark.parametrize("n", [1, 2, 3])
 def test_closed_loop_on_the_paper_tasks(setup, paper, n):
     task, p, motion = paper[n]
     got = resegment(motion, setup["catalogue"])
     assert support_sequence(got) == support_sequence(p.tokens)
-    # paper task 3's plan holds the right hand from LFLHRH_2 to LFRFRH_5 (0.8 m of walk) while the
-    # representatives of its last two poses put that hand 0.4 m ahead of where the first three put
-    # it: no fixed hold satisfies both, and those poses read back as neighbouring shape poses
-    # (docs/planning.md, "limits"); tasks 1 and 2 come back exactly
-    assert token_accuracy(p.tokens, got) >= (0.95 if n != 3 else 0.85)
+    # planned with the slip limit (motion=true's): without it paper task 3's plan holds the right
+    # hand from LFLHRH_2 to LFRFRH_5 while its poses put that hand 0.58 m apart, no fixed hold
+    # satisfies them all and it read back at 0.875 (docs/planning.md, "Plans the body can execute")
+    assert token_accuracy(p.tokens, got) >= 0.95
     checks = motion_checks(motion)
     assert checks["contact_drift_m"] <= 0.01
     assert checks["bone_length_range_m"] <= 1e-6
@@ -182,13 +206,11 @@ def test_synthesis_names_what_it_lacks(setup, paper):
                         representatives=setup["catalogue"].representatives_)
 
 
-ARM_HOLD_M = 0.6  # the longest hand hold (CoM travel) a human arm keeps without sliding: see docs/planning.md
-
-
 def _random_task(dist: float, hands: dict[str, tuple[float, float]]) -> Task:
+    """Hand windows ``limb -> (start, length)``, the default hand holds (1.5 m): with the slip
+    limit bounding what a hold's poses disagree on, no shorter hold is needed."""
     wins = tuple(ContactWindow(limb, a, min(dist, a + length)) for limb, (a, length) in hands.items())
-    return Task(distance_m=dist, windows=wins, max_hold_m={"LH": ARM_HOLD_M, "RH": ARM_HOLD_M},
-                start_token="neutral", end_token="neutral", name="random")
+    return Task(distance_m=dist, windows=wins, start_token="neutral", end_token="neutral", name="random")
 
 
 @st.composite
@@ -203,7 +225,7 @@ def _loop_of(setup, task):
     """The closed loop of the task's A* plan, or None for an infeasible task."""
     task = task.resolve_neutral(setup["catalogue"].representatives_)
     try:
-        p = plan(task, setup["lm"], setup["tm"], strategy="astar")
+        p = _plan(setup, task)
     except NoPlanFound:
         return None
     return p, closed_loop(_synthesise(setup, task, p), setup["catalogue"], p.tokens)
@@ -227,7 +249,8 @@ def test_closed_loop_invariants_on_random_tasks(setup, task):
 @pytest.mark.slow
 def test_token_accuracy_on_50_random_feasible_tasks(setup):
     """Pooled over 50 feasible random tasks (seeded; infeasible ones skipped): total edit distance
-    over total planned poses (0.999 when written), every support-pose sequence exact."""
+    over total planned poses (1.000 with the slip limit of motion=true, 0.951 and two support-pose
+    sequences wrong without it), every support-pose sequence exact."""
     rng = np.random.default_rng(2)
     errors = poses = planned = 0
     while planned < 50:
@@ -358,10 +381,12 @@ def test_plan_app_writes_the_motion(tmp_path):
     rec = json.loads((run_dir / "motion.json").read_text())
     assert rec["plan_tokens"] == json.loads((run_dir / "plan.json").read_text())["tokens"]
     assert rec["support_exact"] and rec["token_accuracy"] >= 0.95
+    metrics = json.loads((run_dir / "metrics.json").read_text())
+    assert metrics["task"]["max_slip_m"] == MOTION_MAX_SLIP_M and "max_slip_m" in metrics["notes"][0]
+    assert "max_slip_m" in proc.stdout
     assert len(rec["resegmented_tokens"]) == len(rec["plan_tokens"])
     assert set(rec["contacts"]) == {"LF", "RF", "LH", "RH"} and rec["units"] == "m"
     assert read_motion(run_dir / "motion.trc").n_frames == read_bvh(run_dir / "motion.bvh", mapping=BVH_MAPPING).n_frames
     assert 0 < (run_dir / "motion.gif").stat().st_size < 2_000_000
-    metrics = json.loads((run_dir / "metrics.json").read_text())
     assert metrics["motion"]["token_accuracy"] == rec["token_accuracy"]
     assert math.isfinite(metrics["score"])

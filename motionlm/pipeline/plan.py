@@ -3,14 +3,17 @@
 Writes ``plan.md`` (Table III), ``plan.json``, ``plan.png`` (Fig. 5 style) and ``metrics.json``
 (a plan's schema, :func:`plan_metrics`; ``status: failed`` with the reason when no plan was found).
 With ``motion=true`` the app also writes the plan's whole-body motion (:func:`write_plan_motion`:
-``motion.trc``, ``motion.json``, ``motion.bvh``, ``motion.gif``; its inputs: :func:`plan_motion_inputs`).
+``motion.trc``, ``motion.json``, ``motion.bvh``, ``motion.gif``; its inputs: :func:`plan_motion_inputs`),
+and plans with the slip limit :data:`MOTION_MAX_SLIP_M` when the task sets none (:func:`motion_task`;
+metrics.json's ``notes`` and the app's output say so).
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import asdict
 from pathlib import Path
-from typing import Mapping
+from typing import Mapping, Sequence
 
 from motionlm._io import atomic_write_json, atomic_write_text, provenance
 from motionlm.errors import ConfigError, NoPlanFound
@@ -25,11 +28,31 @@ from motionlm.planning.validate import validate
 #: version of a plan's metrics.json (:func:`plan_metrics`)
 PLAN_METRICS_SCHEMA = 1
 
+#: the slip limit (m, ``Task.max_slip_m``) ``motion=true`` plans with when the task sets none: the
+#: largest spread of a held contact's implied world x that the synthesis turns into a motion
+#: reading back as the plan (docs/planning.md, "Plans the body can execute": at 0.25 m the three
+#: paper tasks and 50 random tasks with 1.5 m hand holds come back exactly; paper tasks 1 and 2
+#: keep their plans, task 3's changes)
+MOTION_MAX_SLIP_M = 0.25
+
+
+def motion_task(task: Task) -> tuple[Task, str | None]:
+    """The task ``motion=true`` plans: ``task`` itself when it sets ``max_slip_m``, else a copy
+    with :data:`MOTION_MAX_SLIP_M`, and the note saying so (None when nothing changed): a plan
+    with motion=true can then differ from one without it."""
+    if task.max_slip_m is not None:
+        return task, None
+    return dataclasses.replace(task, max_slip_m=MOTION_MAX_SLIP_M), (
+        f"motion=true: planned with max_slip_m={MOTION_MAX_SLIP_M} m (the task sets none), so that every held "
+        "limb's poses agree on where its contact is; the plan may differ from the one without motion=true "
+        "(set task.max_slip_m to choose the limit)")
+
 
 def run_plan(*, task: Task, scorer: Scorer, translation: TranslationModel, planner_cfg: Mapping,
              run_dir: str | Path, model_kind: str, config: Mapping | None = None, seed: int = 0,
              representatives: Mapping | None = None, skeletons: Mapping | None = None,
-             x_stretch: float = 3.0, tensorboard: bool = True, model: Mapping | None = None) -> dict:
+             x_stretch: float = 3.0, tensorboard: bool = True, model: Mapping | None = None,
+             notes: Sequence[str] = ()) -> dict:
     """Plan ``task``; write plan.md/json/png and metrics.json into ``run_dir``; return the metrics.
 
     metrics.json is a plan's record (:func:`plan_metrics`): ``status`` is ``"failed"`` when no plan
@@ -43,7 +66,9 @@ def run_plan(*, task: Task, scorer: Scorer, translation: TranslationModel, plann
     distance as hparams, so ``tensorboard --logdir outputs/`` compares plans side by side.
 
     representatives, skeletons: the catalogue's ``representatives_`` (resolve a 'neutral' start or
-    end, draw the poses) and ``skeletons_`` (draw full skeletons where the catalogue has them).
+    end, draw the poses; with ``task.max_slip_m``, the slip constraint's geometry) and ``skeletons_``
+    (draw full skeletons where the catalogue has them). notes: lines for metrics.json's ``notes``
+    (what the app changed in the task, :func:`motion_task`); absent when empty.
     """
     from motionlm.viz.plan import plan_figure
 
@@ -55,13 +80,15 @@ def run_plan(*, task: Task, scorer: Scorer, translation: TranslationModel, plann
     result: Plan | None = None
     error = reason = None
     try:
-        result = plan(task, scorer, translation, strategy=strategy, **options)
+        result = plan(task, scorer, translation, strategy=strategy, representatives=representatives,
+                      skeletons=skeletons, **options)
     except NoPlanFound as exc:
         error, reason = str(exc), exc.reason
         result = exc.best_partial
     summary = None
     if result is not None:
-        violations = validate(result, task, translation=translation, scorer=scorer) if result.complete else []
+        violations = validate(result, task, translation=translation, scorer=scorer, representatives=representatives,
+                              skeletons=skeletons) if result.complete else []
         result.save_json(run_dir / "plan.json")
         atomic_write_text(run_dir / "plan.md", f"# {task.name or 'task'} ({strategy})\n\n" + result.to_markdown())
         plan_figure(result, task, representatives=representatives, skeletons=skeletons, path=run_dir / "plan.png",
@@ -75,6 +102,8 @@ def run_plan(*, task: Task, scorer: Scorer, translation: TranslationModel, plann
     metrics = plan_metrics(task=task, strategy=strategy, options=options, summary=summary,
                            model=dict(model) if model is not None else {"kind": model_kind},
                            error=error, reason=reason, config=config, seed=seed)
+    if notes:
+        metrics["notes"] = list(notes)
     atomic_write_json(run_dir / "metrics.json", metrics)
     if tensorboard and summary is not None:
         _log_plan(run_dir, task, strategy, model_kind, summary)

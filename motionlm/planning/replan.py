@@ -43,7 +43,7 @@ from motionlm.errors import ConfigError, InvalidRecordError, NoPlanFound, TaskEr
 from motionlm.planning.options import AStarOptions, BeamOptions
 from motionlm.planning.plan import Plan
 from motionlm.planning.search import (_NO_HOLD, _POPCOUNT, INF, MAX_CONTEXT, Heuristic, Problem, _astar_run, _beam_run,
-                                      _Node, _Search, build_heuristic)
+                                      _extend_slip, _Node, _Search, build_heuristic)
 from motionlm.planning.task import LIMB_BIT, LIMB_ORDER, POSITION_TOL_M, token_mask
 
 _ASTAR, _BEAM = AStarOptions(), BeamOptions()
@@ -58,13 +58,19 @@ class PlanState:
     fewer than that are read as following ``<s>``). position_m: the CoM position of the current
     pose along the walk (m). hold_m: for every limb in contact in the current pose, the distance
     (m) it has held this contact so far (0 for a contact made by the current pose); limbs not in
-    contact are absent. Refused with TaskError: an empty history, an unknown pose, a negative or
-    non-finite position or hold, holds that do not match the current pose's contacts.
+    contact are absent. slip_m (for a task with ``max_slip_m``): for limbs in contact, the
+    (min, max) world x (m along the walk) the poses of the current hold put the contact at
+    (:mod:`motionlm.planning.slip`; :meth:`from_plan_prefix` fills it given the problem); a limb
+    in contact without an entry starts its interval at the current pose (the part of the hold
+    already executed is then not counted against the limit). Refused with TaskError: an empty
+    history, an unknown pose, a negative or non-finite position or hold, holds that do not match
+    the current pose's contacts, a slip interval for a free limb or with min > max.
     """
 
     history: tuple[str, ...]
     position_m: float
     hold_m: Mapping[str, float] = field(default_factory=dict)
+    slip_m: Mapping[str, tuple[float, float]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         hist = tuple(self.history)
@@ -89,6 +95,19 @@ class PlanState:
                 raise TaskError(f"PlanState.hold_m[{limb}] must be a finite number >= 0 (m), got {v!r}")
             holds[limb] = float(v)
         object.__setattr__(self, "hold_m", types.MappingProxyType(holds))
+        slips = {}
+        for limb, iv in dict(self.slip_m).items():
+            if limb not in contact:
+                raise TaskError(f"PlanState.slip_m gives an interval for {limb}, which the current pose {hist[-1]} does "
+                                f"not hold (in contact: {sorted(contact)})")
+            try:
+                lo, hi = (float(v) for v in iv)
+            except (TypeError, ValueError):
+                raise TaskError(f"PlanState.slip_m[{limb}] must be (min_m, max_m), got {iv!r}") from None
+            if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
+                raise TaskError(f"PlanState.slip_m[{limb}] must be finite with min <= max (m), got {iv!r}")
+            slips[limb] = (lo, hi)
+        object.__setattr__(self, "slip_m", types.MappingProxyType(slips))
 
     @property
     def token(self) -> str:
@@ -96,11 +115,13 @@ class PlanState:
         return self.history[-1]
 
     @classmethod
-    def from_plan_prefix(cls, plan: Plan, k: int) -> "PlanState":
+    def from_plan_prefix(cls, plan: Plan, k: int, *, problem: Problem | None = None) -> "PlanState":
         """The state after executing ``plan.tokens[:k + 1]`` (k = 0: the start pose, nothing else done).
 
         ``plan`` is a plan from the start of the walk (``start_m`` 0); for a walk re-planned on the
-        way, :func:`splice` the executed prefix and the re-plan first."""
+        way, :func:`splice` the executed prefix and the re-plan first. ``problem``: one built with
+        the catalogue's representatives fills ``slip_m`` (where the executed poses of each hold put
+        its contact); without it, ``slip_m`` is empty."""
         if plan.start_m != 0:
             raise ConfigError(f"PlanState.from_plan_prefix: the plan starts at {plan.start_m} m, not at the start of "
                               "the walk; splice(executed, k, replanned) gives the whole walk")
@@ -109,15 +130,21 @@ class PlanState:
                               f"(the index of the current pose), got {k!r}")
         x = plan.positions_m()
         masks = [token_mask(t) for t in plan.tokens[:k + 1]]
-        holds = {}
-        for limb in LIMB_ORDER:
+        table = problem.contact_x if problem is not None else None
+        holds, slips = {}, {}
+        for i, limb in enumerate(LIMB_ORDER):
             bit = LIMB_BIT[limb]
             if masks[k] & bit:
                 j = k
                 while j > 0 and masks[j - 1] & bit:
                     j -= 1
                 holds[limb] = x[k] - x[j]
-        return cls(history=tuple(plan.tokens[:k + 1]), position_m=x[k], hold_m=holds)
+                if table is not None:
+                    ids = [problem.vocab.get(t) for t in plan.tokens[j:k + 1]]
+                    if all(t is not None and table[t] is not None for t in ids):
+                        cx = [x[j + q] + table[t][i] for q, t in enumerate(ids)]
+                        slips[limb] = (min(cx), max(cx))
+        return cls(history=tuple(plan.tokens[:k + 1]), position_m=x[k], hold_m=holds, slip_m=slips)
 
 
 def splice(executed: Plan, k: int, continuation: Plan) -> Plan:
@@ -261,8 +288,19 @@ def _start_node(s: _Search, state: PlanState) -> _Node:
             holds.append(x - used)
         else:
             holds.append(_NO_HOLD)
+    slip = None
+    if p.max_slip is not None:
+        given = tuple(state.slip_m.get(limb) if m & (1 << i) else None for i, limb in enumerate(LIMB_ORDER))
+        slip = _extend_slip(given, p.contact_x[tid], x, m, p.max_slip)
+        if slip is None:
+            wide = {limb: iv for limb, iv in state.slip_m.items()
+                    if max(iv[1], p.contact_x_m(tid, x, LIMB_ORDER.index(limb))) -
+                    min(iv[0], p.contact_x_m(tid, x, LIMB_ORDER.index(limb))) > p.max_slip + POSITION_TOL_M}
+            raise TaskError(f"replan: the hold of {sorted(wide)} already slips more than the task's max_slip_m="
+                            f"{p.max_slip} m (its poses put the contact at {wide} and the current pose {state.token} "
+                            "elsewhere): the robot must leave that contact before the task can be planned")
     pen = p.weight * _POPCOUNT[allowed & ~m & 15]
-    node = _Node(-lp + pen, x, tid, scorer.advance(lm, tid), tuple(holds), None, lp, pen, 0.0, False)
+    node = _Node(-lp + pen, x, tid, scorer.advance(lm, tid), tuple(holds), None, lp, pen, 0.0, False, slip)
     node.last_ids = _last_ids(ids)
     return node
 

@@ -22,7 +22,9 @@ expression (1). A path expands only by transitions the translation model knows (
 geometrically estimated when enabled).
 
 Search state (what a path's future depends on): the model state, the last pose, the position and,
-per limb in contact, where its current contact began (constraint 3).
+per limb in contact, where its current contact began (constraint 3); with ``Task.max_slip_m``, also
+per limb in contact the (min, max) of the world x its hold's poses put the contact at
+(:mod:`motionlm.planning.slip`): equal states have equal futures, so merging them keeps A* exact.
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ import bisect
 import heapq
 import math
 import time
-from typing import Callable, Hashable, Sequence
+from typing import Callable, Hashable, Mapping, Sequence
 
 import numpy as np
 
@@ -39,6 +41,7 @@ from motionlm.errors import ConfigError, NoPlanFound, TaskError, UnknownTokenErr
 from motionlm.lm.scoring import BOS, EOS, UNK, Scorer
 from motionlm.planning.options import DEFAULT_CELL_M, MAX_CONTEXT, AStarOptions, BeamOptions, BestFirstOptions
 from motionlm.planning.plan import Plan, PlanStep, SearchStats
+from motionlm.planning.slip import contact_offsets_x_m
 from motionlm.planning.task import LIMB_ORDER, NEUTRAL, POSITION_TOL_M, Task, token_mask
 from motionlm.planning.translation import TranslationModel
 
@@ -88,7 +91,13 @@ class Problem:
     the problem). Every search call keeps its frontier local.
     """
 
-    def __init__(self, task: Task, scorer: Scorer, translation: TranslationModel) -> None:
+    def __init__(self, task: Task, scorer: Scorer, translation: TranslationModel, *,
+                 representatives: Mapping[str, object] | None = None,
+                 skeletons: Mapping[str, object] | None = None) -> None:
+        """representatives, skeletons: the catalogue's ``representatives_`` and ``skeletons_``,
+        the geometry of the slip constraint (:mod:`motionlm.planning.slip`); required when the task
+        sets ``max_slip_m`` (ConfigError otherwise), unused by the search when it does not (a
+        :class:`~motionlm.planning.replan.PlanState` then still gets its holds' slip from them)."""
         self.task, self.scorer, self.translation = task, scorer, translation
         vocab = scorer.vocab
         self.vocab = vocab
@@ -135,6 +144,16 @@ class Problem:
         self.allowed = _AllowedLookup(task)
         self.max_hold = tuple(task.max_hold_m[limb] for limb in LIMB_ORDER)
         self.weight = task.penalty_per_unused_contact
+        #: per token id, the (4,) forward offsets of LF, RF, LH, RH from the CoM (m; None: no
+        #: representatives, or a usable token without one); max_slip: the task's, None when off
+        self.contact_x: list[tuple[float, ...] | None] | None = None
+        self.max_slip: float | None = task.max_slip_m
+        if representatives is not None:
+            self.contact_x = _contact_table(self, representatives, skeletons)
+        elif self.max_slip is not None:
+            raise ConfigError(f"task {task.name or '(unnamed)'} sets max_slip_m={self.max_slip}: the planner needs "
+                              "the catalogue's representatives to see where each pose puts its contacts; pass "
+                              "representatives=catalogue.representatives_ (and skeletons=catalogue.skeletons_)")
         self.heuristics: dict[tuple, Heuristic] = {}
         #: re-planning's caches (motionlm.planning.replan): model rows per state, and the lower bounds
         #: on the cost to go that earlier searches of this problem proved (Adaptive A*), per state
@@ -142,6 +161,11 @@ class Problem:
         self.learned: dict[tuple, float] = {}
         #: (model state, token id) -> the model state after it, shared by every search of the problem
         self.advance_cache: dict[tuple, Hashable] = {}
+
+    def contact_x_m(self, token_id: int, position_m: float, limb_index: int) -> float:
+        """The world x (m along the walk) pose ``token_id`` at ``position_m`` puts limb
+        LIMB_ORDER[limb_index]'s contact at (:mod:`motionlm.planning.slip`)."""
+        return position_m + self.contact_x[token_id][limb_index]
 
     def reachable_tokens(self) -> set[int]:
         seen, stack = {self.start_id}, [self.start_id]
@@ -152,6 +176,23 @@ class Problem:
                     seen.add(b)
                     stack.append(b)
         return seen
+
+
+def _contact_table(problem: Problem, representatives: Mapping[str, object],
+                   skeletons: Mapping[str, object] | None) -> list[tuple[float, ...] | None] | None:
+    """Problem.contact_x: the slip geometry per token id, scaled like the translations. A usable
+    token without a representative: ConfigError when the task sets max_slip_m, else None (the
+    slip of holds is then unknown)."""
+    offsets = contact_offsets_x_m(representatives, skeletons, problem.scale)
+    vocab = problem.vocab
+    missing = [tok for i, tok in enumerate(vocab.tokens) if problem.usable[i] and tok not in offsets]
+    if missing:
+        if problem.max_slip is None:
+            return None
+        raise ConfigError(f"task {problem.task.name or '(unnamed)'} sets max_slip_m: the representatives have no "
+                          f"entry for the model's poses {missing[:8]}{' ...' if len(missing) > 8 else ''}; pass the "
+                          "catalogue the model was trained with (catalogue.representatives_)")
+    return [tuple(float(v) for v in offsets[tok]) if tok in offsets else None for tok in vocab.tokens]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -298,7 +339,8 @@ class Heuristic:
     can have anywhere the step may land, plus the bound from the next context. Translations are
     rounded in the planner's favour (up to whole cells), hold limits are ignored: every real
     continuation maps to a path of this relaxation with no larger cost, so h never overestimates,
-    and h = inf proves the end cannot be reached.
+    and h = inf proves the end cannot be reached. The slip limit (``Task.max_slip_m``) is ignored
+    too: it only removes paths, so the bound stays admissible for a task that sets it.
 
     The bound holds for the problem it was built for: :meth:`fits` tells whether another problem
     poses the same one (equal task, the same scorer and translation model).
@@ -471,26 +513,34 @@ class _Node:
     the limb is free; log10_prob, penalty, translation_m, estimated: this last step's
     log10 P(pose | context), unused-contact penalty, CoM translation (m) and whether the
     translation was geometrically estimated; last_ids: the last MAX_CONTEXT pose ids (-1 = <s>),
-    the heuristic's context.
+    the heuristic's context; slip: None when the task has no slip limit, else per limb the
+    (min, max) world x (m) of its current contact over the poses of its hold, None when free.
     """
 
     __slots__ = ("cost", "pos_m", "token_id", "lm_state", "hold_start_m", "parent", "log10_prob", "penalty",
-                 "translation_m", "estimated", "last_ids")
+                 "translation_m", "estimated", "last_ids", "slip")
 
     def __init__(self, cost, pos_m, token_id, lm_state, hold_start_m, parent, log10_prob, penalty, translation_m,
-                 estimated):
+                 estimated, slip=None):
         self.cost, self.pos_m, self.token_id, self.lm_state = cost, pos_m, token_id, lm_state
         self.hold_start_m, self.parent, self.log10_prob, self.penalty = hold_start_m, parent, log10_prob, penalty
-        self.translation_m, self.estimated = translation_m, estimated
+        self.translation_m, self.estimated, self.slip = translation_m, estimated, slip
         self.last_ids = (parent.last_ids[1:] + (token_id,)) if parent is not None else None
 
     def key(self) -> tuple:
-        return (self.lm_state, self.token_id, round(self.pos_m, 9), self.hold_start_m)
+        if self.slip is None:
+            return (self.lm_state, self.token_id, round(self.pos_m, 9), self.hold_start_m)
+        return (self.lm_state, self.token_id, round(self.pos_m, 9), self.hold_start_m, _round_slip(self.slip))
 
     def learn_key(self) -> tuple:
         """key() with the hold starts rounded too: a re-plan's state, rebuilt from the hold used
         (position - hold start), meets the state an earlier search expanded."""
-        return (self.lm_state, self.token_id, round(self.pos_m, 9), tuple(round(h, 9) for h in self.hold_start_m))
+        k = (self.lm_state, self.token_id, round(self.pos_m, 9), tuple(round(h, 9) for h in self.hold_start_m))
+        return k if self.slip is None else k + (_round_slip(self.slip),)
+
+
+def _round_slip(slip: tuple) -> tuple:
+    return tuple(None if iv is None else (round(iv[0], 9), round(iv[1], 9)) for iv in slip)
 
 
 class _Search:
@@ -509,6 +559,7 @@ class _Search:
         self.iterations = self.expansions = self.lm_calls = self.pruned = 0
         self.heuristic_time_s = 0.0
         self.cost_lower_bound: float | None = None  # set by the strategies that certify one
+        self.slip_rejected = 0  # successors refused by the slip limit (Task.max_slip_m)
         self._rows: dict[Hashable, np.ndarray] = {} if rows_cache is None else rows_cache
 
     # -- model rows, cached per state
@@ -532,18 +583,24 @@ class _Search:
         allowed = p.allowed(0.0)
         pen = p.weight * _POPCOUNT[allowed & ~m & 15]
         holds = tuple(0.0 if m & (1 << i) else _NO_HOLD for i in range(4))
+        slip = None
+        if p.max_slip is not None:
+            slip = tuple((x, x) if m & (1 << i) else None
+                         for i, x in ((i, p.contact_x_m(p.start_id, 0.0, i)) for i in range(4)))
         node = _Node(-lp + pen, 0.0, p.start_id, p.scorer.advance(s_init, p.start_id), holds, None, lp, pen, 0.0,
-                     False)
+                     False, slip)
         node.last_ids = _start_last(p)
         return node
 
     def children(self, node: _Node, row: list[float]) -> list[_Node]:
-        """Every successor allowed where it lands (constraint 2) within its hold limits (constraint 3);
-        ``row``: log10 P(. | node's model state) per token id."""
+        """Every successor allowed where it lands (constraint 2) within its hold limits (constraint 3)
+        and, with ``Task.max_slip_m``, its slip limit; ``row``: log10 P(. | node's model state) per
+        token id."""
         p = self.p
         out = []
         pos0, hold0, cost0 = node.pos_m, node.hold_start_m, node.cost
         allowed_at, max_hold, weight = p.allowed, p.max_hold, p.weight
+        max_slip, slip0 = p.max_slip, node.slip
         for b, t, est, m_b, keep, begin in p._expand[node.token_id]:
             lp = row[b]
             if lp == -INF:
@@ -559,9 +616,15 @@ class _Search:
                     break
             if not ok:
                 continue
+            slip = None
+            if max_slip is not None:
+                slip = _extend_slip(slip0, p.contact_x[b], pos, m_b, max_slip)
+                if slip is None:
+                    self.slip_rejected += 1
+                    continue
             holds = tuple(hold0[i] if i in keep else pos if begin >> i & 1 else _NO_HOLD for i in range(4))
             pen = weight * _POPCOUNT[allowed & ~m_b & 15]
-            out.append(_Node(cost0 - lp + pen, pos, b, None, holds, node, lp, pen, t, est))
+            out.append(_Node(cost0 - lp + pen, pos, b, None, holds, node, lp, pen, t, est, slip))
         # advance the model state only for the children kept (cached per problem: n-gram states recur)
         cache, state = p.advance_cache, node.lm_state
         if len(cache) > _ADVANCE_CACHE_MAX:
@@ -616,11 +679,38 @@ class _Search:
                            reason=reason, best_partial=self.plan(best, complete=False))
 
     def exhausted(self, best: _Node | None, *, sound: bool) -> NoPlanFound:
+        if sound and self.slip_rejected:
+            return self.fail("slip_limit", "every path breaks a hold limit (constraint 3) or the slip limit before "
+                             f"reaching the end ({self.slip_rejected} successors refused because a held limb's poses "
+                             f"would put its contact more than max_slip_m={self.p.max_slip} m apart); "
+                             f"max_hold_m={dict(self.p.task.max_hold_m)}; loosen max_slip_m or the holds", best)
         if sound:
             return self.fail("hold_limit", "every path breaks a hold limit (constraint 3) before reaching the end; "
                              f"max_hold_m={dict(self.p.task.max_hold_m)}", best)
         return self.fail("budget", f"the search space is exhausted after dropping {self.pruned} paths "
                          "(pruning or beam width); widen the beam or loosen the pruning", best)
+
+
+def _extend_slip(slip0: tuple | None, offsets: tuple[float, ...], pos: float, mask: int, max_slip: float
+                 ) -> tuple | None:
+    """The per-limb (min, max) contact x after a pose of contact ``mask`` and forward contact
+    ``offsets`` at ``pos`` follows a path whose intervals are ``slip0`` (None for a free limb: the
+    contact begins here); None when a held limb's interval gets wider than ``max_slip``."""
+    out = []
+    for i in range(4):
+        if not mask >> i & 1:
+            out.append(None)
+            continue
+        x = pos + offsets[i]
+        iv = slip0[i] if slip0 is not None else None
+        if iv is None:
+            out.append((x, x))
+            continue
+        lo, hi = min(iv[0], x), max(iv[1], x)
+        if hi - lo > max_slip + POSITION_TOL_M:
+            return None
+        out.append((lo, hi))
+    return tuple(out)
 
 
 def diagnose(problem: Problem, heuristic: Heuristic | None) -> None:
@@ -855,8 +945,12 @@ def _beam_run(s: "_Search", hf: Callable, start: "_Node", width: int) -> Plan:
 STRATEGIES = {"best_first": best_first, "astar": astar, "beam": beam}
 
 
-def plan(task: Task, scorer: Scorer, translation: TranslationModel, *, strategy: str = "astar", **options) -> Plan:
-    """Plan ``task`` with ``strategy`` ('best_first' | 'astar' | 'beam') and its options."""
+def plan(task: Task, scorer: Scorer, translation: TranslationModel, *, strategy: str = "astar",
+         representatives: Mapping[str, object] | None = None, skeletons: Mapping[str, object] | None = None,
+         **options) -> Plan:
+    """Plan ``task`` with ``strategy`` ('best_first' | 'astar' | 'beam') and its options;
+    ``representatives`` / ``skeletons`` as :class:`Problem` takes them (needed for ``max_slip_m``)."""
     if strategy not in STRATEGIES:
         raise ConfigError(f"planner.strategy must be one of {sorted(STRATEGIES)}, got {strategy!r}")
-    return STRATEGIES[strategy](Problem(task, scorer, translation), **options)
+    problem = Problem(task, scorer, translation, representatives=representatives, skeletons=skeletons)
+    return STRATEGIES[strategy](problem, **options)

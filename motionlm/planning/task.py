@@ -14,6 +14,12 @@ from the start CoM position, in metres.
   the pose's position) but does not; 2 per limb gives Table III's Pen. column.
 - ``robot_height_m``: when set, the translation model scales its translations by
   ``robot_height_m / subject_height_m`` (paper Section V).
+- ``max_slip_m`` (not in the paper; None: the paper's constraints only): for every run of
+  consecutive poses keeping a limb in contact, the world x of that contact implied by the plan
+  (each pose's CoM position plus the limb's offset in its representative,
+  :mod:`motionlm.planning.slip`) stays within an interval this wide: a held hand or foot that
+  the poses would have slide further cannot be executed with the limb fixed. Planning with it
+  needs the catalogue's representatives (``Problem(..., representatives=...)``).
 
 Good: Task(distance_m=6.0, windows=(ContactWindow("RH", 1.0, 3.0),))
 Bad:  Task(distance_m=6.0, windows=(ContactWindow("RH", 5.0, 7.0),))   # TaskError: outside the walk
@@ -99,6 +105,7 @@ class Task:
     penalty_per_unused_contact: float = 2.0
     robot_height_m: float | None = None
     name: str = ""
+    max_slip_m: float | None = None
 
     def __post_init__(self) -> None:
         d = self.distance_m
@@ -140,6 +147,12 @@ class Task:
             if not isinstance(h, (int, float)) or not math.isfinite(h) or h <= 0:
                 raise TaskError(f"Task {self.name or '(unnamed)'}: robot_height_m must be > 0 or null, got {h!r}")
             object.__setattr__(self, "robot_height_m", float(h))
+        if self.max_slip_m is not None:
+            v = self.max_slip_m
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
+                raise TaskError(f"Task {self.name or '(unnamed)'}: max_slip_m must be a finite number >= 0 (m) or "
+                                f"null (no slip constraint), got {v!r}")
+            object.__setattr__(self, "max_slip_m", float(v))
         # constraint 4 against constraint 2: start at 0 m, end at distance_m must be allowed
         start_mask, end_mask = _token_or_neutral_mask(self.start_token), _token_or_neutral_mask(self.end_token)
         if start_mask & ~self.allowed_mask(0.0):
@@ -152,7 +165,7 @@ class Task:
 
     def __hash__(self) -> int:
         return hash((self.distance_m, self.windows, tuple(sorted(self.max_hold_m.items())), self.start_token,
-                     self.end_token, self.penalty_per_unused_contact, self.robot_height_m, self.name))
+                     self.end_token, self.penalty_per_unused_contact, self.robot_height_m, self.name, self.max_slip_m))
 
     # ---- constraint 2 ---------------------------------------------------------------------
     def limb_windows(self, limb: str) -> tuple[ContactWindow, ...]:
@@ -230,12 +243,17 @@ class Task:
             raise TaskError(str(exc)) from None
 
     def to_dict(self) -> dict:
-        return {
+        """The task as conf/task/*.yaml holds it; ``max_slip_m`` only when set (a task without it
+        writes what it wrote before the option existed)."""
+        out = {
             "name": self.name, "distance_m": self.distance_m,
             "windows": [{"limb": w.limb, "start_m": w.start_m, "end_m": w.end_m} for w in self.windows],
             "max_hold_m": dict(self.max_hold_m), "start_token": self.start_token, "end_token": self.end_token,
             "penalty_per_unused_contact": self.penalty_per_unused_contact, "robot_height_m": self.robot_height_m,
         }
+        if self.max_slip_m is not None:
+            out["max_slip_m"] = self.max_slip_m
+        return out
 
 
 def _token_or_neutral_mask(token: str) -> int:

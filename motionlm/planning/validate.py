@@ -2,7 +2,10 @@
 
 It shares no code with the search beyond the Task record and the taxonomy: positions are summed
 again from the translations (looked up in the translation model when given), contacts are read
-from the token names, holds are measured run by run, penalties recounted window by window.
+from the token names, holds are measured run by run, penalties recounted window by window. With
+``Task.max_slip_m`` each contact's world x is recomputed from the representatives
+(:mod:`motionlm.planning.slip`, the geometry the synthesis places poses with) and its spread measured
+run by run.
 
 Good: assert validate(plan, task, translation=tm, scorer=lm) == []
       assert_valid(plan, task)            # raises InvalidRecordError listing every violation
@@ -11,10 +14,12 @@ Good: assert validate(plan, task, translation=tm, scorer=lm) == []
 from __future__ import annotations
 
 import math
+from typing import Mapping
 
-from motionlm.errors import InvalidRecordError
+from motionlm.errors import ConfigError, InvalidRecordError
 from motionlm.lm.scoring import Scorer
 from motionlm.planning.plan import Plan
+from motionlm.planning.slip import contact_offsets_x_m
 from motionlm.planning.task import LIMB_ORDER, Task
 from motionlm.planning.translation import TranslationModel
 from motionlm.segmentation.taxonomy import support_limbs, token_support
@@ -36,8 +41,16 @@ def _available(task: Task, limb: str, x: float) -> bool:
 
 
 def validate(plan: Plan, task: Task, *, translation: TranslationModel | None = None,
-             scorer: Scorer | None = None, tol: float = 1e-6) -> list[str]:
-    """Every violation of constraints 1-4 and every inconsistent number in ``plan`` (empty: valid)."""
+             scorer: Scorer | None = None, tol: float = 1e-6, representatives: Mapping[str, object] | None = None,
+             skeletons: Mapping[str, object] | None = None) -> list[str]:
+    """Every violation of constraints 1-4 and every inconsistent number in ``plan`` (empty: valid).
+
+    For a task with ``max_slip_m``, also every hold whose poses put its contact further apart
+    than that (needs the catalogue's ``representatives`` and ``skeletons``: ConfigError without
+    the representatives, the constraint cannot be checked)."""
+    if task.max_slip_m is not None and representatives is None:
+        raise ConfigError(f"validate: task {task.name or '(unnamed)'} sets max_slip_m={task.max_slip_m}; pass "
+                          "representatives=catalogue.representatives_ (and skeletons=catalogue.skeletons_) to check it")
     errs: list[str] = []
     toks = list(plan.tokens)
     if not toks:
@@ -99,6 +112,9 @@ def validate(plan: Plan, task: Task, *, translation: TranslationModel | None = N
                     errs.append(f"{limb} holds one contact from pose {run_start + 1} to {j} over {covered:.4f} m, "
                                 f"the limit is {task.max_hold_m[limb]} m")
                 run_start = None
+    if task.max_slip_m is not None:
+        errs += _slip_violations(toks, limbs, x, task.max_slip_m, contact_offsets_x_m(
+            representatives, skeletons, scale if translation is not None else plan.translation_scale), tol)
     if abs(plan.penalty - pen_total) > tol:
         errs.append(f"plan penalty {plan.penalty}, the poses add up to {pen_total}")
     # model probabilities
@@ -119,6 +135,28 @@ def validate(plan: Plan, task: Task, *, translation: TranslationModel | None = N
             for i, st in enumerate(plan.steps):
                 if not math.isfinite(lps[i + 1]) or abs(lps[i + 1] - st.log10_prob) > tol:
                     errs.append(f"step {i + 1}: log10 prob {st.log10_prob:.6f}, the model says {lps[i + 1]:.6f}")
+    return errs
+
+
+def _slip_violations(toks: list[str], limbs: list[frozenset[str]], x: list[float], max_slip_m: float,
+                     offsets: Mapping, tol: float) -> list[str]:
+    """Each run of consecutive poses using a limb whose contact's world x (position + the limb's
+    forward offset from the CoM in the pose) spreads over more than ``max_slip_m``."""
+    missing = sorted({t for t in toks if t not in offsets})
+    if missing:
+        return [f"max_slip_m cannot be checked: the representatives have no entry for {missing}"]
+    errs = []
+    for i, limb in enumerate(LIMB_ORDER):
+        run: list[float] = []
+        for j, lim in enumerate(limbs + [frozenset()]):
+            if limb in lim:
+                run.append(x[j] + float(offsets[toks[j]][i]))
+            elif run:
+                slip = max(run) - min(run)
+                if slip > max_slip_m + tol:
+                    errs.append(f"{limb} holds one contact from pose {j - len(run) + 1} to {j} whose poses put it "
+                                f"{slip:.4f} m apart along the walk (slip), the limit is max_slip_m={max_slip_m} m")
+                run = []
     return errs
 
 

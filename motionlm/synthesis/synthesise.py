@@ -69,6 +69,7 @@ from motionlm.motion.synthetic.hands import lift_bump
 from motionlm.motion.synthetic.locomotion import leg_reach_cap, opened_smooth, preswing_profile
 from motionlm.motion.synthetic.scene import handrail_surface, table_surface
 from motionlm.planning.plan import Plan
+from motionlm.planning.slip import skeleton_com_x_m
 from motionlm.planning.task import Task
 from motionlm.planning.translation import TranslationModel
 from motionlm.segmentation.contacts import ContactConfig, detect_contacts
@@ -173,15 +174,9 @@ def _trunk_lean(tokens: Sequence[str], skeletons: Mapping[str, object] | None, d
 
 def _com_offsets(tokens: Sequence[str], skeletons: Mapping[str, object] | None, scale: float) -> NDArray:
     """(n,) the forward offset of the CoM from the pelvis in each pose's skeleton (body frame; 0
-    where the catalogue has no skeleton of the generator's joints)."""
-    out = np.zeros(len(tokens))
-    for i, t in enumerate(tokens):
-        sk = (skeletons or {}).get(t)
-        if sk is None or tuple(sk[0]) != SKELETON_NAMES:
-            continue
-        p = np.asarray(sk[2], dtype=np.float64)[None]  # (1, J, 3) relative to the pelvis
-        out[i] = float(com_of({name: p[:, j] for j, name in enumerate(SKELETON_NAMES)})[0, 0]) * scale
-    return out
+    where the catalogue has no skeleton of the generator's joints): the geometry the planner's slip
+    constraint uses too (:func:`motionlm.planning.slip.skeleton_com_x_m`)."""
+    return np.array([skeleton_com_x_m((skeletons or {}).get(t)) * scale for t in tokens], dtype=np.float64)
 
 
 def _hand_lines(line: Timeline, task: Task, positions_m: Sequence[float], start_position_m: float) -> tuple[
