@@ -95,7 +95,8 @@ def test_yaml_files_state_only_what_differs_from_the_schema():
 def test_the_paper_tasks_come_from_one_module():
     assert not list((CONF / "task").glob("paper_task*.yaml"))  # stored from motionlm.paper.PAPER_TASKS
     for k, task in PAPER_TASKS.items():
-        assert compose_app("plan", [f"task=paper_task{k}"])["task"] == task
+        # the schema adds the options the paper does not have at their defaults (max_slip_m: null)
+        assert compose_app("plan", [f"task=paper_task{k}"])["task"] == {"max_slip_m": None, **task}
 
 
 def test_corpus_and_cv_have_one_shape_in_every_app():

@@ -170,6 +170,9 @@ def test_replan_from_every_prefix_of_a_slip_plan_gives_its_rest(n):
         rest = replan(state, fresh, learn=False)
         assert rest.tokens == full.tokens[k:]
         assert validate(splice(full, k, rest), task, translation=TM, scorer=lm, representatives=REPS) == []
+        learned = splice(full, k, replan(state, fresh))  # Adaptive A*: the learned keys carry the slip too
+        assert learned.score == pytest.approx(full.score, abs=1e-9)
+        assert validate(learned, task, translation=TM, scorer=lm, representatives=REPS) == []
 
 
 def test_plan_state_slip_intervals():
