@@ -5,7 +5,9 @@ Plans the task, executes it pose by pose, re-plans from the current state at eve
 appears, the walk grows; see conf/walk.yaml), and writes walk.md (the executed sequence, the
 re-planning table), walk.json, plan.json (the executed walk), metrics.json, config.yaml and, with
 ``motion=true`` (the default), the executed walk's whole-body motion: motion.trc, motion.json,
-motion.bvh and motion.gif (the events written and marked). Model and corpus as in
+motion.bvh and motion.gif (the events written and marked); with motion=true the walk is planned
+with the slip limit max_slip_m = 0.25 m where the task sets none, as plan.py motion=true does
+(said on stdout and in metrics.json's ``notes``). Model and corpus as in
 experiments/plan.py. A bad configuration value exits 1 with one line; a walk that cannot go on
 (no plan, or a scene change the current state cannot live with) still writes its run directory,
 prints ``walk failed: <reason>: <message>`` and exits 1.
@@ -22,17 +24,21 @@ import motionlm.pipeline.schema  # noqa: F401  (the typed configs; $PROJECT_ROOT
 @hydra.main(version_base="1.3", config_path="../conf", config_name="walk")
 def main(cfg: DictConfig) -> None:
     from motionlm.pipeline.jobs import exit_failed, start_app_run
-    from motionlm.pipeline.plan import plan_motion_inputs
+    from motionlm.pipeline.plan import motion_task, plan_motion_inputs
     from motionlm.pipeline.walk import run_walk, write_walk
 
     typed, run_dir, plain = start_app_run(cfg, "walk")
     scorer, translation, catalogue, used, durations_s = plan_motion_inputs(plain)
-    result = run_walk(typed.task, scorer, translation, events=typed.events, planner_cfg=typed.planner,
+    task, note = motion_task(typed.task) if typed.motion else (typed.task, None)
+    if note:
+        print(note)
+    result = run_walk(task, scorer, translation, events=typed.events, planner_cfg=typed.planner,
                       replan_every_pose=typed.replan_every_pose,
-                      representatives=catalogue.representatives_ if catalogue is not None else None)
+                      representatives=catalogue.representatives_ if catalogue is not None else None,
+                      skeletons=catalogue.skeletons_ if catalogue is not None else None)
     metrics = write_walk(result, run_dir, scorer=scorer, translation=translation, catalogue=catalogue,
                          durations_s=durations_s, motion=typed.motion, animation=typed.animation,
-                         events=typed.events, config=plain, seed=typed.seed, model=used)
+                         events=typed.events, config=plain, seed=typed.seed, model=used, notes=[note] if note else ())
     t = metrics["timing"]
     for e in metrics["events"]:
         print(f"event at pose {e['pose']} ({e['position_m']:.2f} m): {e['text']}")

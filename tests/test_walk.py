@@ -128,3 +128,20 @@ def test_the_walk_app_replans_and_writes_the_motion_with_the_events(tmp_path):
     for name in ("walk.md", "walk.json", "plan.json", "motion.trc", "motion.json", "motion.bvh", "motion.gif", "config.yaml"):
         assert (tmp_path / name).exists(), name
     assert "the handrail ends 0.5 m early" in (tmp_path / "walk.md").read_text()
+
+
+def test_a_walk_under_a_slip_limit_keeps_every_hold_in_place():
+    """A task's slip limit (max_slip_m; motion=true sets 0.25 m) holds across re-plans and scene
+    changes: the state carries each held limb's contact interval, the executed walk validates."""
+    import dataclasses
+
+    from test_planning_slip import REPS
+
+    lm = MODELS["trigram"]
+    task = dataclasses.replace(paper_task(1), max_slip_m=0.5)
+    ev = (SceneEvent(at_m=1.5, kind="window_ends", limb="RH", early_m=0.5),)
+    r = run_walk(task, lm, TM, events=ev, representatives=REPS)
+    assert r.status == "ok", r.error
+    assert validate(r.executed, r.task, translation=TM, scorer=lm, representatives=REPS) == []
+    with pytest.raises(ConfigError, match="representatives"):
+        run_walk(task, lm, TM)

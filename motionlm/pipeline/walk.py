@@ -92,11 +92,12 @@ def _search(problem: Problem, strategy: str, options: Mapping) -> Plan:
 
 def run_walk(task: Task, scorer: Scorer, translation: TranslationModel, *, events: Sequence[SceneEvent] = (),
              planner_cfg: Mapping | object | None = None, replan_every_pose: bool = True,
-             representatives: Mapping | None = None) -> WalkResult:
+             representatives: Mapping | None = None, skeletons: Mapping | None = None) -> WalkResult:
     """Plan ``task``, execute it pose by pose, apply ``events`` where the CoM reaches them and re-plan
     (at every pose with ``replan_every_pose``, else only at events). planner_cfg: a conf/planner
     option (``astar`` or ``beam``: re-planning needs a search that starts from any state).
-    representatives: the catalogue's, to resolve a ``neutral`` start or end pose.
+    representatives, skeletons: the catalogue's ``representatives_`` and ``skeletons_``, to resolve a
+    ``neutral`` start or end pose and for a task's slip limit (``max_slip_m``).
 
     A re-plan that finds nothing (NoPlanFound), or a scene change the current state cannot live
     with (TaskError: a limb held on a support that is no longer there), ends the walk where it
@@ -108,7 +109,8 @@ def run_walk(task: Task, scorer: Scorer, translation: TranslationModel, *, event
     if representatives is not None:
         task = task.resolve_neutral(representatives)
     pending = sorted(events, key=lambda e: e.at_m)
-    problem = Problem(task, scorer, translation)
+    geometry = {"representatives": representatives, "skeletons": skeletons}
+    problem = Problem(task, scorer, translation, **geometry)
     t0 = time.perf_counter()
     try:
         executed = _search(problem, strategy, options)
@@ -139,8 +141,8 @@ def run_walk(task: Task, scorer: Scorer, translation: TranslationModel, *, event
             pending.remove(e)
             fired.append({"pose": k, "position_m": x, "at_m": e.at_m, "kind": e.kind, "text": e.describe()})
         change = bool(seen)
-        new_problem = Problem(new_task, scorer, translation) if change else problem
-        state = PlanState.from_plan_prefix(executed, k)
+        new_problem = Problem(new_task, scorer, translation, **geometry) if change else problem
+        state = PlanState.from_plan_prefix(executed, k, problem=new_problem)
         t1 = time.perf_counter()
         try:
             replan_bound(new_problem, state, previous=problem if change else None, **bound_kw)
@@ -203,13 +205,15 @@ def _ms(v: float | None) -> str:
 def write_walk(result: WalkResult, run_dir: str | Path, *, scorer: Scorer, translation: TranslationModel,
                catalogue=None, durations_s: Mapping[str, float] | None = None, motion: bool = True,
                animation: bool = True, events: Sequence[SceneEvent] = (), config: Mapping | None = None,
-               seed: int = 0, model: Mapping | None = None) -> dict:
+               seed: int = 0, model: Mapping | None = None, notes: Sequence[str] = ()) -> dict:
     """Write walk.json, walk.md, the motion files (``motion``) and metrics.json into ``run_dir``
     (see the module docstring); return the metrics."""
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     ex = result.executed
-    violations = validate(ex, result.task, translation=translation, scorer=scorer) if ex is not None and ex.complete else []
+    geometry = {"representatives": catalogue.representatives_, "skeletons": catalogue.skeletons_} if catalogue is not None else {}
+    violations = (validate(ex, result.task, translation=translation, scorer=scorer, **geometry)
+                  if ex is not None and ex.complete else [])
     record = {
         "kind": "walk", "schema": WALK_SCHEMA, "status": result.status, "error": result.error, "reason": result.reason,
         "task": result.task.to_dict(), "strategy": result.strategy, "planner": dict(result.options),
@@ -219,6 +223,7 @@ def write_walk(result: WalkResult, run_dir: str | Path, *, scorer: Scorer, trans
         "score": ex.score if ex is not None else None, "distance_m": ex.distance_m if ex is not None else None,
         "valid": ex is not None and not violations, "violations": violations,
         "events": list(result.events), "replans": list(result.replans), "timing": result.timing(),
+        "notes": list(notes),
     }
     if ex is not None:
         ex.save_json(run_dir / "plan.json")
