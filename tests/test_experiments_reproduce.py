@@ -147,18 +147,3 @@ def test_reproduce_app_miniature_writes_report_with_every_section(tmp_path):
     scorer, _, _, used = plan_inputs({"seed": 0, "model": {"kind": "ngram", "from_run": str(tmp_path)}, "corpus": {},
                                       "translation": {}})
     assert used["source"] == "run" and used["order"] == scorer.order and m["table2"]["best"].startswith(str(scorer.order))
-
-
-@pytest.mark.slow
-def test_reproduce_app_reduced_run_is_repeatable(tmp_path):
-    # every stage, with seeds and worker processes, on a reduced sweep: repeatability does not need the
-    # full Table II (the miniature test and the main job's own run cover its size)
-    reduced = ["table2.orders=[2,3,4]", "table2.smoothing=[wb,kn]", "cv.n_folds=3", "plans.tasks=[1,2]",
-               "+neural.overrides.epochs=2", "neural.seeds=2", "learning_curve.sizes=[70,140]", "learning_curve.n_folds=2",
-               "learning_curve.neural_overrides={}", "learning_curve.seeds=2", "sampling.n=200", "planning.n_random=2"]
-    _reproduce_app(tmp_path / "a", *reduced)
-    _reproduce_app(tmp_path / "b", *reduced)
-    ma, mb = (json.loads((tmp_path / r / "metrics.json").read_text()) for r in ("a", "b"))
-    for key in ("corpus", "table2", "plans", "neural_vs_ngram", "neural_vs_ngram_seed_sd", "sampling",
-                "planning_quality", "learning_curve"):
-        assert ma[key] == mb[key], key

@@ -364,7 +364,8 @@ def test_animation_writes_a_small_gif(paper, tmp_path):
                   skeleton=Skeleton(names=motion.skeleton.names, parents=motion.skeleton.parents,
                                     p_world_m=motion.skeleton.p_world_m[keep]),
                   contacts_truth={k: v[keep] for k, v in motion.contacts_truth.items()}, meta=motion.meta)
-    path = animate_motion(part, tmp_path / "m.gif", fps=4, events=[(2.0, "table appears")])
+    path = animate_motion(part, tmp_path / "m.gif", fps=4, events=[(2.0, "table appears")],
+                          marks_m=[(float(part.points_world_m["pelvis"][0, 0]), "event 1")])  # the walk app's marks
     with Image.open(path) as im:
         assert im.size[0] == 640 and im.n_frames >= 4
     with pytest.raises(ConfigError, match="gif"):

@@ -118,15 +118,19 @@ def test_the_walk_writes_its_records(tmp_path):
 
 @pytest.mark.slow
 def test_the_walk_app_replans_and_writes_the_motion_with_the_events(tmp_path):
-    out = subprocess.run([sys.executable, "experiments/walk.py", f"hydra.run.dir={tmp_path}"], cwd=ROOT,
-                         capture_output=True, text=True, timeout=900)
+    # the animation (tens of seconds of drawing) is left out here: animate_motion with events and
+    # marks is tested in test_synthesis.py, the app's GIF by the README's default run
+    out = subprocess.run([sys.executable, "experiments/walk.py", "animation=false", f"hydra.run.dir={tmp_path}"],
+                         cwd=ROOT, capture_output=True, text=True, timeout=900)
     assert out.returncode == 0, out.stderr[-2000:]
     m = json.loads((tmp_path / "metrics.json").read_text())
     assert m["status"] == "ok" and m["valid"] and [e["kind"] for e in m["events"]] == ["window_ends", "window_added"]
     assert m["timing"]["replans"] >= 10 and m["timing"]["scene_change_ms_median"] is not None
     assert m["motion"]["support_exact"] and m["motion"]["token_accuracy"] >= 0.95
-    for name in ("walk.md", "walk.json", "plan.json", "motion.trc", "motion.json", "motion.bvh", "motion.gif", "config.yaml"):
+    for name in ("walk.md", "walk.json", "plan.json", "motion.trc", "motion.json", "motion.bvh", "config.yaml"):
         assert (tmp_path / name).exists(), name
+    assert not (tmp_path / "motion.gif").exists()
+    assert m["task"]["max_slip_m"] == 0.25 and m["notes"] and "max_slip_m" in out.stdout
     assert "the handrail ends 0.5 m early" in (tmp_path / "walk.md").read_text()
 
 
