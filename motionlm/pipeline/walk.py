@@ -28,7 +28,6 @@ re-plan continues it (:func:`~motionlm.planning.replan.splice`).
 
 from __future__ import annotations
 
-import dataclasses
 import statistics
 import time
 from dataclasses import dataclass, field
@@ -77,12 +76,12 @@ class WalkResult:
         def med(rows: list, key: str) -> float | None:
             return float(statistics.median(r[key] for r in rows)) if rows else None
 
-        plain = [r for r in ok if not r["scene_change"]]
+        same = med([r for r in ok if not r["scene_change"]], "ms")
         change = [r for r in ok if r["scene_change"]]
         return {"initial_ms": self.initial_ms, "replans": len(self.replans), "replan_ms_median": med(ok, "ms"),
                 "replan_ms_max": max((r["ms"] for r in ok), default=None),
-                "replans_per_s_median": (1e3 / med(plain, "ms")) if plain and med(plain, "ms") else None,
-                "replan_ms_median_same_scene": med(plain, "ms"), "scene_change_ms_median": med(change, "ms"),
+                "replans_per_s_median": 1e3 / same if same else None,
+                "replan_ms_median_same_scene": same, "scene_change_ms_median": med(change, "ms"),
                 "scene_change_bound_ms_median": med(change, "bound_ms")}
 
 
