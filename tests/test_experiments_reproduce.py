@@ -112,11 +112,13 @@ def _reproduce_app(tmp_path, *overrides, timeout=600):
 
 MINIATURE = ["table2.orders=[2,3]", "table2.smoothing=[wb,kn]", "cv.n_folds=2", "plans.tasks=[1]",
              "+neural.overrides.epochs=1", "neural.seeds=2", "learning_curve.sizes=[70,140]", "learning_curve.n_folds=2",
-             "learning_curve.neural_overrides={}", "learning_curve.seeds=1", "sampling.n=100", "planning.n_random=1"]
+             "learning_curve.neural_overrides={}", "learning_curve.seeds=1", "sampling.n=100", "sampling.max_length=60",
+             "planning.n_random=1"]
 
 
-def test_reproduce_app_miniature_writes_report_with_every_section(tmp_path):
-    proc = _reproduce_app(tmp_path, *MINIATURE)
+def check_miniature_report(tmp_path, proc) -> None:
+    """What a run of the app with MINIATURE writes (test_experiments_reproduce_repeat.py runs it: one
+    app run serves both tests)."""
     assert "[00:" in proc.stdout  # progress with elapsed time
     text = (tmp_path / "report.md").read_text()
     for section in ("## Table I", "## Table II", "### Table III: plan of task 1", "## Neural vs n-gram",

@@ -34,9 +34,10 @@ from motionlm._io import atomic_write_json, provenance
 from motionlm.corpus import PoseCorpus
 from motionlm.errors import ConfigError, MotionLMError
 from motionlm.paper import PAPER_ITERATIONS, PAPER_PLAN_DISTANCE_M
+from motionlm.pipeline.jobs import corpus_cache_dir
 from motionlm.prepare import table1, table1_markdown
 from motionlm.study.compare import PAPER_TABLE2, best_ngram, frame_to_markdown, model_table, scan_runs, write_comparison
-from motionlm.study.data import CorpusSpec, load_corpus, synthetic_corpus
+from motionlm.study.data import CorpusSpec, cached_corpus_and_catalogue, synthetic_corpus
 from motionlm.study.jobs import CVSettings, JobSpec, grid, job_dirname, run_jobs, run_sweep
 from motionlm.study.learning_curve import curve_table, run_learning_curve, verdict
 from motionlm.study.report import Report
@@ -109,12 +110,9 @@ def run_reproduce(cfg: Mapping, run_dir: str | Path, *, fit: Callable | None = N
     spec = CorpusSpec.from_mapping(cfg.get("corpus") or {"source": "default", "seed": seed})
     if corpus is None:
         say(f"corpus: loading ({spec.source}, seed {spec.seed})")
-        if spec.source == "default":
-            from motionlm.prepare import default_corpus
-
-            corpus, catalogue = default_corpus(seed=spec.seed)
-        else:
-            corpus = load_corpus(spec)
+        # a generated corpus is kept in paths.cache_dir by the hash of its config and the code
+        # (regenerating the default one takes ~10 s); other sources read their files
+        corpus, catalogue = cached_corpus_and_catalogue(spec, corpus_cache_dir(cfg))
     corpus.to_json(run / "corpus.json")
     corpus.to_srilm_text(run / "corpus.txt")
     say(f"corpus: {len(corpus)} motions, {corpus.n_tokens} tokens, {len(corpus.vocabulary())} shape poses")
