@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -368,8 +369,20 @@ def test_animation_writes_a_small_gif(paper, tmp_path):
                           marks_m=[(float(part.points_world_m["pelvis"][0, 0]), "event 1")])  # the walk app's marks
     with Image.open(path) as im:
         assert im.size[0] == 640 and im.n_frames >= 4
+        colours = []
+        for k in (0, im.n_frames - 1):
+            im.seek(k)
+            rgb = np.asarray(im.convert("RGB")).reshape(-1, 3).astype(int)
+            colours.append({name: bool(np.any(np.abs(rgb - ref).sum(axis=1) <= 12))
+                            for name, ref in (("red", (255, 0, 0)), ("blue", (31, 119, 180)))})
+    # the one palette keeps the contact red from the start and the event's blue, written later
+    assert colours[0]["red"] and colours[1]["red"] and colours[1]["blue"]
     with pytest.raises(ConfigError, match="gif"):
         animate_motion(part, tmp_path / "m.png")
+    if shutil.which("ffmpeg") is None:
+        with pytest.raises(ConfigError, match="ffmpeg"):
+            animate_motion(part, tmp_path / "m.mp4")
+        assert not (tmp_path / "m.mp4").exists()
 
 
 @pytest.mark.slow

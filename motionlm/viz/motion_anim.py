@@ -2,12 +2,13 @@
 
 Each animation frame draws the skeleton's bones (grey), the limbs in contact in red with a dot at
 their contact point, the floor, and the motion's other surfaces (handrails as lines, tables and
-beams as boxes) in both views. The views follow the pelvis along the walk (``window_m`` wide);
-the title gives the time, the support pose and, for a synthesised motion
+beams as boxes) in both views. The views follow the pelvis along the walk in pages ``window_m``
+wide: a view moves on by half its width when the pelvis leaves its middle half (each page's
+axes, ticks and surfaces are drawn once and the bodies blitted onto them); the title gives the time, the support pose and, for a synthesised motion
 (``meta["plan_tokens"]`` with ``pose_start_s``), the planned shape pose. ``events`` (time,
 label) are written under the title from their time on for ``event_show_s`` seconds (re-planning
-events of a walk demo). Written with matplotlib's pillow writer (GIF) or ffmpeg (MP4), at
-``fps`` frames per second of motion time.
+events of a walk demo). Written with Pillow (GIF, one palette, no dithering) or ffmpeg (MP4),
+at ``fps`` frames per second of motion time.
 """
 
 from __future__ import annotations
@@ -22,7 +23,6 @@ matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from matplotlib import animation  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
 
 from motionlm.errors import ConfigError  # noqa: E402
@@ -35,6 +35,51 @@ SUPPORT_COLOUR = "tab:brown"
 #: limb -> skeleton joints whose bone to their parent is drawn in the contact colour while in contact
 _LIMB_JOINTS = {"LF": ("knee_L", "ankle_L", "toe_L"), "RF": ("knee_R", "ankle_R", "toe_R"),
                 "LH": ("elbow_L", "wrist_L", "hand_L"), "RH": ("elbow_R", "wrist_R", "hand_R")}
+
+
+def _write_gif(frames, path: Path, fps: float) -> None:
+    """The frames as a GIF (Pillow), each mapped without dithering onto one palette: the first
+    frame's colours and the drawing's own flat colours (the contact red, the event blue)."""
+    from PIL import Image
+
+    images, palette = [], None
+    for rgb in frames:
+        img = Image.fromarray(rgb)
+        if palette is None:
+            swatch = np.array([[matplotlib.colors.to_rgb(c) for c in (CONTACT_COLOUR, BODY_COLOUR, SUPPORT_COLOUR,
+                                                                     "tab:blue", "0.5", "white", "black")]])
+            probe = np.concatenate([rgb, np.repeat((swatch * 255).round().astype(np.uint8), rgb.shape[1] // 7 + 1,
+                                                   axis=1)[:, :rgb.shape[1]].repeat(4, axis=0)])
+            palette = Image.fromarray(probe).quantize(colors=128, method=Image.Quantize.MEDIANCUT,
+                                                      dither=Image.Dither.NONE)
+        images.append(img.quantize(palette=palette, dither=Image.Dither.NONE))
+    images[0].save(path, format="GIF", save_all=True, append_images=images[1:], duration=round(1000.0 / fps), loop=0)
+
+
+def _write_mp4(frames, path: Path, fps: float) -> None:
+    """The frames piped to ffmpeg (``animation.ffmpeg_path``) as an H.264 MP4."""
+    import shutil
+    import subprocess
+
+    exe = shutil.which(matplotlib.rcParams["animation.ffmpeg_path"])
+    if exe is None:
+        raise ConfigError(f"animate_motion: {path.name}: writing an .mp4 needs ffmpeg, which is not on the PATH "
+                          "(install it, or write a .gif)")
+    proc = None
+    try:
+        for rgb in frames:
+            if proc is None:
+                h, w = rgb.shape[:2]
+                proc = subprocess.Popen([exe, "-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgb24",
+                                         "-s", f"{w}x{h}", "-r", f"{fps:g}", "-i", "-", "-vf",
+                                         "pad=ceil(iw/2)*2:ceil(ih/2)*2", "-pix_fmt", "yuv420p", "-f", "mp4",
+                                         str(path)], stdin=subprocess.PIPE, stderr=subprocess.PIPE)
+            proc.stdin.write(rgb.tobytes())
+    finally:
+        if proc is not None:
+            _, err = proc.communicate()
+            if proc.returncode != 0:
+                raise ConfigError(f"animate_motion: ffmpeg failed writing {path.name}: {err.decode(errors='replace')[-500:]}")
 
 
 def _draw_surfaces(ax_side, ax_top, motion: Motion) -> None:
@@ -113,6 +158,15 @@ def animate_motion(motion: Motion, path: str | os.PathLike, *, fps: float = 10.0
     head_top = ax_top.scatter([], [], s=120, color=BODY_COLOUR, zorder=4)
     heading = fig.text(0.5, 1.0 - 0.5 * top_in / h_in, "", fontsize=9, ha="center", va="center")
     event_text = ax_side.text(0.01, 0.97, "", transform=ax_side.transAxes, fontsize=8, va="top", color="tab:blue")
+    ax_side.set_ylim(-0.05, z_top)
+    ax_top.set_ylim(-y_half, y_half)
+    moving = side_lines + top_lines + [dots_side, dots_top, head_side, head_top, heading, event_text]
+    for a in moving:
+        a.set_animated(True)  # left out of a page's background, drawn per frame
+    # pages: the view [lo, lo + window_m] holds the pelvis in its middle half; lo steps by window_m / 2
+    step_m = window_m / 2
+    origin_m = float(pelvis[0, 0]) - window_m / 4
+    page_of = np.floor((pelvis[picks, 0] - origin_m) / step_m).astype(int)
 
     def draw(f: int):
         p = P[f]
@@ -130,11 +184,6 @@ def animate_motion(motion: Motion, path: str | os.PathLike, *, fps: float = 10.0
         if head is not None:
             head_side.set_offsets([p[head, [0, 2]]])
             head_top.set_offsets([p[head, [0, 1]]])
-        cx = float(pelvis[f, 0])
-        ax_side.set_xlim(cx - window_m / 2, cx + window_m / 2)
-        ax_top.set_xlim(cx - window_m / 2, cx + window_m / 2)
-        ax_side.set_ylim(-0.05, z_top)
-        ax_top.set_ylim(-y_half, y_half)
         support = support_name(limb for limb in LIMBS if on[limb][f])
         label = f"{title + '   ' if title else ''}t = {t[f]:5.2f} s   support {support}"
         if tokens and starts.size == len(tokens):
@@ -143,14 +192,30 @@ def animate_motion(motion: Motion, path: str | os.PathLike, *, fps: float = 10.0
         heading.set_text(label)
         shown = [text for (te, text) in events if te <= t[f] < te + event_show_s]
         event_text.set_text("\n".join(shown))
-        return side_lines + top_lines + [dots_side, dots_top, head_side, head_top, heading, event_text]
 
-    anim = animation.FuncAnimation(fig, draw, frames=list(picks), blit=False)
+    def frames():
+        """(H, W, 3) uint8 per picked frame: the page's background restored, the moving artists drawn."""
+        canvas, page, background = fig.canvas, None, None
+        for f, k in zip(picks.tolist(), page_of.tolist()):
+            if k != page:
+                page = k
+                for ax in (ax_side, ax_top):
+                    ax.set_xlim(origin_m + k * step_m, origin_m + k * step_m + window_m)
+                canvas.draw()
+                background = canvas.copy_from_bbox(fig.bbox)
+            canvas.restore_region(background)
+            draw(f)
+            for a in moving:
+                fig.draw_artist(a)
+            yield np.asarray(canvas.buffer_rgba())[..., :3].copy()
+
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
-    writer = animation.PillowWriter(fps=fps) if path.suffix.lower() == ".gif" else animation.FFMpegWriter(fps=fps)
     try:
-        anim.save(str(tmp), writer=writer, dpi=dpi)
+        if path.suffix.lower() == ".gif":
+            _write_gif(frames(), tmp, fps)
+        else:
+            _write_mp4(frames(), tmp, fps)
         os.replace(tmp, path)
     finally:
         plt.close(fig)
