@@ -40,6 +40,16 @@ def kenlm_ref_dir() -> Path:
     return shared_path("reference", "kenlm")
 
 
+def default_corpus(seed: int = 0):
+    """``motionlm.prepare.default_corpus(seed)`` (corpus, catalogue) through the apps' corpus cache
+    (``outputs/cache``, keyed by the generator's config and code; test_plan_startup.py checks that
+    a cached corpus reads back as built): the tests that only use the default corpus share one
+    generation per checkout instead of ~10 s each. tests/test_prepare.py runs the generator itself."""
+    from motionlm.study.data import cached_corpus_and_catalogue
+
+    return cached_corpus_and_catalogue({"source": "default", "seed": seed}, PROJECT_ROOT / "outputs" / "cache")
+
+
 def compose_app(name: str, overrides=(), *, resolve: bool = True):
     """An app's config (conf/<name>.yaml) as Hydra composes it, with ``overrides``; resolved to
     plain containers unless ``resolve=False`` (then the DictConfig, hydra node removed)."""

@@ -72,7 +72,7 @@ def test_a_failed_plan_exits_non_zero_with_one_line(tmp_path):
 
 def test_a_plan_with_an_arpa_file_records_the_file_and_its_order(tmp_path):
     from motionlm.lm.factory import fit_scorer
-    from motionlm.prepare import default_corpus
+    from conftest import default_corpus
 
     corpus, _ = default_corpus(0)
     arpa = tmp_path / "lm3.arpa"

@@ -156,7 +156,7 @@ def _plan_cfg(prepare_dir: Path, *, geometric_estimate: bool = False) -> dict:
 
 def test_plan_inputs_read_the_corpus_and_catalogue_of_a_prepare_directory(tmp_path):
     from motionlm.planning import TranslationModel
-    from motionlm.prepare import default_corpus
+    from conftest import default_corpus
     from motionlm.pipeline.jobs import plan_inputs
 
     corpus, catalogue = default_corpus(0)

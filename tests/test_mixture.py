@@ -328,7 +328,7 @@ def test_em_refuses_held_out_data_no_component_scores():
 @pytest.fixture(scope="module")
 def pose_setup():
     from motionlm.planning import TranslationModel, paper_task
-    from motionlm.prepare import default_corpus
+    from conftest import default_corpus
 
     corpus, catalogue = default_corpus(0)
     sents = corpus.token_lists()

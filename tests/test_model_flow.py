@@ -39,7 +39,7 @@ def _plan(run_dir: Path, out: Path, *, planner=None, **model_extra) -> dict:
 
 def test_sweep_job_saves_its_model_and_plan_uses_it(tmp_path):
     from motionlm.lm.factory import fit_scorer
-    from motionlm.prepare import default_corpus
+    from conftest import default_corpus
 
     job = tmp_path / "sweep" / "model.order=3"
     sweep_job(_job(NGRAM), job, progress=lambda _: None)
@@ -119,7 +119,7 @@ def test_plan_app_from_another_directory_reads_the_shared_data_and_writes_under_
 def test_a_saved_mixture_reads_back_with_its_weights_and_components(tmp_path):
     from motionlm.lm.factory import fit_saved_model, load_saved_model
     from motionlm.lm.scoring import perplexity
-    from motionlm.prepare import default_corpus
+    from conftest import default_corpus
 
     corpus, _ = default_corpus(0)
     cfg = {"kind": "mixture", "weights": {"a": 0.3, "b": 0.7},

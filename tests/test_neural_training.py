@@ -182,8 +182,9 @@ def test_default_sizes_beat_the_unigram_in_five_fold_cv(tmp_path, shapepose, kin
     from conftest import compose_app
 
     if corpus_name == "default":
-        prepare = pytest.importorskip("motionlm.prepare", reason="the default corpus (motionlm.prepare) is not there")
-        corpus = prepare.default_corpus(0)[0]
+        from conftest import default_corpus
+
+        corpus = default_corpus(0)[0]
     else:
         corpus = shapepose
     cfg = compose_app("train", [f"model={kind}", "model.progress=false"])["model"]

@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[1]
 try:
     from motionlm.lm.factory import fit_scorer
     from motionlm.lm.ngram import estimate  # noqa: F401
-    from motionlm.prepare import default_corpus
+    from conftest import default_corpus
 except ImportError as exc:  # pragma: no cover - depends on the other helpers' progress
     pytest.skip(f"needs motionlm.lm.ngram and motionlm.prepare ({exc})", allow_module_level=True)
 

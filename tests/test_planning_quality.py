@@ -13,7 +13,7 @@ from motionlm.study.planning_quality import PLANNING_COLUMNS, planning_quality, 
 
 @pytest.fixture(scope="module")
 def default():
-    from motionlm.prepare import default_corpus
+    from conftest import default_corpus
 
     return default_corpus(0)
 

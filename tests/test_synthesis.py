@@ -47,7 +47,7 @@ def setup():
     from conftest import compose_app
 
     from motionlm.lm.factory import fit_scorer
-    from motionlm.prepare import default_corpus
+    from conftest import default_corpus
 
     corpus, catalogue = default_corpus(0)
     lm = fit_scorer(compose_app("plan")["model"], corpus.token_lists())
