@@ -33,12 +33,20 @@ import bisect
 import heapq
 import math
 import time
+import weakref
+from collections import OrderedDict
 from typing import Callable, Hashable, Mapping, Sequence
 
 import numpy as np
 
 from motionlm.errors import ConfigError, NoPlanFound, TaskError, UnknownTokenError
 from motionlm.lm.scoring import BOS, EOS, UNK, Scorer
+try:
+    from motionlm.planning import _cbound
+except ImportError as e:  # pragma: no cover - a checkout whose extension was never built
+    raise ImportError("the planner's compiled bound (motionlm/planning/_cbound.c) is not built: reinstall the package "
+                      "from its folder (pip install -e '.[test]', which needs a C compiler), or build it in place: "
+                      "python -c 'from setuptools import setup; setup()' build_ext --inplace") from e
 from motionlm.planning.options import DEFAULT_CELL_M, MAX_CONTEXT, AStarOptions, BeamOptions, BestFirstOptions
 from motionlm.planning.plan import Plan, PlanStep, SearchStats
 from motionlm.planning.slip import contact_offsets_x_m
@@ -217,19 +225,25 @@ def optimistic_lm_costs(problem: Problem, *, max_states: int = 50_000, context: 
     layer = list(dict.fromkeys([(s0, c0)] + [(s, tuple(c)) for s, c in seeds]))
     seen = set(layer)
     cost: dict[tuple[tuple[int, ...], int], float] = {}
+    succ = [[b for b, _, _ in lst] for lst in problem.succ]
+    advanced: dict[tuple, Hashable] = {}  # (state, pose) -> the state after it: many contexts share a state
     while layer:
         nxt = []
         for chunk_start in range(0, len(layer), 1024):
             chunk = layer[chunk_start:chunk_start + 1024]
-            rows = scorer.logprobs([s for s, _ in chunk])
+            rows = scorer.logprobs([s for s, _ in chunk]).tolist()
             for (s, ctx), row in zip(chunk, rows):
-                for b, _, _ in problem.succ[ctx[-1]]:
-                    lp = float(row[b])
+                tail = ctx[1:]
+                for b in succ[ctx[-1]]:
+                    lp = row[b]
                     if lp == -INF:
                         continue
                     if -lp < cost.get((ctx, b), INF):
                         cost[(ctx, b)] = -lp
-                    key = (scorer.advance(s, b), ctx[1:] + (b,))
+                    s2 = advanced.get((s, b))
+                    if s2 is None:
+                        s2 = advanced[(s, b)] = scorer.advance(s, b)
+                    key = (s2, tail + (b,))
                     if key not in seen:
                         seen.add(key)
                         if len(seen) > max_states:
@@ -242,90 +256,128 @@ def optimistic_lm_costs(problem: Problem, *, max_states: int = 50_000, context: 
 def _min_penalty_rows(problem: Problem, pen_of_mask: np.ndarray, K: int, cell_m: float) -> np.ndarray:
     """(K + 1, V): row j + 1 the smallest penalty of each pose over the positions of remaining-distance
     cell j, row 0 over the done cell (position >= distance_m). Rows with the same set of allowed
-    masks share one minimum (it changes only at window bounds)."""
+    masks share one minimum (it changes only at window bounds). A cell with no window bound inside
+    takes the masks at its two ends and its middle (what ``_AllowedLookup.masks_in`` takes there),
+    looked up for every such cell at once; the few cells with a bound inside go through
+    ``masks_in``."""
     look, D = problem.allowed, problem.distance_m
     by_masks: dict[frozenset[int], np.ndarray] = {}
 
-    def row(lo: float, hi: float) -> np.ndarray:
-        masks = frozenset(look.masks_in(lo, hi))
+    def row_of(masks: frozenset[int]) -> np.ndarray:
         r = by_masks.get(masks)
         if r is None:
             r = by_masks[masks] = np.min([pen_of_mask[m] for m in masks], axis=0)
         return r
 
     out = np.empty((K + 1, pen_of_mask.shape[1]))
-    out[0] = row(D - POSITION_TOL_M, max(look.bps[-1], D) + 1.0)
-    for j in range(K):
-        out[j + 1] = row(max(D - (j + 1) * cell_m, 0.0), D - j * cell_m)
+    out[0] = row_of(frozenset(look.masks_in(D - POSITION_TOL_M, max(look.bps[-1], D) + 1.0)))
+    j = np.arange(K)
+    lo, hi = np.maximum(D - (j + 1) * cell_m, 0.0), D - j * cell_m
+    bps = np.asarray(look.bps, dtype=float)
+    inside = np.searchsorted(bps, hi, side="left") - np.searchsorted(bps, lo, side="right") > 0
+    at, between = np.asarray(look.at, np.int64), np.asarray(look.between, np.int64)
+
+    def lookup(p: np.ndarray) -> np.ndarray:  # _AllowedLookup.__call__ for an array of positions
+        i = np.searchsorted(bps, p - POSITION_TOL_M, side="left")
+        on = (i < len(bps)) & (bps[np.minimum(i, len(bps) - 1)] - p <= POSITION_TOL_M)
+        return np.where(on, at[np.minimum(i, len(bps) - 1)], np.where(i == 0, look.before, between[i - 1]))
+
+    trip = np.stack([lookup(lo), lookup(hi), lookup((lo + hi) / 2)], axis=1)
+    for jj in np.flatnonzero(inside):
+        out[jj + 1] = row_of(frozenset(look.masks_in(float(lo[jj]), float(hi[jj]))))
+    plain = np.flatnonzero(~inside)
+    uniq, inv = np.unique(trip[plain], axis=0, return_inverse=True)
+    for u, masks in enumerate(uniq):
+        out[plain[inv.reshape(-1) == u] + 1] = row_of(frozenset(int(m) for m in masks))
     return out
 
 
 #: the most (model state, token) pairs a problem keeps advanced (then the cache starts again)
 _ADVANCE_CACHE_MAX = 200_000
 
-#: rows of the heuristic's DP whose landing cells are computed in one block
-_DP_BLOCK = 32
+class _BoundGraph:
+    """The abstract graph of the bound's DP: contexts (``ctx``: last ``context`` pose ids -> index;
+    ``last``: the pose each ends in) and edges grouped by source context (those of context i are
+    ``start[i]:start[i + 1]``: ``tgt`` target, ``cost``), a target being a (destination context,
+    translation) pair (``tgt_dst``; ``tgt_tu`` an index into the distinct translations ``t_u``):
+    the DP takes the landing minimum once per target and row. Read-only once built (shared by
+    every bound of one model)."""
+
+    __slots__ = ("ctx", "last", "start", "tgt", "cost", "t_u", "tgt_dst", "tgt_tu", "n_edges")
+
+    def __init__(self, ctx: dict[tuple[int, ...], int], src: list[int], dst: list[int], t: list[float],
+                 cost: list[float]) -> None:
+        self.ctx = ctx
+        self.last = np.array([key[-1] for key in ctx], dtype=np.int64)
+        src_a = np.array(src, dtype=np.int64)
+        order = np.argsort(src_a, kind="stable")
+        self.n_edges = len(src)
+        self.start = np.searchsorted(src_a[order], np.arange(len(ctx) + 1)).astype(np.int64)
+        self.cost = np.array(cost, dtype=float)[order]
+        t_u, t_inv = np.unique(np.array(t, dtype=float), return_inverse=True)
+        self.t_u = t_u if t_u.size else np.zeros(1)
+        tgt, inv = np.unique(np.array(dst, dtype=np.int64) * len(self.t_u) + t_inv.reshape(-1), return_inverse=True)
+        self.tgt = inv.reshape(-1).astype(np.int64)[order]
+        self.tgt_dst, self.tgt_tu = tgt // len(self.t_u), tgt % len(self.t_u)
 
 
-def _dp_rows(H: np.ndarray, G: np.ndarray, MP: np.ndarray, src: np.ndarray, dst: np.ndarray, t: np.ndarray,
-             c: np.ndarray, cell_m: float, first: int = 0, last: int | None = None) -> None:
-    """Fill H (K + 1, N) rows ``first`` .. ``last`` (default K; the rows below ``first`` are final):
-    H[row, a] = min over edges a -> b of c + min G[landing cells, b].
+def _bound_graph(problem: Problem, lm_costs: dict | None, context: int) -> _BoundGraph:
+    """The bound's graph for ``problem`` (shared by the problems of one model, :func:`_shared`).
+    Contexts are numbered in order of first appearance over the edges (sorted by (context, next
+    pose)), the start context last if no edge has it."""
+    def make() -> _BoundGraph:
+        if lm_costs is None:
+            pairs = [((a,), (b,), t, 0.0) for a, lst in enumerate(problem.succ) for b, t, _ in lst]
+        else:
+            succ_t = {(a, b): t for a, lst in enumerate(problem.succ) for b, t, _ in lst}
+            pairs = [(key, key[1:] + (b,), succ_t[(key[-1], b)], c) for (key, b), c in sorted(lm_costs.items())]
+        index = dict.fromkeys(x for s_, d_, _, _ in pairs for x in (s_, d_))
+        index[(-1,) * (context - 1) + (problem.start_id,)] = None
+        ctx = {key: i for i, key in enumerate(index)}
+        return _BoundGraph(ctx, [ctx[p[0]] for p in pairs], [ctx[p[1]] for p in pairs], [p[2] for p in pairs],
+                           [p[3] for p in pairs])
 
-    An edge (src a, dst b, translation t, cost c) from remaining-distance cell k lands anywhere in
-    [k cell_m - t, (k + 1) cell_m - t]: cells jlo..jhi (-1: the done row 0). Row 0 and any row an
-    edge can land in itself (a translation shorter than a cell) iterate to their fixed point; the
-    others take one pass. Edges are grouped by source once so each row is three gathers and one
-    ``minimum.reduceat``; the landing cells are computed for a block of rows at a time.
-    """
-    if src.size == 0:
-        return
-    order = np.argsort(src, kind="stable")
-    src, dst, t, c = src[order], dst[order], t[order], c[order]
-    usrc, starts = np.unique(src, return_index=True)
-    N = H.shape[1]
-    Gf = G.reshape(-1)  # a view: G is C-contiguous
-    zeros = np.zeros_like(src)
-    if first == 0:
-        _fixed_point(H, G, MP, 0, src, dst, c, zeros, zeros, zeros, usrc, starts)
-    K = H.shape[0] - 1 if last is None else last
-    for k0 in range(max(first, 1) - 1, K, _DP_BLOCK):
-        ks = np.arange(k0, min(k0 + _DP_BLOCK, K))[:, None]
-        r_lo, r_hi = ks * cell_m - t, (ks + 1) * cell_m - t
-        jlo = np.where(r_lo <= POSITION_TOL_M, -1, np.floor(r_lo / cell_m)).astype(np.int64)
-        jhi = np.where(r_hi <= POSITION_TOL_M, -1, np.ceil(r_hi / cell_m) - 1).astype(np.int64)
-        jhi = np.maximum(jhi, jlo)
-        jmid = np.minimum(jlo + 1, jhi)
-        # flat indices into G of the three landing cells (row j + 1, column dst)
-        f0, f1, f2 = (jlo + 1) * N + dst, (jmid + 1) * N + dst, (jhi + 1) * N + dst
-        for i, k in enumerate(range(k0, k0 + len(ks))):
-            row = k + 1
-            if jhi[i].max() + 1 >= row:  # an edge lands in its own row
-                _fixed_point(H, G, MP, row, src, dst, c, jlo[i] + 1, jmid[i] + 1, jhi[i] + 1, usrc, starts)
-                continue
-            val = c + np.minimum(np.minimum(Gf[f0[i]], Gf[f1[i]]), Gf[f2[i]])
-            H[row, usrc] = np.minimum(H[row, usrc], np.minimum.reduceat(val, starts))
-            G[row] = MP[row] + H[row]
+    return _shared((problem.scorer, problem.translation), (problem.translation.translations_, lm_costs),
+                   ("graph", context, problem.start_id, problem.scale, problem.usable.tobytes()), make)
 
 
-def _fixed_point(H, G, MP, row, src, dst, c, i0, i1, i2, usrc, starts) -> None:
-    """Value iteration of H[row] to its fixed point (rows below are final)."""
-    val = c + np.minimum(np.minimum(G[i0, dst], G[i1, dst]), G[i2, dst])
-    H[row, usrc] = np.minimum(H[row, usrc], np.minimum.reduceat(val, starts))
-    G[row] = MP[row] + H[row]
-    intra = (i0 == row) | (i1 == row) | (i2 == row)
-    if not intra.any():
-        return
-    for _ in range(H.shape[1] + 1):  # after the first pass only same-row edges can improve
-        val = c[intra] + np.minimum(np.minimum(G[i0[intra], dst[intra]], G[i1[intra], dst[intra]]),
-                                    G[i2[intra], dst[intra]])
-        new = H[row].copy()
-        np.minimum.at(new, src[intra], val)
-        if np.array_equal(new, H[row]):
-            return
-        H[row] = new
-        G[row] = MP[row] + new
-    raise RuntimeError("Heuristic: value iteration did not converge (a negative cost?)")  # pragma: no cover
+#: what :func:`_shared` keeps: key -> (weak references, pinned objects, value), oldest first
+_SHARED: "OrderedDict[tuple, tuple]" = OrderedDict()
+#: the most values it keeps (then the oldest goes)
+_SHARED_MAX = 16
+
+
+def clear_shared_bounds() -> None:
+    """Forget the state enumerations and bound graphs shared by the Problems of one model (the
+    next bound of every model is built from scratch: what a fresh process pays)."""
+    _SHARED.clear()
+
+
+def _shared(weak: tuple, pinned: tuple, key: tuple, make: Callable[[], object]) -> object:
+    """``make()``, computed once per process for the same ``weak`` objects (the scorer and the
+    translation model: held by weak reference, so a dropped model frees its entries), the same
+    ``pinned`` objects (held: compared by identity, so a refitted translation model, whose table
+    is a new dict, misses) and an equal ``key``. The state enumeration and the bound's graph of a
+    model are what every task of one scene shares: a new Problem of that model pays only its
+    penalty rows and the DP. Objects that take no weak reference are not cached."""
+    full = tuple(id(o) for o in weak + pinned) + key
+    try:
+        hit = _SHARED.get(full)
+    except TypeError:  # a key that does not hash (a re-plan's seeds holding a neural state)
+        return make()
+    if hit is not None and all(r() is o for r, o in zip(hit[0], weak)) and \
+            all(a is b for a, b in zip(hit[1], pinned)):
+        _SHARED.move_to_end(full)
+        return hit[2]
+    value = make()
+    try:
+        refs = tuple(weakref.ref(o) for o in weak)
+    except TypeError:
+        return value
+    _SHARED[full] = (refs, pinned, value)
+    while len(_SHARED) > _SHARED_MAX:
+        _SHARED.popitem(last=False)
+    return value
 
 
 class Heuristic:
@@ -365,32 +417,9 @@ class Heuristic:
         self.from_m = float(from_m)
         # abstract nodes: contexts; edges: context -> next context with (translation, optimistic cost)
         self.context = context if lm_costs is not None else 1
-        ctx_index: dict[tuple[int, ...], int] = {}
-        ctx_last: list[int] = []
-
-        def ctx(key: tuple[int, ...]) -> int:
-            i = ctx_index.get(key)
-            if i is None:
-                i = ctx_index[key] = len(ctx_last)
-                ctx_last.append(key[-1])
-            return i
-
-        src, dst, tr, cst = [], [], [], []
-        if lm_costs is None:
-            for a, lst in enumerate(problem.succ):
-                for b, t, _ in lst:
-                    src.append(ctx((a,))), dst.append(ctx((b,))), tr.append(t), cst.append(0.0)
-        else:
-            succ_t = {(a, b): t for a, lst in enumerate(problem.succ) for b, t, _ in lst}
-            for (key, b), c in sorted(lm_costs.items()):
-                src.append(ctx(key)), dst.append(ctx(key[1:] + (b,))), tr.append(succ_t[(key[-1], b)])
-                cst.append(c)
-        ctx((-1,) * (self.context - 1) + (problem.start_id,))
-        self._ctx = ctx_index
-        last = np.array(ctx_last, dtype=np.int64)
-        N = len(ctx_last)
-        src_a, dst_a = np.array(src, dtype=np.int64), np.array(dst, dtype=np.int64)
-        t_a, c_a = np.array(tr, dtype=float), np.array(cst, dtype=float)
+        graph = _bound_graph(problem, lm_costs, self.context)
+        self._ctx = graph.ctx
+        last, N = graph.last, len(graph.last)
         # penalty table: allowed mask -> (V,) penalty of each pose (inf where it uses a forbidden limb)
         pen_of_mask = np.full((16, V), INF)
         unused_all = np.array([[_POPCOUNT[m & ~int(x) & 15] for x in problem.mask] for m in range(16)])
@@ -410,21 +439,18 @@ class Heuristic:
             first = int(np.argmin(same)) if not same.all() else K + 1
             first = min(first, int(previous._last_row) + 1)
         self._last_row = last_row
-        MP = MPt[:, last]  # (K + 1, N)
         if first > 0:
-            H, G = previous.H.copy(), MP + previous.H
+            H = previous.H.copy()
         else:
-            H = np.full((K + 1, N), INF)
-            G = np.full((K + 1, N), INF)  # G = MP + H, kept row by row
-            H[0, last == problem.end_id] = 0.0  # done cell: the end pose ends the plan
-            G[0] = MP[0] + H[0]
+            H = np.empty((K + 1, N))
         if first <= last_row:
             H[first:last_row + 1] = INF
             if first == 0:
-                H[0, last == problem.end_id] = 0.0
-            G[first:last_row + 1] = MP[first:last_row + 1] + H[first:last_row + 1]
-            _dp_rows(H, G, MP, src_a, dst_a, t_a, c_a, cell_m, first=first, last=last_row)
+                H[0, last == problem.end_id] = 0.0  # done cell: the end pose ends the plan
         H[last_row + 1:] = 0.0  # never queried from positions >= from_m: the trivial bound
+        if first <= last_row and graph.n_edges:
+            _cbound.dp_rows(H, MPt, last, graph.t_u, graph.tgt_dst, graph.tgt_tu, graph.start, graph.tgt, graph.cost,
+                            self.cell_m, POSITION_TOL_M, first, last_row)
         self.rows_computed = max(0, last_row + 1 - first)
         self.H = H
         self.D = D
@@ -481,7 +507,10 @@ def build_heuristic(problem: Problem, kind: str = _ASTAR.heuristic, *, max_state
                 previous._lm_key == _lm_key(problem, max_states, context, seeds):
             lm_costs = previous.lm_costs
         else:
-            lm_costs = optimistic_lm_costs(problem, max_states=max_states, context=context, seeds=seeds)
+            lm_costs = _shared((problem.scorer, problem.translation), (problem.translation.translations_,),
+                               ("lm_costs",) + _lm_key(problem, max_states, context, seeds)[2:],
+                               lambda: optimistic_lm_costs(problem, max_states=max_states, context=context,
+                                                           seeds=seeds))
         if lm_costs is None and kind == "lm":
             raise ConfigError(f"planner.heuristic=lm: the model has more than {max_states} reachable states "
                               "(a neural model?); use heuristic=auto or penalty")
