@@ -8,7 +8,10 @@ Model: the 5-gram Witten-Bell n-gram (conf/model/ngram.yaml) of the default corp
 (motionlm.prepare.default_corpus). Prints, per task: best_first (Algorithm 1, pruned) and astar
 iterations and times with their ratios, the exhaustive optimum's score beside astar's, astar plans
 per second (heuristic cached: computed once per Problem, kept in its ``heuristics``) and the cold
-time (heuristic included: a fresh Problem, median of ``--cold-repeats``); A* under the context-1, 2
+time (heuristic included: a fresh Problem, median of ``--cold-repeats``), twice: truly cold (the
+model's state enumeration and bound graph built too, as in a fresh process) and "shared" (a new
+Problem of the same model, which reuses them: what a second task of one scene pays; the search
+asserts the same plan and iterations); A* under the context-1, 2
 and 4 bounds must give the same optimum. Then the long walks (:func:`motionlm.planning.long_walk_task`:
 a right-hand window of 2 m every 4 m): A* within ``--long-s`` seconds and the beam (width 16) with
 its certified gap (its cost minus the certified lower bound; 0 proves it optimal), both with the bound
@@ -16,8 +19,8 @@ of ``--long-context`` poses and ``--long-cell-m`` cells (any values give an admi
 stays exact; a finer cell and a longer context tighten it and cost more to build). Then beam with
 the n-gram against beam with an LSTM scorer (same width, same heuristic).
 
-``--json PATH`` writes ``{"paper_task1": {"astar_cold_ms_median", "astar_cached_ms_median",
-"best_first_ms_median"}, ..., "long": {"6": {"astar_ms", "beam_gap"}, ...}}`` (``astar_ms`` null
+``--json PATH`` writes ``{"paper_task1": {"astar_cold_ms_median", "astar_cold_shared_ms_median",
+"astar_cached_ms_median", "best_first_ms_median"}, ..., "long": {"6": {"astar_ms", "beam_gap"}, ...}}`` (``astar_ms`` null
 where A* ran out of its budget; it includes building the bound).
 """
 
@@ -58,6 +61,7 @@ def main(argv=None) -> int:
     from motionlm.errors import NoPlanFound
     from motionlm.planning import (Problem, TranslationModel, astar, beam, best_first, build_heuristic,
                                    long_walk_task, paper_task, validate)
+    from motionlm.planning.search import clear_shared_bounds
 
     try:
         from motionlm.lm.factory import fit_scorer
@@ -83,19 +87,28 @@ def main(argv=None) -> int:
     print(f"start/end pose (neutral, feet side by side): {tasks[0].start_token}\n")
     paper_iters = {"paper_task1": 5171, "paper_task2": 7046, "paper_task3": 14052}
     hdr = (f"{'task':12} {'paper it':>8} {'bf it':>7} {'bf ms':>8} {'A* it':>6} {'A* ms':>7} {'it x':>6} "
-           f"{'time x':>7} {'A* cold ms':>10} {'plans/s':>8} {'A* score':>9} {'exhaust.':>9} {'bf score':>9}")
+           f"{'time x':>7} {'A* cold ms':>10} {'shared ms':>9} {'plans/s':>8} {'A* score':>9} {'exhaust.':>9} "
+           f"{'bf score':>9}")
     print(hdr)
     print("-" * len(hdr))
     ok = True
     record: dict = {}
     for task in tasks:
-        colds = []
+        colds, shared = [], []
         for _ in range(max(1, args.cold_repeats)):
+            clear_shared_bounds()  # truly cold: the model's state enumeration and bound graph too
             problem = Problem(task, lm, tm)  # a fresh problem: no heuristic built yet
             t0 = time.perf_counter()
             a_cold = astar(problem)
             colds.append(time.perf_counter() - t0)
-        cold = statistics.median(colds)
+            problem = Problem(task, lm, tm)  # a new task of the same model: its enumeration reused
+            t0 = time.perf_counter()
+            a_shared = astar(problem)
+            shared.append(time.perf_counter() - t0)
+            if a_shared.tokens != a_cold.tokens or a_shared.stats.iterations != a_cold.stats.iterations:
+                ok = False
+                print(f"A* with the shared enumeration differs on {task.name}")
+        cold, cold_shared = statistics.median(colds), statistics.median(shared)
         t_bf, bf = _time(lambda: best_first(problem), max(3, args.repeats // 4))
         t_a, a = _time(lambda: astar(problem), args.repeats)
         for p in (bf, a, a_cold):
@@ -120,11 +133,14 @@ def main(argv=None) -> int:
             print(f"A* bounds disagree on {task.name}: {agree} vs {a.score}")
         print(f"{task.name:12} {paper_iters[task.name]:8d} {bf.stats.iterations:7d} {t_bf * 1e3:8.1f} "
               f"{a.stats.iterations:6d} {t_a * 1e3:7.2f} {bf.stats.iterations / a.stats.iterations:6.1f} "
-              f"{t_bf / t_a:7.1f} {cold * 1e3:10.1f} {1.0 / t_a:8.1f} {a.score:9.4f} {ex:>9} {bf.score:9.4f}")
-        record[task.name] = {"astar_cold_ms_median": cold * 1e3, "astar_cached_ms_median": t_a * 1e3,
-                             "best_first_ms_median": t_bf * 1e3}
+              f"{t_bf / t_a:7.1f} {cold * 1e3:10.1f} {cold_shared * 1e3:9.1f} {1.0 / t_a:8.1f} {a.score:9.4f} "
+              f"{ex:>9} {bf.score:9.4f}")
+        record[task.name] = {"astar_cold_ms_median": cold * 1e3, "astar_cold_shared_ms_median": cold_shared * 1e3,
+                             "astar_cached_ms_median": t_a * 1e3, "best_first_ms_median": t_bf * 1e3}
     print(f"A* plans/s, bound built fresh: "
-          + " / ".join(f"{1e3 / r['astar_cold_ms_median']:.1f}" for r in record.values()) + " (target >= 100); "
+          + " / ".join(f"{1e3 / r['astar_cold_ms_median']:.1f}" for r in record.values()) + " truly cold, "
+          + " / ".join(f"{1e3 / r['astar_cold_shared_ms_median']:.1f}" for r in record.values())
+          + " with the model's state enumeration shared (target >= 100); "
           + "bound cached: " + " / ".join(f"{1e3 / r['astar_cached_ms_median']:.0f}" for r in record.values())
           + " (target >= 500)")
 

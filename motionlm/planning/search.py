@@ -226,23 +226,22 @@ def optimistic_lm_costs(problem: Problem, *, max_states: int = 50_000, context: 
     seen = set(layer)
     cost: dict[tuple[tuple[int, ...], int], float] = {}
     succ = [[b for b, _, _ in lst] for lst in problem.succ]
-    advanced: dict[tuple, Hashable] = {}  # (state, pose) -> the state after it: many contexts share a state
+    # (state, last pose) -> [(next pose, -log10 P, the state after it)]: many contexts share them
+    steps: dict[tuple, list[tuple[int, float, Hashable]]] = {}
     while layer:
         nxt = []
         for chunk_start in range(0, len(layer), 1024):
             chunk = layer[chunk_start:chunk_start + 1024]
-            rows = scorer.logprobs([s for s, _ in chunk]).tolist()
-            for (s, ctx), row in zip(chunk, rows):
+            todo = list(dict.fromkeys((s, ctx[-1]) for s, ctx in chunk if (s, ctx[-1]) not in steps))
+            if todo:
+                rows = scorer.logprobs([s for s, _ in todo]).tolist()
+                for (s, a), row in zip(todo, rows):
+                    steps[(s, a)] = [(b, -row[b], scorer.advance(s, b)) for b in succ[a] if row[b] != -INF]
+            for s, ctx in chunk:
                 tail = ctx[1:]
-                for b in succ[ctx[-1]]:
-                    lp = row[b]
-                    if lp == -INF:
-                        continue
-                    if -lp < cost.get((ctx, b), INF):
-                        cost[(ctx, b)] = -lp
-                    s2 = advanced.get((s, b))
-                    if s2 is None:
-                        s2 = advanced[(s, b)] = scorer.advance(s, b)
+                for b, c, s2 in steps[(s, ctx[-1])]:
+                    if c < cost.get((ctx, b), INF):
+                        cost[(ctx, b)] = c
                     key = (s2, tail + (b,))
                     if key not in seen:
                         seen.add(key)
@@ -305,37 +304,52 @@ class _BoundGraph:
 
     __slots__ = ("ctx", "last", "start", "tgt", "cost", "t_u", "tgt_dst", "tgt_tu", "n_edges")
 
-    def __init__(self, ctx: dict[tuple[int, ...], int], src: list[int], dst: list[int], t: list[float],
-                 cost: list[float]) -> None:
-        self.ctx = ctx
-        self.last = np.array([key[-1] for key in ctx], dtype=np.int64)
-        src_a = np.array(src, dtype=np.int64)
-        order = np.argsort(src_a, kind="stable")
-        self.n_edges = len(src)
-        self.start = np.searchsorted(src_a[order], np.arange(len(ctx) + 1)).astype(np.int64)
-        self.cost = np.array(cost, dtype=float)[order]
-        t_u, t_inv = np.unique(np.array(t, dtype=float), return_inverse=True)
+    def __init__(self, keys: np.ndarray, t: np.ndarray, cost: np.ndarray, start_ctx: tuple[int, ...]) -> None:
+        """keys: (E, context + 1) the edges' contexts and next pose, in the order that numbers the
+        contexts (by first appearance over source, destination, source, ...; ``start_ctx`` last);
+        t, cost: (E,) their translations and costs."""
+        E, width = keys.shape
+        seq = np.empty((2 * E + 1, width - 1), dtype=np.int64)
+        seq[0:2 * E:2], seq[1:2 * E:2], seq[2 * E] = keys[:, :-1], keys[:, 1:], start_ctx
+        uniq, first, inv = np.unique(seq, axis=0, return_index=True, return_inverse=True)
+        rank = np.argsort(first)  # the contexts in order of first appearance
+        ids = np.empty(len(uniq), dtype=np.int64)
+        ids[rank] = np.arange(len(uniq))
+        ids = ids[inv.reshape(-1)]
+        ordered = uniq[rank]
+        self.ctx = {tuple(row): i for i, row in enumerate(ordered.tolist())}
+        self.last = np.ascontiguousarray(ordered[:, -1])
+        src, dst = ids[0:2 * E:2], ids[1:2 * E:2]
+        order = np.argsort(src, kind="stable")
+        self.n_edges = E
+        self.start = np.searchsorted(src[order], np.arange(len(uniq) + 1)).astype(np.int64)
+        self.cost = np.ascontiguousarray(cost[order], dtype=float)
+        t_u, t_inv = np.unique(t, return_inverse=True)
         self.t_u = t_u if t_u.size else np.zeros(1)
-        tgt, inv = np.unique(np.array(dst, dtype=np.int64) * len(self.t_u) + t_inv.reshape(-1), return_inverse=True)
-        self.tgt = inv.reshape(-1).astype(np.int64)[order]
+        tgt, tinv = np.unique(dst * len(self.t_u) + t_inv.reshape(-1), return_inverse=True)
+        self.tgt = tinv.reshape(-1).astype(np.int64)[order]
         self.tgt_dst, self.tgt_tu = tgt // len(self.t_u), tgt % len(self.t_u)
 
 
 def _bound_graph(problem: Problem, lm_costs: dict | None, context: int) -> _BoundGraph:
     """The bound's graph for ``problem`` (shared by the problems of one model, :func:`_shared`).
-    Contexts are numbered in order of first appearance over the edges (sorted by (context, next
-    pose)), the start context last if no edge has it."""
+    Edges: every known transition (penalty-only, context 1) or every (context, next pose) of
+    ``lm_costs`` sorted; contexts are numbered in order of first appearance over the edges, the
+    start context last if no edge has it."""
     def make() -> _BoundGraph:
         if lm_costs is None:
-            pairs = [((a,), (b,), t, 0.0) for a, lst in enumerate(problem.succ) for b, t, _ in lst]
+            keys = np.array([(a, b) for a, lst in enumerate(problem.succ) for b, _, _ in lst], dtype=np.int64)
+            t = np.array([t for lst in problem.succ for _, t, _ in lst], dtype=float)
+            cost = np.zeros(len(t))
         else:
+            keys = np.array([key + (b,) for key, b in lm_costs], dtype=np.int64)
+            cost = np.fromiter(lm_costs.values(), dtype=float, count=len(lm_costs))
+            order = np.lexsort(keys.T[::-1]) if len(keys) else np.zeros(0, np.int64)  # sorted(lm_costs)
+            keys, cost = keys[order], cost[order]
             succ_t = {(a, b): t for a, lst in enumerate(problem.succ) for b, t, _ in lst}
-            pairs = [(key, key[1:] + (b,), succ_t[(key[-1], b)], c) for (key, b), c in sorted(lm_costs.items())]
-        index = dict.fromkeys(x for s_, d_, _, _ in pairs for x in (s_, d_))
-        index[(-1,) * (context - 1) + (problem.start_id,)] = None
-        ctx = {key: i for i, key in enumerate(index)}
-        return _BoundGraph(ctx, [ctx[p[0]] for p in pairs], [ctx[p[1]] for p in pairs], [p[2] for p in pairs],
-                           [p[3] for p in pairs])
+            t = np.array([succ_t[ab] for ab in zip(keys[:, -2].tolist(), keys[:, -1].tolist())], dtype=float)
+        keys = keys.reshape(-1, context + 1)
+        return _BoundGraph(keys, t.reshape(-1), cost, (-1,) * (context - 1) + (problem.start_id,))
 
     return _shared((problem.scorer, problem.translation), (problem.translation.translations_, lm_costs),
                    ("graph", context, problem.start_id, problem.scale, problem.usable.tobytes()), make)
