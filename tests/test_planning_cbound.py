@@ -252,6 +252,20 @@ class TestSharedAcrossProblems:
         assert h4.lm_costs is not h3.lm_costs and h4.lm_costs == h3.lm_costs
 
 
+    def test_a_replans_seeded_enumeration_is_not_kept(self):
+        search.clear_shared_bounds()
+        lm = MODELS["trigram"]
+        problem = Problem(paper_task(1), lm, TM)
+        h0 = build_heuristic(problem)
+        kept = len(search._SHARED)
+        seed = (lm.advance(lm.advance(lm.initial_state(), problem.start_id), problem.start_id),
+                (-1, problem.start_id, problem.start_id))
+        h = build_heuristic(problem, from_m=0.5, seeds=[seed])
+        assert len(search._SHARED) == kept and h.lm_costs is not h0.lm_costs
+        ref = reference_bound(problem, optimistic_lm_costs(problem, context=3, seeds=[seed]), from_m=0.5)
+        _assert_same(h, ref)
+
+
 def test_the_kernel_refuses_arrays_of_the_wrong_kind():
     from motionlm.planning import _cbound
 

@@ -335,7 +335,9 @@ def _bound_graph(problem: Problem, lm_costs: dict | None, context: int) -> _Boun
     """The bound's graph for ``problem`` (shared by the problems of one model, :func:`_shared`).
     Edges: every known transition (penalty-only, context 1) or every (context, next pose) of
     ``lm_costs`` sorted; contexts are numbered in order of first appearance over the edges, the
-    start context last if no edge has it."""
+    start context last if no edge has it. Shared only for the penalty-only bound and for an
+    ``lm_costs`` that is itself shared (not a re-plan's seeded enumeration, nor a caller's dict,
+    which could change)."""
     def make() -> _BoundGraph:
         if lm_costs is None:
             keys = np.array([(a, b) for a, lst in enumerate(problem.succ) for b, _, _ in lst], dtype=np.int64)
@@ -351,6 +353,8 @@ def _bound_graph(problem: Problem, lm_costs: dict | None, context: int) -> _Boun
         keys = keys.reshape(-1, context + 1)
         return _BoundGraph(keys, t.reshape(-1), cost, (-1,) * (context - 1) + (problem.start_id,))
 
+    if lm_costs is not None and not any(entry[2] is lm_costs for entry in _SHARED.values()):
+        return make()  # a re-plan's seeded enumeration, or a caller's own dict: not shared
     return _shared((problem.scorer, problem.translation), (problem.translation.translations_, lm_costs),
                    ("graph", context, problem.start_id, problem.scale, problem.usable.tobytes()), make)
 
@@ -520,6 +524,8 @@ def build_heuristic(problem: Problem, kind: str = _ASTAR.heuristic, *, max_state
         if previous is not None and previous.lm_costs is not None and previous.context == context and \
                 previous._lm_key == _lm_key(problem, max_states, context, seeds):
             lm_costs = previous.lm_costs
+        elif seeds:  # a re-plan's own enumeration (from its current state): nothing to share
+            lm_costs = optimistic_lm_costs(problem, max_states=max_states, context=context, seeds=seeds)
         else:
             lm_costs = _shared((problem.scorer, problem.translation), (problem.translation.translations_,),
                                ("lm_costs",) + _lm_key(problem, max_states, context, seeds)[2:],
