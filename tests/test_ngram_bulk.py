@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from motionlm.lm.ngram import estimate
-from motionlm.lm.ngram import arpa, counts as counts_mod
+from motionlm.lm.ngram import arpa
 from motionlm.lm.ngram.counts import count_sentences, count_text, read_text
 
 _RNG = np.random.default_rng(3)
@@ -24,20 +24,20 @@ def test_vectorised_writer_is_the_line_writer(smoothing, order):
     assert arpa.arpa_text(lm) == arpa._arpa_text_lines(lm)  # noqa: SLF001
 
 
-def test_writer_keeps_signed_zero_log0_and_tiny_chunks(monkeypatch):
+def test_writer_keeps_signed_zero_and_log0():
     lm = estimate(CORPUS, order=2, smoothing="wb", cutoffs="none")
     t1 = lm.tables[1]
     t1.bow[np.flatnonzero(t1.node)[:2]] = np.float32(-0.0)  # "%.7g" writes -0 and 0 apart
     t1.logp[np.flatnonzero(t1.has)[-1]] = np.float32(-120.0)  # log 0: -99
-    monkeypatch.setattr(arpa, "_CHUNK_BYTES", 40)  # one row a chunk
     got = arpa.arpa_text(lm)
     assert got == arpa._arpa_text_lines(lm)  # noqa: SLF001
     assert "\t-0\n" in got and "-99\t" in got
 
 
-def test_writer_with_a_nul_in_a_word_falls_back():
+def test_writer_with_a_nul_in_a_word():
     lm = estimate([["a\x00b", "c"], ["c", "a\x00b"]], order=2, smoothing="wb", cutoffs="none")
     assert "a\x00b c" in arpa.arpa_text(lm)
+    assert arpa.arpa_text(lm) == arpa._arpa_text_lines(lm)  # noqa: SLF001
 
 
 TRICKY = ("\ufeffa b c\r\n\n  \t \n<s> a b </s>\n<s>\n</s>\n<s> </s>\n</s> a <s>\na </s> b\n<s> <s> a\na b </s> </s>\n"
@@ -45,11 +45,10 @@ TRICKY = ("\ufeffa b c\r\n\n  \t \n<s> a b </s>\n<s>\n</s>\n<s> </s>\n</s> a <s>
 
 
 @pytest.mark.parametrize("vocab", [None, ["a", "b", "x"]])
-@pytest.mark.parametrize("chunk", [1 << 23, 7])
-def test_count_text_equals_read_text_then_count(tmp_path, monkeypatch, vocab, chunk):
+@pytest.mark.parametrize("text", [TRICKY, TRICKY + "\n", "a\x0bb\x0cc\u3000d e\u2028f\n\x85g h\xa0\n", "one"])
+def test_count_text_equals_read_text_then_count(tmp_path, vocab, text):
     p = tmp_path / "t.txt"
-    p.write_text(TRICKY, encoding="utf-8")
-    monkeypatch.setattr(counts_mod, "_TEXT_CHUNK_CHARS", chunk)
+    p.write_text(text, encoding="utf-8", newline="")
     sents, n_lines = read_text(p)
     want = count_sentences(sents, 3, vocab)
     got, stats = count_text(p, 3, vocab)

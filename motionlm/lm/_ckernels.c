@@ -733,9 +733,382 @@ out:
     return res;
 }
 
+/* ------------------------------------------------------------------ counting (ngram-count -text) */
+/* text_ids(text): the words of SRILM training text as ids, in one pass over its UTF-8 bytes:
+ * words split on " \t\r" (SRILM's strtok separators; every other character, a no-break space
+ * included, stays inside its word), every line end a 0 ("\n", and the end of a last line that
+ * has none), every word its id in order of
+ * first occurrence, from 1. Returns (ids, words): ids a bytearray of int32, words the distinct
+ * words (str) in id order (words[i] has id i + 1); None where the text has no UTF-8 form (a lone
+ * surrogate: the caller's Python path decides). counts.py's count_text builds the sentences. */
+static PyObject *text_ids(PyObject *self, PyObject *args) {
+    PyObject *text;
+    if (!PyArg_ParseTuple(args, "U", &text)) return NULL;
+    Py_ssize_t size;
+    const char *buf = PyUnicode_AsUTF8AndSize(text, &size);
+    if (!buf) {
+        if (!PyErr_ExceptionMatches(PyExc_UnicodeEncodeError)) return NULL;
+        PyErr_Clear();
+        Py_RETURN_NONE;
+    }
+    const char *p = buf, *end = buf + size;
+    Py_ssize_t n_out = 0;  /* words and line ends: the exact size of ids */
+    for (const char *q = p; q < end;) {
+        if (*q == '\n') { n_out++; q++; continue; }
+        if (IS_SEP(*q)) { q++; continue; }
+        n_out++;
+        while (q < end && *q != '\n' && !IS_SEP(*q)) q++;
+    }
+    const int open_last = size > 0 && buf[size - 1] != '\n';
+    n_out += open_last;
+    PyObject *ids = PyByteArray_FromStringAndSize(NULL, n_out * 4), *words = NULL, *res = NULL;
+    WordTable wt = {NULL, NULL, 63, 0};
+    Py_ssize_t cap = 32;
+    if (!ids) return NULL;
+    wt.words = PyMem_Malloc(cap * sizeof(Tok));
+    wt.slots = PyMem_Malloc((wt.mask + 1) * sizeof(int32_t));
+    if (!wt.words || !wt.slots) { PyErr_NoMemory(); goto out; }
+    memset(wt.slots, 0xff, (wt.mask + 1) * sizeof(int32_t));
+    int32_t *o = (int32_t *)PyByteArray_AS_STRING(ids);
+    while (p < end) {
+        if (*p == '\n') { *o++ = 0; p++; continue; }
+        if (IS_SEP(*p)) { p++; continue; }
+        const char *w0 = p;
+        while (p < end && *p != '\n' && !IS_SEP(*p)) p++;
+        Tok t = {w0, p - w0};
+        if (wt.n >= INT32_MAX - 1) { PyErr_SetString(PyExc_OverflowError, "text_ids: more than 2**31 distinct words"); goto out; }
+        if (wt.n == cap) {
+            Tok *nw = PyMem_Realloc(wt.words, 2 * cap * sizeof(Tok));
+            if (!nw) { PyErr_NoMemory(); goto out; }
+            wt.words = nw;
+            cap *= 2;
+        }
+        if ((uint64_t)wt.n * 2 >= wt.mask) {  /* keep the table at most half full: rehash into twice the slots */
+            const uint64_t mask = wt.mask * 2 + 1;
+            int32_t *slots = PyMem_Malloc((mask + 1) * sizeof(int32_t));
+            if (!slots) { PyErr_NoMemory(); goto out; }
+            memset(slots, 0xff, (mask + 1) * sizeof(int32_t));
+            for (Py_ssize_t i = 0; i < wt.n; i++) {
+                uint64_t s = word_hash(wt.words[i].p, wt.words[i].n) & mask;
+                while (slots[s] >= 0) s = (s + 1) & mask;
+                slots[s] = (int32_t)i;
+            }
+            PyMem_Free(wt.slots);
+            wt.slots = slots;
+            wt.mask = mask;
+        }
+        int32_t r = word_find(&wt, t, 0);
+        if (r < 0) r = word_find(&wt, t, 1);
+        *o++ = r + 1;
+    }
+    if (open_last) *o++ = 0;
+    if (!(words = PyList_New(wt.n))) goto out;
+    for (Py_ssize_t i = 0; i < wt.n; i++) {
+        PyObject *w = PyUnicode_DecodeUTF8(wt.words[i].p, wt.words[i].n, "strict");
+        if (!w) goto out;
+        PyList_SET_ITEM(words, i, w);
+    }
+    res = PyTuple_Pack(2, ids, words);
+out:
+    PyMem_Free(wt.words);
+    PyMem_Free(wt.slots);
+    Py_XDECREF(ids);
+    Py_XDECREF(words);
+    return res;
+}
+
+static inline int64_t int_at(const Py_buffer *v, Py_ssize_t i) {
+    return v->itemsize == 4 ? ((const int32_t *)v->buf)[i] : ((const int64_t *)v->buf)[i];
+}
+
+static int int_arg(PyObject *obj, Py_buffer *v, int writable, const char *fn, const char *what, int sizes) {
+    /* sizes: 4, 8 or 12 (either) */
+    if (PyObject_GetBuffer(obj, v, PyBUF_C_CONTIGUOUS | (writable ? PyBUF_WRITABLE : 0)) < 0) return -1;
+    if (!((v->itemsize == 4 && (sizes & 4)) || (v->itemsize == 8 && (sizes & 8))) || v->len % v->itemsize) {
+        PyBuffer_Release(v);
+        PyErr_Format(PyExc_TypeError, "%s: %s must be a contiguous %s array", fn, what,
+                     sizes == 4 ? "int32" : sizes == 8 ? "64-bit" : "int32 or int64");
+        return -1;
+    }
+    return 0;
+}
+
+/* ngram_keys(seq, left, row_prev, k, base, pbits): the sort keys of the k-grams (k >= 2) of the
+ * padded id stream seq (int32, n positions; left[i], int32 or int64, the positions from i to its
+ * sentence's end; row_prev[i], int32, the row of the (k-1)-gram at i), one for every position i
+ * with left[i] >= k, in position order: key = row_prev[i] * base + seq[i + k - 1], shifted left
+ * by pbits and the position in the low pbits bits (pbits 0: the key alone). Returns a bytearray
+ * of uint64 (the caller checked that key and position fit in 64 bits). */
+static PyObject *ngram_keys(PyObject *self, PyObject *args) {
+    PyObject *o_seq, *o_left, *o_prev;
+    int k, pbits;
+    long long base;
+    if (!PyArg_ParseTuple(args, "OOOiLi", &o_seq, &o_left, &o_prev, &k, &base, &pbits)) return NULL;
+    Py_buffer seq, left, prev;
+    PyObject *out = NULL;
+    if (int_arg(o_seq, &seq, 0, "ngram_keys", "seq", 4) < 0) return NULL;
+    if (int_arg(o_left, &left, 0, "ngram_keys", "left", 12) < 0) { PyBuffer_Release(&seq); return NULL; }
+    if (int_arg(o_prev, &prev, 0, "ngram_keys", "row_prev", 4) < 0) { PyBuffer_Release(&seq); PyBuffer_Release(&left); return NULL; }
+    const Py_ssize_t n = seq.len / 4;
+    if (left.len / left.itemsize != n || prev.len / 4 != n || k < 2 || base < 1 || pbits < 0 || pbits > 63) {
+        PyErr_SetString(PyExc_ValueError, "ngram_keys: seq, left and row_prev of one length, k >= 2, base >= 1, 0 <= pbits < 64");
+        goto done;
+    }
+    const int32_t *sq = seq.buf, *rp = prev.buf;
+    Py_ssize_t m = 0;
+    for (Py_ssize_t i = 0; i < n; i++) m += int_at(&left, i) >= k;
+    if (!(out = PyByteArray_FromStringAndSize(NULL, m * 8))) goto done;
+    uint64_t *o = (uint64_t *)PyByteArray_AS_STRING(out);
+    for (Py_ssize_t i = 0; i < n; i++)
+        if (int_at(&left, i) >= k)
+            *o++ = (((uint64_t)rp[i] * (uint64_t)base + (uint64_t)sq[i + k - 1]) << pbits) | (uint64_t)(pbits ? i : 0);
+done:
+    PyBuffer_Release(&seq);
+    PyBuffer_Release(&left);
+    PyBuffer_Release(&prev);
+    return out;
+}
+
+/* ngram_rows(sorted, pbits, positions, row_prev, row): the rows of one order from its sorted keys
+ * (ngram_keys' values, sorted; pbits > 0: each holds its position, positions is None; pbits 0:
+ * keys alone, positions[j], int64, the position of sorted[j]). Every distinct key is a row, in
+ * order. Fills row (int32, n: the row of the n-gram at each position, -1 where none) and returns
+ * (keys, counts, suffix): bytearrays of int64 per row; suffix = row_prev[position + 1], the row of
+ * the n-gram without its oldest word (the same for every position of one n-gram). */
+static PyObject *ngram_rows(PyObject *self, PyObject *args) {
+    PyObject *o_sorted, *o_pos, *o_prev, *o_row;
+    int pbits;
+    if (!PyArg_ParseTuple(args, "OiOOO", &o_sorted, &pbits, &o_pos, &o_prev, &o_row)) return NULL;
+    Py_buffer srt, pos, prev, row;
+    int got = 0, have_pos = o_pos != Py_None;
+    PyObject *res = NULL, *arrs[3] = {NULL, NULL, NULL};
+    if (int_arg(o_sorted, &srt, 0, "ngram_rows", "sorted", 8) < 0) goto done;
+    got = 1;
+    if (have_pos && int_arg(o_pos, &pos, 0, "ngram_rows", "positions", 8) < 0) goto done;
+    got = 2;
+    if (int_arg(o_prev, &prev, 0, "ngram_rows", "row_prev", 4) < 0) goto done;
+    got = 3;
+    if (int_arg(o_row, &row, 1, "ngram_rows", "row", 4) < 0) goto done;
+    got = 4;
+    const Py_ssize_t m = srt.len / 8, n = row.len / 4;
+    if (prev.len / 4 != n || pbits < 0 || pbits > 63 || (pbits == 0) != have_pos || (have_pos && pos.len / 8 != m)) {
+        PyErr_SetString(PyExc_ValueError, "ngram_rows: row_prev and row of one length; positions (int64, one per key) exactly when pbits is 0");
+        goto done;
+    }
+    const uint64_t *sv = srt.buf;
+    const int64_t *pv = have_pos ? pos.buf : NULL;
+    const int32_t *rp = prev.buf;
+    int32_t *ro = row.buf;
+    const uint64_t pmask = pbits ? (1ULL << pbits) - 1 : 0;
+    Py_ssize_t g = 0;
+    for (Py_ssize_t j = 0; j < m; j++) g += j == 0 || (sv[j] >> pbits) != (sv[j - 1] >> pbits);
+    if (g > INT32_MAX) { PyErr_SetString(PyExc_OverflowError, "ngram_rows: 2**31 rows or more in one order"); goto done; }
+    for (int t = 0; t < 3; t++)
+        if (!(arrs[t] = PyByteArray_FromStringAndSize(NULL, g * 8))) goto done;
+    int64_t *ko = (int64_t *)PyByteArray_AS_STRING(arrs[0]), *co = (int64_t *)PyByteArray_AS_STRING(arrs[1]),
+            *so = (int64_t *)PyByteArray_AS_STRING(arrs[2]);
+    memset(ro, 0xff, (size_t)n * 4);
+    g = -1;
+    for (Py_ssize_t j = 0; j < m; j++) {
+        const uint64_t key = sv[j] >> pbits;
+        const Py_ssize_t i = pv ? (Py_ssize_t)pv[j] : (Py_ssize_t)(sv[j] & pmask);
+        if (i < 0 || i + 1 >= n) { PyErr_SetString(PyExc_ValueError, "ngram_rows: a position outside the stream"); goto done; }
+        if (g < 0 || (int64_t)key != ko[g]) {
+            g++;
+            ko[g] = (int64_t)key;
+            co[g] = 0;
+            so[g] = rp[i + 1];
+        }
+        co[g]++;
+        ro[i] = (int32_t)g;
+    }
+    res = PyTuple_Pack(3, arrs[0], arrs[1], arrs[2]);
+done:
+    for (int t = 0; t < 3; t++) Py_XDECREF(arrs[t]);
+    if (got >= 4) PyBuffer_Release(&row);
+    if (got >= 3) PyBuffer_Release(&prev);
+    if (got >= 2 && have_pos) PyBuffer_Release(&pos);
+    if (got >= 1) PyBuffer_Release(&srt);
+    return res;
+}
+
+/* ------------------------------------------------------------------ ARPA writing */
+/* the "%.7g" strings of float32 values (arpa.py's _fmt: log 0 and anything <= -99 as "-99"), each
+   distinct bit pattern formatted once by PyOS_double_to_string (Python's own "%.7g") and kept in
+   an open-addressing table (-0 and 0 apart, as "%.7g" writes them apart) */
+typedef struct {
+    uint32_t *bits;     /* the value's bit pattern per slot */
+    uint32_t *off;      /* its string's offset in pool, UINT32_MAX: empty slot */
+    unsigned char *len;
+    uint64_t mask;
+    Py_ssize_t n;
+    char *pool;
+    size_t pool_len, pool_cap;
+} NumCache;
+
+static int numcache_init(NumCache *c) {
+    c->mask = 4095;
+    c->n = 0;
+    c->pool_len = 0;
+    c->pool_cap = 1 << 16;
+    c->bits = PyMem_Malloc((c->mask + 1) * 4);
+    c->off = PyMem_Malloc((c->mask + 1) * 4);
+    c->len = PyMem_Malloc(c->mask + 1);
+    c->pool = PyMem_Malloc(c->pool_cap);
+    if (!c->bits || !c->off || !c->len || !c->pool) { PyErr_NoMemory(); return -1; }
+    memset(c->off, 0xff, (c->mask + 1) * 4);
+    return 0;
+}
+
+static void numcache_free(NumCache *c) {
+    PyMem_Free(c->bits);
+    PyMem_Free(c->off);
+    PyMem_Free(c->len);
+    PyMem_Free(c->pool);
+}
+
+static inline uint64_t bits_slot(uint32_t b, uint64_t mask) { return ((uint64_t)b * HASH_MULT >> 20) & mask; }
+
+/* the string of v: *p and *n; -1 on an error (set) */
+static int numcache_get(NumCache *c, float v, const char **p, Py_ssize_t *n) {
+    uint32_t b;
+    memcpy(&b, &v, 4);
+    uint64_t s = bits_slot(b, c->mask);
+    while (c->off[s] != UINT32_MAX) {
+        if (c->bits[s] == b) { *p = c->pool + c->off[s]; *n = c->len[s]; return 0; }
+        s = (s + 1) & c->mask;
+    }
+    char tmp[64];
+    const char *str = tmp;
+    Py_ssize_t len;
+    char *owned = NULL;
+    if (v == -INFINITY || v <= -99.0f) { str = "-99"; len = 3; }
+    else {
+        if (!(owned = PyOS_double_to_string((double)v, 'g', 7, 0, NULL))) return -1;
+        str = owned;
+        len = (Py_ssize_t)strlen(owned);
+    }
+    if (len > 255) { PyMem_Free(owned); PyErr_SetString(PyExc_ValueError, "arpa_section: a number's text is too long"); return -1; }
+    if (c->pool_len + (size_t)len > c->pool_cap) {
+        size_t cap = c->pool_cap * 2 + (size_t)len;
+        char *np_ = PyMem_Realloc(c->pool, cap);
+        if (!np_) { PyMem_Free(owned); PyErr_NoMemory(); return -1; }
+        c->pool = np_;
+        c->pool_cap = cap;
+    }
+    if (c->pool_len + (size_t)len >= UINT32_MAX) { PyMem_Free(owned); PyErr_NoMemory(); return -1; }
+    memcpy(c->pool + c->pool_len, str, (size_t)len);
+    PyMem_Free(owned);
+    c->bits[s] = b;
+    c->off[s] = (uint32_t)c->pool_len;
+    c->len[s] = (unsigned char)len;
+    c->pool_len += (size_t)len;
+    *p = c->pool + c->off[s];
+    *n = len;
+    if (++c->n * 2 > (Py_ssize_t)c->mask) {  /* grow: rehash into twice the slots */
+        const uint64_t mask = c->mask * 2 + 1;
+        uint32_t *bits = PyMem_Malloc((mask + 1) * 4), *off = PyMem_Malloc((mask + 1) * 4);
+        unsigned char *ln = PyMem_Malloc(mask + 1);
+        if (!bits || !off || !ln) { PyMem_Free(bits); PyMem_Free(off); PyMem_Free(ln); PyErr_NoMemory(); return -1; }
+        memset(off, 0xff, (mask + 1) * 4);
+        for (uint64_t i = 0; i <= c->mask; i++) {
+            if (c->off[i] == UINT32_MAX) continue;
+            uint64_t t = bits_slot(c->bits[i], mask);
+            while (off[t] != UINT32_MAX) t = (t + 1) & mask;
+            bits[t] = c->bits[i];
+            off[t] = c->off[i];
+            ln[t] = c->len[i];
+        }
+        PyMem_Free(c->bits);
+        PyMem_Free(c->off);
+        PyMem_Free(c->len);
+        c->bits = bits;
+        c->off = off;
+        c->len = ln;
+        c->mask = mask;
+    }
+    return 0;
+}
+
+typedef struct { char *p; size_t n, cap; } Out;
+
+static inline int out_put(Out *o, const char *s, size_t n) {
+    if (o->n + n > o->cap) {
+        size_t cap = o->cap * 2 + n + 4096;
+        char *q = PyMem_Realloc(o->p, cap);
+        if (!q) { PyErr_NoMemory(); return -1; }
+        o->p = q;
+        o->cap = cap;
+    }
+    memcpy(o->p + o->n, s, n);
+    o->n += n;
+    return 0;
+}
+
+/* arpa_section(ids, k, words, lp, bow): the lines "lp<TAB>w1 w2 ... wk[<TAB>bow]\n" of one
+ * \k-grams: section, in the order of ids (int64, n rows of k word ids, oldest first), as bytes;
+ * words: the vocabulary's tokens as bytes (id order); lp, bow: float32 (n), "%.7g" of each, -99
+ * for log 0 and below -99; a NaN writes no field (a bow: the n-gram carries none). What
+ * arpa.py's _section_bytes writes, line for line. */
+static PyObject *arpa_section(PyObject *self, PyObject *args) {
+    PyObject *o_ids, *words, *o_lp, *o_bow;
+    int k;
+    if (!PyArg_ParseTuple(args, "OiO!OO", &o_ids, &k, &PyList_Type, &words, &o_lp, &o_bow)) return NULL;
+    Py_buffer ids, lp, bow;
+    int got = 0;
+    PyObject *res = NULL;
+    NumCache nc = {0};
+    Out o = {NULL, 0, 0};
+    if (PyObject_GetBuffer(o_ids, &ids, PyBUF_C_CONTIGUOUS) < 0) return NULL;
+    got = 1;
+    if (PyObject_GetBuffer(o_lp, &lp, PyBUF_C_CONTIGUOUS) < 0) goto done;
+    got = 2;
+    if (PyObject_GetBuffer(o_bow, &bow, PyBUF_C_CONTIGUOUS) < 0) goto done;
+    got = 3;
+    const Py_ssize_t n = lp.len / 4, V = PyList_GET_SIZE(words);
+    if (k < 1 || ids.len != n * k * 8 || bow.len != n * 4 || lp.len % 4) {
+        PyErr_SetString(PyExc_ValueError, "arpa_section: ids int64 (n, k), lp and bow float32 (n)");
+        goto done;
+    }
+    for (Py_ssize_t w = 0; w < V; w++)
+        if (!PyBytes_Check(PyList_GET_ITEM(words, w))) { PyErr_SetString(PyExc_TypeError, "arpa_section: words must be bytes"); goto done; }
+    if (numcache_init(&nc) < 0) goto done;
+    const int64_t *iv = ids.buf;
+    const float *lv = lp.buf, *bv = bow.buf;
+    for (Py_ssize_t r = 0; r < n; r++) {
+        const char *sp;
+        Py_ssize_t sn;
+        if (lv[r] == lv[r]) {
+            if (numcache_get(&nc, lv[r], &sp, &sn) < 0 || out_put(&o, sp, (size_t)sn) < 0 || out_put(&o, "\t", 1) < 0) goto done;
+        }
+        for (int j = 0; j < k; j++) {
+            const int64_t w = iv[r * k + j];
+            if (w < 0 || w >= V) { PyErr_SetString(PyExc_IndexError, "arpa_section: a word id outside the vocabulary"); goto done; }
+            PyObject *t = PyList_GET_ITEM(words, w);
+            if ((j && out_put(&o, " ", 1) < 0) || out_put(&o, PyBytes_AS_STRING(t), (size_t)PyBytes_GET_SIZE(t)) < 0) goto done;
+        }
+        if (bv[r] == bv[r]) {
+            if (out_put(&o, "\t", 1) < 0 || numcache_get(&nc, bv[r], &sp, &sn) < 0 || out_put(&o, sp, (size_t)sn) < 0) goto done;
+        }
+        if (out_put(&o, "\n", 1) < 0) goto done;
+    }
+    res = PyBytes_FromStringAndSize(o.p ? o.p : "", (Py_ssize_t)o.n);
+done:
+    numcache_free(&nc);
+    PyMem_Free(o.p);
+    if (got >= 3) PyBuffer_Release(&bow);
+    if (got >= 2) PyBuffer_Release(&lp);
+    PyBuffer_Release(&ids);
+    return res;
+}
+
 static PyMethodDef module_methods[] = {
     {"encode", encode, METH_VARARGS, "encode(sentences, index, unk, eos, out) -> count: token ids, eos after each sentence"},
     {"parse_arpa", parse_arpa, METH_VARARGS, "parse_arpa(text, order, max_order) -> (use_n, words, orders) or None"},
+    {"text_ids", text_ids, METH_VARARGS, "text_ids(text) -> (ids, words) or None: a training text's words as int32 ids, 0 a line end"},
+    {"arpa_section", arpa_section, METH_VARARGS, "arpa_section(ids, k, words, lp, bow) -> bytes: the lines of one \\k-grams: section"},
+    {"ngram_keys", ngram_keys, METH_VARARGS, "ngram_keys(seq, left, row_prev, k, base, pbits) -> uint64 sort keys of the k-grams"},
+    {"ngram_rows", ngram_rows, METH_VARARGS, "ngram_rows(sorted, pbits, positions, row_prev, row) -> (keys, counts, suffix)"},
     {NULL, NULL, 0, NULL},
 };
 

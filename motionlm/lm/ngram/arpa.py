@@ -43,42 +43,6 @@ def _fmt(x: float) -> str:
     return "%.7g" % float(x)
 
 
-_CHUNK_BYTES = 1 << 24  # the fixed-width rows formatted at once (16 MiB), whatever the words' length
-
-
-def _number_column(values: np.ndarray, lead: bytes, trail: bytes) -> np.ndarray:
-    """``lead + _fmt(v) + trail`` as a fixed-width bytes array (b"" where v is NaN): every distinct
-    float32 bit pattern is formatted once (-0.0 and 0.0 apart, as ``%.7g`` writes them apart)."""
-    v = np.ascontiguousarray(values, dtype=F32)
-    bits, inv = np.unique(v.view(np.uint32), return_inverse=True)
-    distinct = bits.view(F32).tolist()
-    strs = np.array([b"" if x != x else b"%s%s%s" % (lead, _fmt(x).encode("ascii"), trail) for x in distinct] or [b""],
-                    dtype="S")
-    return strs[inv.reshape(-1)]
-
-
-def _section_bytes(tok_first: np.ndarray, tok_next: np.ndarray, ids: np.ndarray, lp: np.ndarray,
-                   bow: np.ndarray) -> bytes:
-    """The lines ``lp<TAB>w1 w2 ... wk[<TAB>bow]`` of one ``\\k-grams:`` section, in the order of
-    ``ids`` (n, k): numpy's string ufuncs join fixed-width columns in C, a chunk of rows at a time;
-    the NUL padding is then removed (no word holds a NUL: the caller checks)."""
-    n, k = ids.shape
-    lp_s = _number_column(lp, b"", b"\t")
-    bow_s = _number_column(bow, b"\t", b"")
-    width = lp_s.itemsize + bow_s.itemsize + tok_first.itemsize + (k - 1) * tok_next.itemsize + 1
-    step = max(1, _CHUNK_BYTES // width)
-    parts = []
-    add = np.strings.add
-    for a in range(0, n, step):
-        b = min(n, a + step)
-        line = add(lp_s[a:b], tok_first[ids[a:b, 0]])
-        for j in range(1, k):
-            line = add(line, tok_next[ids[a:b, j]])
-        line = add(add(line, bow_s[a:b]), b"\n")
-        parts.append(line.tobytes().translate(None, b"\x00"))
-    return b"".join(parts)
-
-
 def _strcmp_order(rank: np.ndarray, ids: np.ndarray) -> np.ndarray:
     """The order SRILM writes the n-grams ``ids`` (n, k) in: ``np.lexsort`` of the words' byte ranks,
     keys (last word, w1, ..., w(k-1)), w(k-1) the primary one. Where the ranks of all k words fit in
@@ -98,17 +62,14 @@ def _strcmp_order(rank: np.ndarray, ids: np.ndarray) -> np.ndarray:
 def arpa_bytes(lm) -> bytes:
     """The ARPA file SRILM's ``ngram-count -lm`` writes for ``lm``, UTF-8 encoded: n-grams sorted
     by their words' bytes (strcmp), the last word first; numbers as ``%.7g`` of the float32 values
-    (``-99`` for log 0); the backoff weight only where the n-gram is a context."""
+    (``-99`` for log 0); the backoff weight only where the n-gram is a context. Each section's
+    lines are written by the compiled ``arpa_section`` (every distinct value formatted once, by
+    Python's own ``%.7g``), byte for byte what the line-by-line :func:`_arpa_text_lines` writes."""
     vocab = lm.vocab
-    toks = vocab.tokens
-    enc = [t.encode("utf-8") for t in toks]
-    if any(b"\x00" in t for t in enc):  # a NUL would be taken for padding: the line-by-line writer
-        return _arpa_text_lines(lm).encode("utf-8")
-    order_by_bytes = sorted(range(len(toks)), key=enc.__getitem__)
-    rank = np.empty(len(toks), dtype=np.int64)
-    rank[order_by_bytes] = np.arange(len(toks))
-    tok_first = np.array(enc or [b""], dtype="S")
-    tok_next = np.strings.add(b" ", tok_first)
+    enc = [t.encode("utf-8") for t in vocab.tokens]
+    order_by_bytes = sorted(range(len(enc)), key=enc.__getitem__)
+    rank = np.empty(len(enc), dtype=np.int64)
+    rank[order_by_bytes] = np.arange(len(enc))
     counts = lm.ngram_counts()
     head = "\n\\data\\\n" + "".join(f"ngram {k}={counts[k]}\n" for k in range(1, lm.order + 1))
     out = [head.encode("ascii")]
@@ -117,7 +78,9 @@ def arpa_bytes(lm) -> bytes:
         ids, lp, bow = lm.ngrams(k)
         if len(ids):
             perm = _strcmp_order(rank, ids)
-            out.append(_section_bytes(tok_first, tok_next, ids[perm], lp[perm], bow[perm]))
+            out.append(kernels.arpa_section(np.ascontiguousarray(ids[perm], dtype=np.int64), k, enc,
+                                            np.ascontiguousarray(lp[perm], dtype=F32), np.ascontiguousarray(bow[perm], dtype=F32)))
+            del ids, lp, bow, perm
     out.append(b"\n\\end\\\n")
     return b"".join(out)
 
@@ -128,7 +91,7 @@ def arpa_text(lm) -> str:
 
 
 def _arpa_text_lines(lm) -> str:
-    """:func:`arpa_text` line by line in Python: the writer for vocabularies with a NUL in a word."""
+    """:func:`arpa_text` line by line in Python: the reference the compiled writer is tested against."""
     vocab = lm.vocab
     toks = vocab.tokens
     order_by_bytes = sorted(range(len(toks)), key=lambda i: toks[i].encode("utf-8"))

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import gzip
 import os
-import re
 from itertools import chain, repeat
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,11 +22,10 @@ import numpy as np
 
 from motionlm._io import WORD_SEPARATORS, split_words, srilm_sentences, text_lines
 from motionlm.errors import CorpusFormatError
+from motionlm.lm import _kernels as kernels
 from motionlm.lm.scoring import BOS, EOS, UNK, Vocabulary
 
 MAX_ORDER = 9
-# characters str.split() takes for whitespace that SRILM keeps inside a word (as arpa._OTHER_WS)
-_SPLIT_ONLY_WS = re.compile("[\x0b\x0c\x1c-\x1f\x85\xa0\u1680\u2000-\u200a\u2028\u2029\u202f\u205f\u3000]")
 
 
 @dataclass(frozen=True)
@@ -95,50 +93,36 @@ def pad_sentences(ids: np.ndarray, lengths: np.ndarray, vocab: Vocabulary) -> tu
     return seq, sent_end, oovs
 
 
-def _group(key: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``np.unique(key, return_inverse=True, return_counts=True)`` with fewer temporaries (the
-    inverse as int32): (sorted distinct keys, group of every key, counts)."""
-    perm = np.argsort(key)
-    sk = key[perm]
-    new = np.empty(len(sk), dtype=bool)
-    new[:1] = True
-    np.not_equal(sk[1:], sk[:-1], out=new[1:])
-    firsts = np.flatnonzero(new)
-    keys = sk[firsts]
-    del sk
-    counts = np.diff(np.append(firsts, len(key))).astype(np.int64)
-    inv = np.empty(len(key), dtype=np.int32)
-    inv[perm] = np.cumsum(new, dtype=np.int32) - 1
-    return keys, inv, counts
-
-
 def count_ngrams(seq: np.ndarray, sent_end: np.ndarray, order: int, base: int) -> list[CountTable]:
-    """Count every n-gram of orders 1..order; tables[0] is the empty context. Row numbers per
-    position are int32 (a table holds fewer than 2**31 rows) to keep the working set small."""
+    """Count every n-gram of orders 1..order; tables[0] is the empty context. Order 1 is a
+    bincount; order k >= 2 sorts one uint64 per position, the k-gram's key (its prefix's row *
+    base + its last word) above the position's bits (``_kernels.ngram_keys``; ``np.sort`` of plain
+    integers, several times faster than an argsort), and reads the rows, counts and suffixes off
+    the sorted values (``_kernels.ngram_rows``). Where key and position do not fit in 64 bits the
+    keys alone are argsorted. Rows per position are int32 (a table holds fewer than 2**31 rows)."""
     n = len(seq)
+    seq = np.ascontiguousarray(seq, dtype=np.int32)
     left = np.arange(n, dtype=sent_end.dtype)
     np.subtract(sent_end, left, out=left)  # positions to the sentence end
-    tables: list[CountTable] = [CountTable(0, np.zeros(1, np.int64), np.array([n], np.int64), np.zeros(1, np.int64), base)]
-    row_prev = np.zeros(n, dtype=np.int32)  # row of the (k-1)-gram starting at each position
-    for k in range(1, order + 1):
-        if k == 1:
-            keys = np.arange(base, dtype=np.int64)
-            counts = np.bincount(seq, minlength=base).astype(np.int64)
-            row = seq.astype(np.int32)
-            suffix = np.zeros(base, dtype=np.int64)
-        else:
-            idx = np.flatnonzero(left >= k)
-            key = row_prev[idx].astype(np.int64)
-            key *= base
-            key += seq[idx + (k - 1)]
-            keys, inv, counts = _group(key)
-            del key
-            row = np.full(n, -1, dtype=np.int32)
-            row[idx] = inv
-            suffix = np.empty(len(keys), dtype=np.int64)
-            suffix[inv] = row_prev[idx + 1]  # the (k-1)-gram starting one position later
-            del idx, inv
-        tables.append(CountTable(k, keys.astype(np.int64), counts, suffix, base))
+    tables: list[CountTable] = [CountTable(0, np.zeros(1, np.int64), np.array([n], np.int64), np.zeros(1, np.int64), base),
+                                CountTable(1, np.arange(base, dtype=np.int64), np.bincount(seq, minlength=base).astype(np.int64),
+                                           np.zeros(base, dtype=np.int64), base)]
+    pbits = max(1, (n - 1).bit_length())  # a position's bits
+    row_prev = seq  # the row of the (k-1)-gram at each position (order 1: the word), -1 where none
+    for k in range(2, order + 1):
+        if (len(tables[k - 1]) * base - 1).bit_length() + pbits <= 64:
+            srt = np.frombuffer(kernels.ngram_keys(seq, left, row_prev, k, base, pbits), dtype=np.uint64)
+            srt.sort()
+            positions, shift = None, pbits
+        else:  # a vocabulary and corpus too big to pack: sort the keys alone, carrying their positions
+            key = np.frombuffer(kernels.ngram_keys(seq, left, row_prev, k, base, 0), dtype=np.uint64)
+            perm = np.argsort(key, kind="stable")
+            srt, positions, shift = key[perm], np.flatnonzero(left >= k)[perm], 0
+            del key, perm
+        row = np.empty(n, dtype=np.int32)
+        keys, counts, suffix = (np.frombuffer(a, dtype=np.int64) for a in kernels.ngram_rows(srt, shift, positions, row_prev, row))
+        del srt, positions
+        tables.append(CountTable(k, keys, counts, suffix, base))
         row_prev = row
     return tables
 
@@ -264,14 +248,11 @@ class TextStats:
     words: int
 
 
-_LINE_END = "\x00"  # stands for a line end in the split text: no text holds a NUL (_input_text refuses it)
-_TEXT_CHUNK_CHARS = 1 << 20  # the text is split into words 1M characters at a time (bounded memory)
-
-
 def count_text(path: str | os.PathLike, order: int, vocab_words: list[str] | None = None) -> tuple[NgramCounts, TextStats]:
     """``ngram-count -text PATH``: count the text file as :func:`count_sentences` counts
     ``read_text(path)``'s sentences (the same counts, vocabulary and OOVs), but straight into
-    int32 word ids, a chunk of lines at a time, with no Python list per sentence.
+    int32 word ids (the compiled ``text_ids``: one pass over the text's bytes, no Python string
+    per word, no list per sentence).
 
     Returns (counts, TextStats). Raises CorpusFormatError as :func:`read_text` does."""
     from motionlm._io import BOM
@@ -279,29 +260,13 @@ def count_text(path: str | os.PathLike, order: int, vocab_words: list[str] | Non
     text = _input_text(path, "SRILM text: one sentence per line")
     if text.startswith(BOM):
         text = text[1:]
-    open_last = bool(text) and not text.endswith("\n")  # the last line has no newline
-    n_lines = text.count("\n") + open_last
-    if _SPLIT_ONLY_WS.search(text):  # str.split() would break words SRILM keeps whole: the line-by-line reader
-        sents = [ws for _, ws in srilm_sentences(text)]
-        words = sum(map(len, sents))
-        return count_sentences(sents, order, vocab_words), TextStats(n_lines, len(sents), words)
-    first_seen: dict[str, int] = {_LINE_END: 0}  # word -> id in order of first occurrence
-    chunks = []
-    start = 0
-    while start < len(text):
-        stop = text.find("\n", min(start + _TEXT_CHUNK_CHARS, len(text)) - 1)
-        stop = len(text) if stop < 0 else stop + 1
-        toks = text[start:stop].replace("\n", " " + _LINE_END + " ").split()
-        new = set(toks)
-        new.difference_update(first_seen)
-        first_seen.update(zip(new, range(len(first_seen), len(first_seen) + len(new))))
-        chunks.append(np.fromiter(map(first_seen.__getitem__, toks), dtype=np.int32, count=len(toks)))
-        start = stop
+    n_lines = text.count("\n") + (bool(text) and not text.endswith("\n"))  # the last line may lack its newline
+    got = kernels.text_ids(text)  # words split on " \t\r" as SRILM splits them; every line ends in a 0
+    assert got is not None, "a strictly decoded text has a UTF-8 form"
     del text
-    if open_last:
-        chunks.append(np.zeros(1, np.int32))
-    tmp = np.concatenate(chunks) if chunks else np.zeros(0, np.int32)
-    del chunks
+    tmp = np.frombuffer(got[0], dtype=np.int32)
+    words: list[str] = got[1]  # words[i] has id i + 1 in tmp
+    first_seen = {w: i for i, w in enumerate(words, start=1)}
     # ---- lines: drop an explicit <s> first and </s> last, as SRILM adds them only where missing
     ends = np.flatnonzero(tmp == 0)
     starts = np.concatenate((np.zeros(min(1, len(ends)), np.int64), ends[:-1] + 1))
@@ -318,11 +283,10 @@ def count_text(path: str | os.PathLike, order: int, vocab_words: list[str] | Non
     del line_of
     lengths = lengths[lengths > 0]
     # ---- the vocabulary and the final ids
-    words = [w for w, _ in sorted(first_seen.items(), key=lambda kv: kv[1])][1:]
     if vocab_words is not None and PAUSE in first_seen and np.any(tmp[keep] == first_seen[PAUSE]):
         vocab_words = list(vocab_words) + [PAUSE]
     voc = Vocabulary.build(words if vocab_words is None else vocab_words)  # <s>, </s>: always in it
-    remap = np.fromiter(map(voc._index.get, [_LINE_END] + words, repeat(-1)), dtype=np.int32, count=len(words) + 1)  # noqa: SLF001
+    remap = np.fromiter(map(voc._index.get, chain((None,), words), repeat(-1)), dtype=np.int32, count=len(words) + 1)  # noqa: SLF001
     ids = remap[tmp[keep]]
     del tmp, keep
     n_words = len(ids)
