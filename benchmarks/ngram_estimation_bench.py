@@ -15,6 +15,9 @@ number of lines that differ more).
 
 Without ``MOTIONLM_SRILM_BIN`` (the directory holding ``ngram-count``) only our side runs and the
 SRILM columns say so. Ratios are ours / SRILM: < 1 means motionlm is faster or smaller.
+``--baseline DIR`` (another checkout of motionlm, its C module built in place) runs that code as a
+third side in the same alternation and prints its row below ours (``before``), so a change is
+measured against the code it replaces under the same load.
 """
 
 from __future__ import annotations
@@ -46,9 +49,10 @@ def write_text(path: Path, n_tokens: int) -> None:
     subprocess.run([sys.executable, "-c", code, str(Path(__file__).resolve().parent), str(path), str(n_tokens)], check=True)
 
 
-def run_process(cmd: list[str]) -> tuple[float, float]:
-    """(wall seconds, peak resident memory in MB) of one whole process; raises if it fails."""
-    env = {**os.environ, "PYTHONPATH": f"{ROOT}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}
+def run_process(cmd: list[str], root: Path = ROOT) -> tuple[float, float]:
+    """(wall seconds, peak resident memory in MB) of one whole process, ``root`` first on its
+    path; raises if it fails."""
+    env = {**os.environ, "PYTHONPATH": f"{root}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}
     t = time.perf_counter()
     p = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     _, status, usage = os.wait4(p.pid, 0)
@@ -100,6 +104,7 @@ def main(argv=None) -> int:
     ap.add_argument("--tokens", type=int, default=None, help="training tokens (overrides --big)")
     ap.add_argument("--repeats", type=int, default=2, help="runs of each side per row, alternating (median kept)")
     ap.add_argument("--only", default=None, help="rows to run, e.g. '5wb,3kn' (order + method; 5kni = KN interpolated)")
+    ap.add_argument("--baseline", type=Path, default=None, help="another motionlm checkout, run as a third side ('before')")
     args = ap.parse_args(argv)
     n_tokens = args.tokens or (10_000_000 if args.big else 1_000_000)
     srilm_dir = os.environ.get(SRILM_ENV)
@@ -124,16 +129,23 @@ def main(argv=None) -> int:
         sides = {"ours": OURS + flags + ["-lm", str(tmp / f"ours_{name}.arpa")]}
         if srilm is not None:
             sides["srilm"] = [str(srilm)] + flags + ["-lm", str(tmp / f"srilm_{name}.arpa")]
+        if args.baseline is not None:
+            sides["before"] = OURS + flags + ["-lm", str(tmp / f"before_{name}.arpa")]
         got: dict[str, list[tuple[float, float]]] = {k: [] for k in sides}
         for _ in range(args.repeats):
             for side, cmd in sides.items():
-                got[side].append(run_process(cmd))
+                got[side].append(run_process(cmd, args.baseline.resolve() if side == "before" else ROOT))
         med = {k: (statistics.median(w for w, _ in v), statistics.median(m for _, m in v)) for k, v in got.items()}
         label = f"{order}-gram {method.upper()}{'-interp' if interp else ''}"
         if srilm is not None:
             (tw, mw), (ts, ms) = med["ours"], med["srilm"]
             agree = arpa_agreement(tmp / f"ours_{name}.arpa", tmp / f"srilm_{name}.arpa")
             print(f"{label:24s} {tw:8.2f} {ts:8.2f} {tw / ts:6.2f}x {mw:8.0f} {ms:8.0f} {mw / ms:6.2f}x  {agree}")
+            if "before" in med:
+                (bw, bm) = med["before"]
+                same = "same ARPA as ours" if (tmp / f"before_{name}.arpa").read_bytes() == (tmp / f"ours_{name}.arpa").read_bytes() \
+                    else "ARPA differs from ours"
+                print(f"{'  before':24s} {bw:8.2f} {ts:8.2f} {bw / ts:6.2f}x {bm:8.0f} {ms:8.0f} {bm / ms:6.2f}x  {same}")
         else:
             tw, mw = med["ours"]
             print(f"{label:24s} {tw:8.2f} {'-':>8s} {'-':>7s} {mw:8.0f} {'-':>8s} {'-':>7s}  (no SRILM)")

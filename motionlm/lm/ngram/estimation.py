@@ -219,35 +219,39 @@ def _estimate(counts: NgramCounts, specs: list[OrderSpec], *, unk: bool, log: li
             raise
         logbuf.extend(d.log)
         discounts.append(d)
+        del c, ev
 
     # ---- the model's tables over the count tables' rows
     tabs = [OrderTable.root()] + [OrderTable.blank(t.keys, t.suffix) for t in tables[1:]]
-    cu = [np.zeros(1, bool)]
+    cu = [np.zeros(1, bool)]  # per row: the n-gram holds <unk>
     for k in range(1, N + 1):
         cu.append(cu[k - 1][tables[k].parent] | (tables[k].words == unk_id))
     uniform_lp = F32(-math.log10(V))
 
+    # Each order's arrays over its rows are made once and freed before the backoff weights: the
+    # working set is one order's, not the sum of every order's temporaries.
     for k in range(1, N + 1):
         t = tables[k]
         disc = discounts[k - 1]
-        w, par = t.words, t.parent
+        w = t.words
         n_ctx = len(tables[k - 1])
         used = used_counts(k)
-        c = used.astype(np.float64)
         ev = ~nonevent[w] & (used > 0)
-        del used
         if k > 1:
             prev = tables[k - 1]
             ctx_last = prev.keys % B
             skip_ctx = (ctx_last == eos) | (cu[k - 1] if not unk else np.zeros(n_ctx, bool))
             n_disc_ctx = int(np.sum(skip_ctx & (prev.counts > 0)))
+            del ctx_last
+            ev &= ~skip_ctx[t.parent]
+            del skip_ctx
         else:
-            skip_ctx = np.zeros(1, bool)
             n_disc_ctx = 0
-        valid = ev & ~skip_ctx[par]
-        vi = np.flatnonzero(valid)
-        vpar = par[vi]
-        vc = c[vi]
+        vi = np.flatnonzero(ev)  # the events of this order: their rows, contexts and counts
+        del ev
+        vpar = t.keys[vi] // B if k > 1 else np.zeros(len(vi), np.int64)
+        vc = used[vi].astype(np.float64)
+        del used
         total = np.bincount(vpar, weights=vc, minlength=n_ctx)
         obs = np.bincount(vpar, minlength=n_ctx).astype(np.float64)
         min2 = np.bincount(vpar[vc >= 2], minlength=n_ctx).astype(np.float64)
@@ -265,6 +269,8 @@ def _estimate(counts: NgramCounts, specs: list[OrderSpec], *, unk: bool, log: li
                 lower = lp2p(bo_lookup(tabs, B, tables[k - 1].suffix[vpar], k - 2, w[vi]))
         else:
             lower = None
+        if k > 1:
+            del w
         extra = np.zeros(n_ctx)
         interp_ctx = np.full(n_ctx, disc.interpolate, dtype=bool)
         warned: dict[int, list[str]] = {}
@@ -294,13 +300,16 @@ def _estimate(counts: NgramCounts, specs: list[OrderSpec], *, unk: bool, log: li
         ki = vi[kept]
         tabs[k].logp[ki] = p2lp(p[kept])
         tabs[k].has[ki] = True
+        n_kept = len(ki)
+        del ki, p, d, tp, tot, lower, total, obs, min2, min3, extra, interp_ctx, vpar, vc
         if k == 1:  # non-event unigrams get log 0 (SRILM), except <unk>, dropped from a closed model
             ne = np.flatnonzero(nonevent[w] & (t.counts > 0) & (w != unk_id))
             tabs[1].logp[ne] = NEG_INF32
             tabs[1].has[ne] = True
         if n_disc_ctx:
             logbuf.append(f"discarded {n_disc_ctx} {k}-gram contexts containing pseudo-events")
-        n_zero = n_cut + int(np.sum(~kept))
+        n_zero = n_cut + len(vi) - n_kept
+        del vi, kept
         if n_zero:
             logbuf.append(f"discarded {n_zero} {k}-gram probs discounted to zero")
         if k == 1:  # SRILM's computeBOWs(k - 1)
@@ -316,7 +325,8 @@ def _estimate(counts: NgramCounts, specs: list[OrderSpec], *, unk: bool, log: li
         tk.node[hi.suffix[hi.node]] = True
         missing = np.flatnonzero(tk.node & ~tk.has)
         if len(missing):
-            vals = bo_lookup(tabs, B, tables[k].parent[missing], k - 1, tables[k].words[missing])
+            key = tables[k].keys[missing]
+            vals = bo_lookup(tabs, B, key // B, k - 1, key % B)
             tk.logp[missing] = vals
             tk.has[missing] = True
             inserted[k] = len(missing)
