@@ -50,11 +50,11 @@ def write_text(path: Path, n_tokens: int) -> None:
 
 
 def run_process(cmd: list[str], root: Path = ROOT) -> tuple[float, float]:
-    """(wall seconds, peak resident memory in MB) of one whole process, ``root`` first on its
-    path; raises if it fails."""
+    """(wall seconds, peak resident memory in MB) of one whole process run in ``root`` (its code
+    first on the path); raises if it fails."""
     env = {**os.environ, "PYTHONPATH": f"{root}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}
     t = time.perf_counter()
-    p = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    p = subprocess.Popen(cmd, env=env, cwd=root, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)  # ``-c`` puts the cwd first
     _, status, usage = os.wait4(p.pid, 0)
     wall = time.perf_counter() - t
     err = p.stderr.read().decode(errors="replace")

@@ -16,6 +16,9 @@
 #include <math.h>
 #include <stdint.h>
 #include <string.h>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 
 #define MAX_ORDER 16
 #define HASH_MULT 0x9E3779B97F4A7C15ULL
@@ -1102,10 +1105,25 @@ done:
     return res;
 }
 
+/* ------------------------------------------------------------------ process memory */
+/* return_freed_memory(): make glibc's allocator hand every block of 128 KiB or more back to the
+ * system when it is freed (a fixed mmap threshold; by default glibc raises it up to 32 MiB after
+ * the first such free, and later blocks of that size stay in the heap, fragmented, after their
+ * arrays are gone). For a process of bulk arrays (motionlm-ngram-count) this keeps the peak
+ * resident memory near the peak of live arrays, at the price of more page faults. A no-op
+ * elsewhere. Returns whether it was applied. */
+static PyObject *return_freed_memory(PyObject *self, PyObject *noargs) {
+#ifdef __GLIBC__
+    if (mallopt(M_MMAP_THRESHOLD, 128 * 1024)) Py_RETURN_TRUE;
+#endif
+    Py_RETURN_FALSE;
+}
+
 static PyMethodDef module_methods[] = {
     {"encode", encode, METH_VARARGS, "encode(sentences, index, unk, eos, out) -> count: token ids, eos after each sentence"},
     {"parse_arpa", parse_arpa, METH_VARARGS, "parse_arpa(text, order, max_order) -> (use_n, words, orders) or None"},
     {"text_ids", text_ids, METH_VARARGS, "text_ids(text) -> (ids, words) or None: a training text's words as int32 ids, 0 a line end"},
+    {"return_freed_memory", return_freed_memory, METH_NOARGS, "return_freed_memory() -> bool: glibc gives freed blocks >= 128 KiB back at once"},
     {"arpa_section", arpa_section, METH_VARARGS, "arpa_section(ids, k, words, lp, bow) -> bytes: the lines of one \\k-grams: section"},
     {"ngram_keys", ngram_keys, METH_VARARGS, "ngram_keys(seq, left, row_prev, k, base, pbits) -> uint64 sort keys of the k-grams"},
     {"ngram_rows", ngram_rows, METH_VARARGS, "ngram_rows(sorted, pbits, positions, row_prev, row) -> (keys, counts, suffix)"},

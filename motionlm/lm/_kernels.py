@@ -8,10 +8,10 @@ its messages, for anything else) and ``arpa_section`` writes a section of one (`
 or numba: docs/ngram.md."""
 
 try:
-    from motionlm.lm._ckernels import Model, arpa_section, ngram_keys, ngram_rows, encode, parse_arpa, text_ids
+    from motionlm.lm._ckernels import Model, arpa_section, ngram_keys, ngram_rows, encode, parse_arpa, return_freed_memory, text_ids
 except ImportError as e:  # pragma: no cover - a checkout whose extension was never built
     raise ImportError("motionlm's compiled kernels (motionlm/lm/_ckernels.c) are not built: reinstall the package "
                       "from its folder (pip install -e '.[test]', which needs a C compiler), or build them in place: "
                       "python -c 'from setuptools import setup; setup()' build_ext --inplace") from e
 
-__all__ = ["Model", "arpa_section", "ngram_keys", "ngram_rows", "encode", "parse_arpa", "text_ids"]
+__all__ = ["Model", "arpa_section", "ngram_keys", "ngram_rows", "encode", "parse_arpa", "return_freed_memory", "text_ids"]

@@ -230,8 +230,10 @@ def ngram_count_main(argv: list[str] | None = None) -> int:
     if not 1 <= o["order"] <= MAX_ORDER:
         print(f"motionlm-ngram-count: -order {o['order']}: order={o['order']} is outside 1..{MAX_ORDER} (SRILM's maximum)", file=err)
         return 1
+    from motionlm.lm import _kernels
     from motionlm.lm.ngram.arpa import _gc_paused
 
+    _kernels.return_freed_memory()  # a process of bulk arrays: freed ones go back to the system (the peak stays the live peak)
     with _gc_paused():  # big arrays and strings, no cycles: the collector's passes would only churn
         return _ngram_count(o, err)
 

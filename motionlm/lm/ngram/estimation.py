@@ -238,6 +238,8 @@ def _estimate(counts: NgramCounts, specs: list[OrderSpec], *, unk: bool, log: li
         used = used_counts(k)
         ev = ~nonevent[w] & (used > 0)
         if k > 1:
+            del w
+        if k > 1:
             prev = tables[k - 1]
             ctx_last = prev.keys % B
             skip_ctx = (ctx_last == eos) | (cu[k - 1] if not unk else np.zeros(n_ctx, bool))
@@ -249,13 +251,20 @@ def _estimate(counts: NgramCounts, specs: list[OrderSpec], *, unk: bool, log: li
             n_disc_ctx = 0
         vi = np.flatnonzero(ev)  # the events of this order: their rows, contexts and counts
         del ev
-        vpar = t.keys[vi] // B if k > 1 else np.zeros(len(vi), np.int64)
+        if k > 1:
+            vpar = t.keys[vi]
+            vpar //= B
+        else:
+            vpar = np.zeros(len(vi), np.int64)
         vc = used[vi].astype(np.float64)
         del used
         total = np.bincount(vpar, weights=vc, minlength=n_ctx)
         obs = np.bincount(vpar, minlength=n_ctx).astype(np.float64)
-        min2 = np.bincount(vpar[vc >= 2], minlength=n_ctx).astype(np.float64)
-        min3 = np.bincount(vpar[vc >= 3], minlength=n_ctx).astype(np.float64)
+        if disc.method == "kn" and disc.interpolate:  # only modified KN's lower-order weight counts the contexts' 2s and 3+s
+            min2 = np.bincount(vpar[vc >= 2], minlength=n_ctx).astype(np.float64)
+            min3 = np.bincount(vpar[vc >= 3], minlength=n_ctx).astype(np.float64)
+        else:
+            min2 = min3 = None
         n_cut = 0
         if disc.gtmin > 1:  # below the cutoff d = 0: not in the model, only in the totals above (the same result, less work)
             above = vc >= disc.gtmin
@@ -266,22 +275,23 @@ def _estimate(counts: NgramCounts, specs: list[OrderSpec], *, unk: bool, log: li
             if k == 1:
                 lower = np.full(len(vi), float(lp2p(uniform_lp)))
             else:
-                lower = lp2p(bo_lookup(tabs, B, tables[k - 1].suffix[vpar], k - 2, w[vi]))
+                lower = lp2p(bo_lookup(tabs, B, tables[k - 1].suffix[vpar], k - 2, t.keys[vi] % B))
         else:
             lower = None
-        if k > 1:
-            del w
-        extra = np.zeros(n_ctx)
+        extra = None  # the retries' denominator increments per context (none until a retry)
         interp_ctx = np.full(n_ctx, disc.interpolate, dtype=bool)
         warned: dict[int, list[str]] = {}
         while True:
-            tot = total + extra
+            tot = total if extra is None else total + extra
             with np.errstate(divide="ignore", invalid="ignore"):
-                d = disc.discount(vc, tot[vpar], obs[vpar])
-                p = (d * vc) / tot[vpar]
+                tv = tot[vpar]
+                d = disc.discount(vc, tv, obs[vpar])
+                p = (d * vc) / tv
+                del tv
                 if lower is not None:
                     lam = disc.lower_weight(tot, obs, min2, min3)
                     p = np.where(interp_ctx[vpar], p + lam[vpar] * lower, p)
+                    del lam
             kept = d != 0
             tp = np.bincount(vpar[kept], weights=p[kept], minlength=n_ctx)
             if disc.nodiscount:
@@ -293,6 +303,7 @@ def _estimate(counts: NgramCounts, specs: list[OrderSpec], *, unk: bool, log: li
                 what = "disabling interpolation" if interp_ctx[ci] else "incrementing denominator"
                 warned.setdefault(int(ci), []).append(f"warning: {1.0 - tp[ci]:g} backoff probability mass left for "
                                                       f"\"{context_text(voc, tabs, k - 1, int(ci), B)}\" -- {what}")
+            extra = np.zeros(n_ctx) if extra is None else extra
             extra = np.where(retry & ~interp_ctx, extra + 1, extra)
             interp_ctx = np.where(retry, False, interp_ctx)
         for ci in sorted(warned):  # SRILM retries one context at a time
