@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from motionlm.lm.ngram import estimate
-from motionlm.lm.ngram import arpa
+from motionlm.lm.ngram import arpa, counts as counts_mod
 from motionlm.lm.ngram.counts import count_sentences, count_text, read_text
 
 _RNG = np.random.default_rng(3)
@@ -81,3 +81,28 @@ def test_packed_sort_order_is_lexsorts(k):
     rng.shuffle(ids)
     want = np.lexsort([rank[ids[:, k - 1]]] + [rank[ids[:, j]] for j in range(k - 1)])
     np.testing.assert_array_equal(arpa._strcmp_order(rank, ids), want)  # noqa: SLF001
+
+
+def test_counts_without_packing_equal_the_packed_counts(monkeypatch):
+    """Where an n-gram's key and position do not fit in one uint64 (huge vocabularies and corpora)
+    the keys alone are sorted, carrying their positions: the same count tables."""
+    packed = count_sentences(CORPUS, 4)
+    monkeypatch.setattr(counts_mod, "_PACKED_BITS", 0)
+    unpacked = count_sentences(CORPUS, 4)
+    for a, b in zip(packed.tables, unpacked.tables):
+        for f in ("keys", "counts", "suffix"):
+            np.testing.assert_array_equal(getattr(a, f), getattr(b, f))
+
+
+def test_count_ngrams_rows_are_sorted_distinct_and_closed():
+    """Every order's keys are sorted and distinct, the counts add up to the positions with an
+    n-gram of that order, and every suffix row is the row of the n-gram without its oldest word."""
+    c = count_sentences(CORPUS, 5)
+    B = len(c.vocab)
+    for k in range(2, 6):
+        t = c.tables[k]
+        assert np.all(np.diff(t.keys) > 0)
+        assert int(t.counts.sum()) == sum(max(0, len(s) + 3 - k) for s in CORPUS)  # <s> w1 .. wL </s>: L + 3 - k starts
+        ids = counts_mod.ngram_ids(c.tables, k, np.arange(len(t)), B)
+        sfx = counts_mod.ngram_ids(c.tables, k - 1, t.suffix, B)
+        np.testing.assert_array_equal(ids[:, 1:], sfx)

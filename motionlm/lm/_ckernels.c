@@ -836,10 +836,10 @@ static int int_arg(PyObject *obj, Py_buffer *v, int writable, const char *fn, co
     return 0;
 }
 
-/* ngram_keys(seq, left, row_prev, k, base, pbits): the sort keys of the k-grams (k >= 2) of the
- * padded id stream seq (int32, n positions; left[i], int32 or int64, the positions from i to its
- * sentence's end; row_prev[i], int32, the row of the (k-1)-gram at i), one for every position i
- * with left[i] >= k, in position order: key = row_prev[i] * base + seq[i + k - 1], shifted left
+/* ngram_keys(seq, sent_end, row_prev, k, base, pbits): the sort keys of the k-grams (k >= 2) of the
+ * padded id stream seq (int32, n positions; sent_end[i], int32 or int64, the exclusive end of the
+ * sentence of position i; row_prev[i], int32, the row of the (k-1)-gram at i), one for every
+ * position i with sent_end[i] - i >= k, in position order: key = row_prev[i] * base + seq[i + k - 1], shifted left
  * by pbits and the position in the low pbits bits (pbits 0: the key alone). Returns a bytearray
  * of uint64 (the caller checked that key and position fit in 64 bits). */
 static PyObject *ngram_keys(PyObject *self, PyObject *args) {
@@ -850,20 +850,20 @@ static PyObject *ngram_keys(PyObject *self, PyObject *args) {
     Py_buffer seq, left, prev;
     PyObject *out = NULL;
     if (int_arg(o_seq, &seq, 0, "ngram_keys", "seq", 4) < 0) return NULL;
-    if (int_arg(o_left, &left, 0, "ngram_keys", "left", 12) < 0) { PyBuffer_Release(&seq); return NULL; }
+    if (int_arg(o_left, &left, 0, "ngram_keys", "sent_end", 12) < 0) { PyBuffer_Release(&seq); return NULL; }
     if (int_arg(o_prev, &prev, 0, "ngram_keys", "row_prev", 4) < 0) { PyBuffer_Release(&seq); PyBuffer_Release(&left); return NULL; }
     const Py_ssize_t n = seq.len / 4;
     if (left.len / left.itemsize != n || prev.len / 4 != n || k < 2 || base < 1 || pbits < 0 || pbits > 63) {
-        PyErr_SetString(PyExc_ValueError, "ngram_keys: seq, left and row_prev of one length, k >= 2, base >= 1, 0 <= pbits < 64");
+        PyErr_SetString(PyExc_ValueError, "ngram_keys: seq, sent_end and row_prev of one length, k >= 2, base >= 1, 0 <= pbits < 64");
         goto done;
     }
     const int32_t *sq = seq.buf, *rp = prev.buf;
     Py_ssize_t m = 0;
-    for (Py_ssize_t i = 0; i < n; i++) m += int_at(&left, i) >= k;
+    for (Py_ssize_t i = 0; i < n; i++) m += int_at(&left, i) - i >= k;
     if (!(out = PyByteArray_FromStringAndSize(NULL, m * 8))) goto done;
     uint64_t *o = (uint64_t *)PyByteArray_AS_STRING(out);
     for (Py_ssize_t i = 0; i < n; i++)
-        if (int_at(&left, i) >= k)
+        if (int_at(&left, i) - i >= k)
             *o++ = (((uint64_t)rp[i] * (uint64_t)base + (uint64_t)sq[i + k - 1]) << pbits) | (uint64_t)(pbits ? i : 0);
 done:
     PyBuffer_Release(&seq);
@@ -1125,7 +1125,7 @@ static PyMethodDef module_methods[] = {
     {"text_ids", text_ids, METH_VARARGS, "text_ids(text) -> (ids, words) or None: a training text's words as int32 ids, 0 a line end"},
     {"return_freed_memory", return_freed_memory, METH_NOARGS, "return_freed_memory() -> bool: glibc gives freed blocks >= 128 KiB back at once"},
     {"arpa_section", arpa_section, METH_VARARGS, "arpa_section(ids, k, words, lp, bow) -> bytes: the lines of one \\k-grams: section"},
-    {"ngram_keys", ngram_keys, METH_VARARGS, "ngram_keys(seq, left, row_prev, k, base, pbits) -> uint64 sort keys of the k-grams"},
+    {"ngram_keys", ngram_keys, METH_VARARGS, "ngram_keys(seq, sent_end, row_prev, k, base, pbits) -> uint64 sort keys of the k-grams"},
     {"ngram_rows", ngram_rows, METH_VARARGS, "ngram_rows(sorted, pbits, positions, row_prev, row) -> (keys, counts, suffix)"},
     {NULL, NULL, 0, NULL},
 };

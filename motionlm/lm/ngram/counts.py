@@ -93,31 +93,34 @@ def pad_sentences(ids: np.ndarray, lengths: np.ndarray, vocab: Vocabulary) -> tu
     return seq, sent_end, oovs
 
 
+_PACKED_BITS = 64  # an n-gram's key and its position are sorted as one uint64 where their bits fit in it
+
+
 def count_ngrams(seq: np.ndarray, sent_end: np.ndarray, order: int, base: int) -> list[CountTable]:
     """Count every n-gram of orders 1..order; tables[0] is the empty context. Order 1 is a
     bincount; order k >= 2 sorts one uint64 per position, the k-gram's key (its prefix's row *
     base + its last word) above the position's bits (``_kernels.ngram_keys``; ``np.sort`` of plain
     integers, several times faster than an argsort), and reads the rows, counts and suffixes off
     the sorted values (``_kernels.ngram_rows``). Where key and position do not fit in 64 bits the
-    keys alone are argsorted. Rows per position are int32 (a table holds fewer than 2**31 rows)."""
+    keys alone are argsorted. Rows per position are int32 (a table holds fewer than 2**31 rows);
+    ``sent_end`` (the exclusive end of every position's sentence) is read as it is, with no
+    per-position array of distances made from it."""
     n = len(seq)
     seq = np.ascontiguousarray(seq, dtype=np.int32)
-    left = np.arange(n, dtype=sent_end.dtype)
-    np.subtract(sent_end, left, out=left)  # positions to the sentence end
     tables: list[CountTable] = [CountTable(0, np.zeros(1, np.int64), np.array([n], np.int64), np.zeros(1, np.int64), base),
                                 CountTable(1, np.arange(base, dtype=np.int64), np.bincount(seq, minlength=base).astype(np.int64),
                                            np.zeros(base, dtype=np.int64), base)]
     pbits = max(1, (n - 1).bit_length())  # a position's bits
     row_prev = seq  # the row of the (k-1)-gram at each position (order 1: the word), -1 where none
     for k in range(2, order + 1):
-        if (len(tables[k - 1]) * base - 1).bit_length() + pbits <= 64:
-            srt = np.frombuffer(kernels.ngram_keys(seq, left, row_prev, k, base, pbits), dtype=np.uint64)
+        if (len(tables[k - 1]) * base - 1).bit_length() + pbits <= _PACKED_BITS:
+            srt = np.frombuffer(kernels.ngram_keys(seq, sent_end, row_prev, k, base, pbits), dtype=np.uint64)
             srt.sort()
             positions, shift = None, pbits
         else:  # a vocabulary and corpus too big to pack: sort the keys alone, carrying their positions
-            key = np.frombuffer(kernels.ngram_keys(seq, left, row_prev, k, base, 0), dtype=np.uint64)
+            key = np.frombuffer(kernels.ngram_keys(seq, sent_end, row_prev, k, base, 0), dtype=np.uint64)
             perm = np.argsort(key, kind="stable")
-            srt, positions, shift = key[perm], np.flatnonzero(left >= k)[perm], 0
+            srt, positions, shift = key[perm], np.flatnonzero(sent_end - np.arange(n, dtype=sent_end.dtype) >= k)[perm], 0
             del key, perm
         row = np.empty(n, dtype=np.int32)
         keys, counts, suffix = (np.frombuffer(a, dtype=np.int64) for a in kernels.ngram_rows(srt, shift, positions, row_prev, row))
@@ -288,7 +291,7 @@ def count_text(path: str | os.PathLike, order: int, vocab_words: list[str] | Non
     voc = Vocabulary.build(words if vocab_words is None else vocab_words)  # <s>, </s>: always in it
     remap = np.fromiter(map(voc._index.get, chain((None,), words), repeat(-1)), dtype=np.int32, count=len(words) + 1)  # noqa: SLF001
     ids = remap[tmp[keep]]
-    del tmp, keep
+    del tmp, keep, got
     n_words = len(ids)
     seq, sent_end, oovs = pad_sentences(ids, lengths, voc)
     del ids
