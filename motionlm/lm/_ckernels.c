@@ -1052,7 +1052,7 @@ static inline int out_put(Out *o, const char *s, size_t n) {
  * \k-grams: section, in the order of ids (int64, n rows of k word ids, oldest first), as bytes;
  * words: the vocabulary's tokens as bytes (id order); lp, bow: float32 (n), "%.7g" of each, -99
  * for log 0 and below -99; a NaN writes no field (a bow: the n-gram carries none). What
- * arpa.py's _section_bytes writes, line for line. */
+ * arpa.py's line-by-line writer (_arpa_text_lines) writes, byte for byte. */
 static PyObject *arpa_section(PyObject *self, PyObject *args) {
     PyObject *o_ids, *words, *o_lp, *o_bow;
     int k;
