@@ -8,7 +8,7 @@ STAMP := $(VENV)/.installed
 
 .PHONY: setup reproduce test test-quick bench clean
 
-$(STAMP): pyproject.toml motionlm/lm/_ckernels.c  # the C extension is compiled at install
+$(STAMP): pyproject.toml motionlm/lm/_ckernels.c motionlm/planning/_csearch.c  # the C extensions are compiled at install
 	$(PY) -m venv $(VENV)
 	$(BIN)/pip install -q --upgrade pip
 	$(BIN)/pip install -q torch==2.13.0

@@ -7,7 +7,8 @@
 Model: the 5-gram Witten-Bell n-gram (conf/model/ngram.yaml) of the default corpus
 (motionlm.prepare.default_corpus). Prints, per task: best_first (Algorithm 1, pruned) and astar
 iterations and times with their ratios, the exhaustive optimum's score beside astar's, astar plans
-per second (heuristic cached: computed once per Problem, kept in its ``heuristics``) and the cold
+per second (heuristic cached: computed once per Problem, kept in its ``heuristics``; its loop in C,
+motionlm.planning.csearch, with the Python loop's time beside it, interleaved) and the cold
 time (heuristic included: a fresh Problem, median of ``--cold-repeats``); A* under the context-1, 2
 and 4 bounds must give the same optimum. Then the long walks (:func:`motionlm.planning.long_walk_task`:
 a right-hand window of 2 m every 4 m): A* within ``--long-s`` seconds and the beam (width 16) with
@@ -17,7 +18,7 @@ stays exact; a finer cell and a longer context tighten it and cost more to build
 the n-gram against beam with an LSTM scorer (same width, same heuristic).
 
 ``--json PATH`` writes ``{"paper_task1": {"astar_cold_ms_median", "astar_cached_ms_median",
-"best_first_ms_median"}, ..., "long": {"6": {"astar_ms", "beam_gap"}, ...}}`` (``astar_ms`` null
+"astar_python_cached_ms_median", "best_first_ms_median"}, ..., "long": {"6": {"astar_ms", "beam_gap"}, ...}}`` (``astar_ms`` null
 where A* ran out of its budget; it includes building the bound).
 """
 
@@ -38,6 +39,25 @@ def _time(fn, repeats: int) -> tuple[float, object]:
         out = fn()
         times.append(time.perf_counter() - t0)
     return statistics.median(times), out
+
+
+def _time_c_and_python(fn, repeats: int) -> tuple[float, object, float, object]:
+    """Median seconds and result of ``fn`` with A*'s loop in C and in Python
+    (motionlm.planning.csearch.USE_C), interleaved: C, Python, C, Python, ..."""
+    from motionlm.planning import csearch
+
+    times: dict[bool, list[float]] = {True: [], False: []}
+    out: dict[bool, object] = {}
+    try:
+        for _ in range(repeats):
+            for use_c in (True, False):
+                csearch.USE_C = use_c
+                t0 = time.perf_counter()
+                out[use_c] = fn()
+                times[use_c].append(time.perf_counter() - t0)
+    finally:
+        csearch.USE_C = True
+    return statistics.median(times[True]), out[True], statistics.median(times[False]), out[False]
 
 
 def main(argv=None) -> int:
@@ -83,7 +103,8 @@ def main(argv=None) -> int:
     print(f"start/end pose (neutral, feet side by side): {tasks[0].start_token}\n")
     paper_iters = {"paper_task1": 5171, "paper_task2": 7046, "paper_task3": 14052}
     hdr = (f"{'task':12} {'paper it':>8} {'bf it':>7} {'bf ms':>8} {'A* it':>6} {'A* ms':>7} {'it x':>6} "
-           f"{'time x':>7} {'A* cold ms':>10} {'plans/s':>8} {'A* score':>9} {'exhaust.':>9} {'bf score':>9}")
+           f"{'time x':>7} {'py A* ms':>8} {'py/C':>5} {'A* cold ms':>10} {'plans/s':>8} {'A* score':>9} "
+           f"{'exhaust.':>9} {'bf score':>9}")
     print(hdr)
     print("-" * len(hdr))
     ok = True
@@ -97,7 +118,10 @@ def main(argv=None) -> int:
             colds.append(time.perf_counter() - t0)
         cold = statistics.median(colds)
         t_bf, bf = _time(lambda: best_first(problem), max(3, args.repeats // 4))
-        t_a, a = _time(lambda: astar(problem), args.repeats)
+        t_a, a, t_py, a_py = _time_c_and_python(lambda: astar(problem), args.repeats)
+        if (a.tokens, a.steps, a.stats.iterations) != (a_py.tokens, a_py.steps, a_py.stats.iterations):
+            ok = False
+            print(f"A* in C and in Python disagree on {task.name}")
         for p in (bf, a, a_cold):
             errs = validate(p, task, translation=tm, scorer=lm)
             if errs:
@@ -120,9 +144,10 @@ def main(argv=None) -> int:
             print(f"A* bounds disagree on {task.name}: {agree} vs {a.score}")
         print(f"{task.name:12} {paper_iters[task.name]:8d} {bf.stats.iterations:7d} {t_bf * 1e3:8.1f} "
               f"{a.stats.iterations:6d} {t_a * 1e3:7.2f} {bf.stats.iterations / a.stats.iterations:6.1f} "
-              f"{t_bf / t_a:7.1f} {cold * 1e3:10.1f} {1.0 / t_a:8.1f} {a.score:9.4f} {ex:>9} {bf.score:9.4f}")
+              f"{t_bf / t_a:7.1f} {t_py * 1e3:8.2f} {t_py / t_a:5.1f} {cold * 1e3:10.1f} {1.0 / t_a:8.1f} "
+              f"{a.score:9.4f} {ex:>9} {bf.score:9.4f}")
         record[task.name] = {"astar_cold_ms_median": cold * 1e3, "astar_cached_ms_median": t_a * 1e3,
-                             "best_first_ms_median": t_bf * 1e3}
+                             "astar_python_cached_ms_median": t_py * 1e3, "best_first_ms_median": t_bf * 1e3}
     print(f"A* plans/s, bound built fresh: "
           + " / ".join(f"{1e3 / r['astar_cold_ms_median']:.1f}" for r in record.values()) + " (target >= 100); "
           + "bound cached: " + " / ".join(f"{1e3 / r['astar_cached_ms_median']:.0f}" for r in record.values())

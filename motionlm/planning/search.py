@@ -39,6 +39,7 @@ import numpy as np
 
 from motionlm.errors import ConfigError, NoPlanFound, TaskError, UnknownTokenError
 from motionlm.lm.scoring import BOS, EOS, UNK, Scorer
+from motionlm.planning import csearch
 from motionlm.planning.options import DEFAULT_CELL_M, MAX_CONTEXT, AStarOptions, BeamOptions, BestFirstOptions
 from motionlm.planning.plan import Plan, PlanStep, SearchStats
 from motionlm.planning.slip import contact_offsets_x_m
@@ -161,21 +162,29 @@ class Problem:
         self.learned: dict[tuple, float] = {}
         #: (model state, token id) -> the model state after it, shared by every search of the problem
         self.advance_cache: dict[tuple, Hashable] = {}
+        #: the compiled A*'s arrays (motionlm.planning.csearch): the model graph per context, the
+        #: successor tables, the bound's column per graph node
+        self.model_graphs: dict[Hashable, object] = {}
+        self._reachable: frozenset[int] | None = None
 
     def contact_x_m(self, token_id: int, position_m: float, limb_index: int) -> float:
         """The world x (m along the walk) pose ``token_id`` at ``position_m`` puts limb
         LIMB_ORDER[limb_index]'s contact at (:mod:`motionlm.planning.slip`)."""
         return position_m + self.contact_x[token_id][limb_index]
 
-    def reachable_tokens(self) -> set[int]:
-        seen, stack = {self.start_id}, [self.start_id]
-        while stack:
-            a = stack.pop()
-            for b, _, _ in self.succ[a]:
-                if b not in seen:
-                    seen.add(b)
-                    stack.append(b)
-        return seen
+    def reachable_tokens(self) -> frozenset[int]:
+        """The token ids reachable from the start along known transitions (computed once: every
+        search of the problem diagnoses it)."""
+        if self._reachable is None:
+            seen, stack = {self.start_id}, [self.start_id]
+            while stack:
+                a = stack.pop()
+                for b, _, _ in self.succ[a]:
+                    if b not in seen:
+                        seen.add(b)
+                        stack.append(b)
+            self._reachable = frozenset(seen)
+        return self._reachable
 
 
 def _contact_table(problem: Problem, representatives: Mapping[str, object],
@@ -810,11 +819,49 @@ def astar(problem: Problem, *, heuristic: str | Heuristic = _ASTAR.heuristic, ma
     """Exact A*: f = cost + h with an admissible h, duplicate states merged, no pruning.
 
     heuristic: a kind for :func:`build_heuristic` (with ``max_heuristic_states``, ``cell_m``,
-    ``context``), or a :class:`Heuristic` built for this problem (those three are then unused)."""
+    ``context``), or a :class:`Heuristic` built for this problem (those three are then unused).
+
+    With a model bound (an n-gram scorer) the search loop runs in C over the model's enumerated
+    state graph (:mod:`motionlm.planning.csearch`): the same plan, iterations and stats; the
+    Python loop below runs where it does not apply (penalty-only or no heuristic, a neural scorer)."""
     s, hf = _informed_search(problem, "astar", heuristic=heuristic, max_iterations=max_iterations,
                              time_limit_s=time_limit_s, max_heuristic_states=max_heuristic_states, cell_m=cell_m,
                              context=context)
-    return s.plan(_astar_run(s, hf, s.start()))
+    node = _astar_compiled(s, hf)  # the loop in C where it applies (None: it does not)
+    return s.plan(node if node is not None else _astar_run(s, hf, s.start()))
+
+
+def _astar_compiled(s: "_Search", hf: Callable) -> "_Node | None":
+    """``_astar_run(s, hf, s.start())`` with its loop in C (:mod:`motionlm.planning.csearch`): the
+    same goal node, counts and NoPlanFound. None, with ``s`` untouched, where it does not apply:
+    hf not a Heuristic with a model bound (penalty-only, none, a neural scorer), the model graph
+    over its node limit, the scorer's initial state met again after a pose, or csearch.applies
+    false (turned off, not built, a walk over 100 km)."""
+    p = s.p
+    if not (isinstance(hf, Heuristic) and hf.lm_costs is not None and csearch.applies(p)):
+        return None
+    graph = csearch.model_graph(p, context=hf.context)
+    if graph is None or p.scorer.initial_state() in graph.state_index:
+        return None  # (the start's row would be counted once with the expanded states')
+    start = s.start()
+    status, (iterations, expansions, slip_rejected, states), steps = csearch.run(
+        p, graph, hf, start, max_iterations=s.max_iterations, time_left_s=s.time_limit_s - (time.perf_counter() - s.t0))
+    s.iterations += iterations
+    s.expansions += expansions
+    s.slip_rejected += slip_rejected
+    s.lm_calls += states  # one row per distinct state expanded, as rows() counts them
+    node = None if steps is None else start
+    for token_id, lm_state, translation_m, estimated, cost, pos_m, lp, pen in steps or ():
+        node = _Node(cost, pos_m, token_id, lm_state, None, node, lp, pen, translation_m, estimated)
+    if status == 0:
+        s.cost_lower_bound = node.cost  # f is admissible and popped in order: this cost is the optimum
+        return node
+    if status == 1:
+        raise s.exhausted(node, sound=True)
+    if status == 4:
+        raise s.fail("budget", f"the memory budget of {csearch.MAX_SEARCH_NODES} stored paths is spent "
+                     "(motionlm.planning.csearch.MAX_SEARCH_NODES)", node)
+    raise s.fail("budget", s.out_of_budget() or f"the time budget of {s.time_limit_s:g} s is spent", node)
 
 
 def _astar_run(s: "_Search", hf: Callable, start: "_Node", learned: dict | None = None) -> "_Node":

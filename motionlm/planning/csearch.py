@@ -1,0 +1,242 @@
+"""A* in C over the model's enumerated state graph: the same search as ``search._astar_run``, faster.
+
+For a scorer whose states can be enumerated (the n-gram models), the (model state, last poses)
+pairs reachable from ``<s> start`` along known transitions form a finite graph. :func:`model_graph`
+enumerates it once (the walk of :func:`~motionlm.planning.search.optimistic_lm_costs`) into compact
+arrays; the search loop of :func:`~motionlm.planning.search.astar` then runs in C
+(``motionlm/planning/_csearch.c``) over those arrays and the problem's successor tables, and
+Python builds the same :class:`~motionlm.planning.plan.Plan` from the goal path it returns.
+
+The C loop computes exactly what ``_astar_run`` computes: the same f = cost + h (h read from the
+:class:`~motionlm.planning.search.Heuristic`'s table with its cell arithmetic), the same
+tie-breaking (f, then -position, then insertion order), the same constraints (allowed masks, hold
+limits, ``Task.max_slip_m``), the same merge key, goal test, budgets, NoPlanFound reasons and
+SearchStats counts: plans equal to the last bit.
+
+``search._astar_compiled`` drives it and returns None (``astar`` then runs the Python loop
+unchanged) where the C path does not apply: ``USE_C`` is False (tests compare the two paths), the
+extension is not built, the heuristic is not a ``Heuristic`` with a model bound
+(``heuristic='none'`` or ``'penalty'``, or a scorer whose states could not be enumerated: a neural
+model), the walk is longer than ``_MAX_DISTANCE_M`` (the C key rounding's range), or the scorer's
+initial state recurs in the graph. Re-planning (``replan``, with its ``learned`` bounds and shared
+``rows_cache``) always runs in Python. This module imports nothing of the planner (search.py
+imports it): it sees a Problem, a Heuristic and a start path through their attributes.
+
+Good: astar(problem)                       # the C loop when the model bound applies
+      csearch.USE_C = False; astar(problem)  # the Python loop (the same plan, slower)
+"""
+
+from __future__ import annotations
+
+import math
+import weakref
+from dataclasses import dataclass
+from typing import Any, Hashable
+
+import numpy as np
+
+try:  # compiled at install (pyproject's ext-modules); without it every search runs in Python
+    from motionlm.planning import _csearch
+except ImportError:  # pragma: no cover - a source tree without the build step
+    _csearch = None
+
+#: False forces the Python loop (the tests compare both paths)
+USE_C = True
+#: the longest walk the C loop takes (its merge key rounds positions below 1e6 m exactly)
+_MAX_DISTANCE_M = 1e5
+#: the most search paths one C search stores (about 350 bytes each: 3.5 GB), a memory budget the
+#: Python loop does not have (it would need hours to fill it); NoPlanFound(reason='budget') beyond
+MAX_SEARCH_NODES = 10_000_000
+#: the most graph nodes enumerated (the bound's own enumeration is capped by max_heuristic_states)
+_MAX_GRAPH_NODES = 2_000_000
+#: the graphs shared between Problems: scorer -> translation model -> (start id, usable, context) -> graph
+_SHARED: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+_INF = math.inf
+
+
+@dataclass(frozen=True, eq=False)
+class ModelGraph:
+    """The reachable (model state, last ``context`` pose ids) pairs of a problem's scorer and
+    transitions, node 0 = (state after ``<s> start``, (-1, .., start)); -1 pads ``<s>``.
+
+    keys: (N,) the (model state, context tuple) of each node; states: the distinct model states,
+    ``node_state`` (N,) int32 indexes them; node_token (N,) int32: the node's last pose id;
+    node_off (N + 1,) int64: node n's edges are ``node_off[n]:node_off[n + 1]``, one per
+    successor of its last pose in ``Problem.succ`` order; edge_lp (E,) float64: log10 P(successor |
+    node's state) (-inf: impossible); edge_next (E,) int32: the node after it (-1 where -inf).
+    """
+
+    context: int
+    keys: list
+    states: list
+    state_index: dict
+    node_state: np.ndarray
+    node_token: np.ndarray
+    node_off: np.ndarray
+    edge_lp: np.ndarray
+    edge_next: np.ndarray
+
+
+def model_graph(problem: Any, *, context: int = 3, max_nodes: int = _MAX_GRAPH_NODES) -> ModelGraph | None:
+    """The model-state graph of ``problem`` (:class:`ModelGraph`); None when it has more than
+    ``max_nodes`` nodes (a model whose states do not merge).
+
+    It depends on the scorer, the translation model (which transitions exist), the start pose,
+    the usable limbs and ``context`` only: kept in ``problem.model_graphs`` and shared with every
+    Problem of the same scorer and translation model through a module cache keyed weakly by both
+    (a scorer or translation model that takes no weak reference is cached per Problem only).
+    """
+    key = ("graph", context)
+    if key in problem.model_graphs:
+        return problem.model_graphs[key]
+    shared_key = (problem.start_id, problem.usable.tobytes(), context, max_nodes)
+    try:
+        by_translation = _SHARED.setdefault(problem.scorer, weakref.WeakKeyDictionary())
+        shared = by_translation.setdefault(problem.translation, {})
+    except TypeError:  # no weak references to this scorer or translation model
+        shared = {}
+    if shared_key in shared:
+        graph = shared[shared_key]
+    else:
+        graph = shared[shared_key] = _enumerate(problem, context, max_nodes)
+    problem.model_graphs[key] = graph
+    return graph
+
+
+def _enumerate(problem: Any, context: int, max_nodes: int) -> ModelGraph | None:
+    """Breadth-first from <s> start, one batched ``logprobs`` call per layer's new states."""
+    scorer = problem.scorer
+    s0 = scorer.advance(scorer.initial_state(), problem.start_id)
+    keys: list[tuple[Hashable, tuple[int, ...]]] = [(s0, (-1,) * (context - 1) + (problem.start_id,))]
+    index = {keys[0]: 0}
+    succ_b = [np.array([b for b, _, _ in lst], dtype=np.int64) for lst in problem.succ]
+    state_index: dict[Hashable, int] = {}
+    states: list[Hashable] = []
+    rows: dict[Hashable, np.ndarray] = {}
+    advanced: dict[tuple, Hashable] = {}
+    node_state: list[int] = []
+    node_off, edge_lp, edge_next = [0], [], []
+    done = 0
+    while done < len(keys):
+        end = len(keys)
+        new = [s for s in dict.fromkeys(k[0] for k in keys[done:end]) if s not in rows]
+        for i in range(0, len(new), 1024):
+            chunk = new[i:i + 1024]
+            for s, row in zip(chunk, scorer.logprobs(chunk)):
+                rows[s] = np.asarray(row, dtype=np.float64)
+        for n in range(done, end):
+            s, ctx = keys[n]
+            sid = state_index.get(s)
+            if sid is None:
+                sid = state_index[s] = len(states)
+                states.append(s)
+            node_state.append(sid)
+            bs = succ_b[ctx[-1]]
+            lps = rows[s][bs].tolist()
+            edge_lp.extend(lps)
+            tail = ctx[1:]
+            for b, lp in zip(bs.tolist(), lps):
+                if lp == -_INF:
+                    edge_next.append(-1)
+                    continue
+                nxt = advanced.get((s, b))
+                if nxt is None:
+                    nxt = advanced[(s, b)] = scorer.advance(s, b)
+                k = (nxt, tail + (b,))
+                j = index.get(k)
+                if j is None:
+                    if len(keys) >= max_nodes:
+                        return None
+                    j = index[k] = len(keys)
+                    keys.append(k)
+                edge_next.append(j)
+            node_off.append(len(edge_lp))
+        done = end
+    return ModelGraph(context=context, keys=keys, states=states, state_index=state_index,
+                      node_state=np.array(node_state, dtype=np.int32),
+                      node_token=np.array([c[-1] for _, c in keys], dtype=np.int32),
+                      node_off=np.array(node_off, dtype=np.int64), edge_lp=np.array(edge_lp, dtype=np.float64),
+                      edge_next=np.array(edge_next, dtype=np.int32))
+
+
+def _successor_tables(problem: Any) -> tuple:
+    """The problem's successors as flat arrays in ``Problem._expand`` order (kept on the problem):
+    (tok_off (V + 1,), translation (S,), estimated (S,), mask, keep mask, begin mask (S,) int32,
+    contact offsets (V * 4,) float64, NaN for a token without one)."""
+    tables = problem.model_graphs.get("successors")
+    if tables is not None:
+        return tables
+    flat = [e for lst in problem._expand for e in lst]
+    tok_off = np.cumsum([0] + [len(lst) for lst in problem._expand], dtype=np.int64)
+    t = np.array([e[1] for e in flat], dtype=np.float64)
+    est = [bool(e[2]) for e in flat]
+    mask = np.array([e[3] for e in flat], dtype=np.int32)
+    keep = np.array([sum(1 << i for i in e[4]) for e in flat], dtype=np.int32)
+    begin = np.array([e[5] for e in flat], dtype=np.int32)
+    contact = np.full((len(problem.vocab), 4), np.nan)
+    for i, row in enumerate(problem.contact_x or ()):
+        if row is not None:
+            contact[i] = row
+    look = problem.allowed
+    allowed = (np.array(look.bps, dtype=np.float64), np.array(look.at, dtype=np.int32),
+               np.array(look.between, dtype=np.int32), int(look.before))
+    tables = problem.model_graphs["successors"] = (tok_off, t, est, mask, keep, begin, contact.reshape(-1), allowed)
+    return tables
+
+
+def _bound_contexts(problem: Any, graph: ModelGraph, h: Any) -> tuple[np.ndarray, np.ndarray]:
+    """(N,) int32: per graph node the column of ``h.H`` its context reads (-1: h = inf); and
+    ``h.H`` as the C loop reads it (C-contiguous float64: the same array where it already is)."""
+    cache = problem.model_graphs.setdefault("bound_contexts", {})
+    hit = cache.get(id(h))
+    if hit is not None and hit[0] is h:
+        return hit[1:]
+    c = h.context
+    cols = np.array([h._ctx.get(ctx[-c:], -1) for _, ctx in graph.keys], dtype=np.int32)
+    table = np.ascontiguousarray(h.H, dtype=np.float64)
+    cache[id(h)] = (h, cols, table)  # h kept alive with it: its id cannot be reused
+    return cols, table
+
+
+def applies(problem: Any) -> bool:
+    """Whether the C loop may search ``problem`` (its bound aside): on, built, and a walk within
+    the key rounding's range."""
+    return USE_C and _csearch is not None and problem.distance_m <= _MAX_DISTANCE_M
+
+
+def run(problem: Any, graph: ModelGraph, heuristic: Any, start: Any, *, max_iterations: int, time_left_s: float
+        ) -> tuple[int, tuple[int, int, int, int], list[tuple] | None]:
+    """One A* of ``problem`` (a :class:`~motionlm.planning.search.Problem`) in C over ``graph``
+    from the start path ``start`` (``_Search.start()``) with the bound ``heuristic`` (a
+    :class:`~motionlm.planning.search.Heuristic` with a model bound, context ``graph.context``).
+
+    Returns (status, (iterations, expansions, slip_rejected, distinct model states expanded),
+    path): status 0 goal, 1 frontier exhausted, 2 iteration budget, 3 time budget, 4 node budget
+    (:data:`MAX_SEARCH_NODES`); path: the goal path (or the last path expanded; None when none
+    was) after the start, as (token id, model state, translation_m, estimated, cost, position_m,
+    log10_prob, penalty) per step."""
+    tok_off, t, est, mask, keep, begin, contact, (bps, at, between, before) = _successor_tables(problem)
+    cols, H = _bound_contexts(problem, graph, heuristic)
+    hold = np.array(start.hold_start_m, dtype=np.float64)
+    slip = np.full(8, np.nan)
+    if start.slip is not None:
+        for i, iv in enumerate(start.slip):
+            if iv is not None:
+                slip[2 * i:2 * i + 2] = iv
+    max_slip = -1.0 if problem.max_slip is None else float(problem.max_slip)
+    status, iterations, expansions, slip_rejected, states_expanded, path = _csearch.astar(
+        graph.node_token, graph.node_state, cols, graph.node_off, graph.edge_lp, graph.edge_next,
+        tok_off, t, mask, keep, begin, contact, bps, at, between, before,
+        np.array(problem.max_hold, dtype=np.float64), float(problem.weight), max_slip, int(problem.end_id),
+        float(problem.distance_m), H, H.shape[1], heuristic.K, float(heuristic.cell_m), 0, float(start.cost),
+        float(start.log10_prob), float(start.penalty), hold, slip, int(max_iterations), int(MAX_SEARCH_NODES),
+        float(time_left_s), len(graph.states))
+    steps = None
+    if path is not None:
+        steps = [(int(graph.node_token[g]), graph.states[graph.node_state[g]], float(t[si]), est[si], cost, pos, lp, pen)
+                 for g, si, cost, pos, lp, pen in path[1:]]
+    return status, (iterations, expansions, slip_rejected, states_expanded), steps
+
+
+__all__ = ["MAX_SEARCH_NODES", "ModelGraph", "USE_C", "applies", "model_graph", "run"]
