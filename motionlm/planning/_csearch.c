@@ -116,16 +116,18 @@ static int allowed_at(const Ctx *c, double p) {
     return lo == 0 ? c->before : c->between[lo - 1];
 }
 
-static double hval(const Ctx *c, int32_t ctx, double pos) {
-    if (ctx < 0) return INFINITY;
+/* where h of context ctx (>= 0) at pos is in H (Heuristic.__call__'s cells) */
+static inline const double *h_at(const Ctx *c, int32_t ctx, double pos) {
     double r = c->D - pos;
-    if (r <= TOL) return c->H[ctx];
+    if (r <= TOL) return c->H + ctx;
     double q = r / c->cell, fq = floor(q), fd;
     if (q - fq > 1e-6 && q - fq < 1.0 - 1e-6) fd = fq; /* far from an integer: every rounding floors alike */
     else fd = py_floordiv(r, c->cell);
     Py_ssize_t j = fd >= (double)(c->K - 1) ? c->K - 1 : (Py_ssize_t)fd;
-    return c->H[(j + 1) * c->NH + ctx];
+    return c->H + (j + 1) * c->NH + ctx;
 }
+
+static double hval(const Ctx *c, int32_t ctx, double pos) { return ctx < 0 ? INFINITY : *h_at(c, ctx, pos); }
 
 /* ---- the merge table: key -> the least cost pushed */
 typedef struct {
@@ -346,6 +348,11 @@ static void run(const Ctx *c, const SNode *start, Py_ssize_t max_iterations, Py_
         if (!state_seen[st]) { state_seen[st] = 1; res->states_expanded++; }
         int64_t e0 = c->node_off[node.g], s_first = c->tok_off[a];
         int64_t deg = c->node_off[node.g + 1] - e0;
+        for (int64_t e = 0; e < deg; e++) { /* fetch the bound's cells of every child at once: misses overlap */
+            int32_t nx = c->edge_next[e0 + e];
+            if (nx >= 0 && c->node_ctx[nx] >= 0)
+                __builtin_prefetch(h_at(c, c->node_ctx[nx], node.pos + c->s_t[s_first + e]));
+        }
         for (int64_t e = 0; e < deg; e++) {
             double lp = c->edge_lp[e0 + e];
             if (lp == -INFINITY) continue;
