@@ -132,6 +132,20 @@ def test_the_model_graph_is_shared_between_problems_of_one_model():
     assert model_graph(hands) is not ga  # other usable limbs: another graph
 
 
+@pytest.mark.parametrize("order", [3, 5])
+def test_an_ngram_model_gives_the_same_plans(order):
+    """The real n-gram scorer (tuple states, float32 rows) on the hand-made corpus: quick."""
+    from motionlm.lm.factory import fit_scorer
+    from test_planning_properties import CORPUS
+
+    lm = fit_scorer({"kind": "ngram", "order": order, "smoothing": "wb"}, CORPUS.token_lists())
+    tasks = [Task(name="hands", distance_m=4.0, windows=(ContactWindow("RH", 1.0, 3.0), ContactWindow("LH", 2.0, 3.5))),
+             Task(name="plain", distance_m=3.0, penalty_per_unused_contact=0.5),
+             Task(name="slip", distance_m=3.0, windows=(ContactWindow("RH", 0.5, 2.5),), max_slip_m=SLIP_M)]
+    for task in tasks:
+        _compare(task, lm, representatives=REPS)
+
+
 # ---- the default corpus's 5-gram (the benchmark's model) ------------------------------------------
 
 
