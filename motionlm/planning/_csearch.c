@@ -461,6 +461,21 @@ static PyObject *py_astar(PyObject *self, PyObject *args) {
         PyErr_SetString(PyExc_ValueError, "_csearch.astar: empty breakpoints, bound or graph");
         goto done;
     }
+    { /* every index in range: the loop reads without bounds checks */
+        const int32_t *tok = bf[0].b.buf, *st = bf[1].b.buf, *cx = bf[2].b.buf, *nx = bf[5].b.buf;
+        const int64_t *off = bf[3].b.buf, *toff = bf[6].b.buf;
+        Py_ssize_t V = bf[6].b.len / 8 - 1, ncontact = bf[11].b.len / 32;
+        int bad = off[0] != 0 || off[N] != E || V < 1 || toff[0] != 0 || toff[V] != S;
+        for (Py_ssize_t n = 0; n < N && !bad; n++) {
+            bad = tok[n] < 0 || tok[n] >= V || st[n] < 0 || st[n] >= n_states || cx[n] < -1 || cx[n] >= NH ||
+                  off[n + 1] - off[n] != toff[tok[n] + 1] - toff[tok[n]] || (max_slip >= 0 && tok[n] >= ncontact);
+        }
+        for (Py_ssize_t e = 0; e < E && !bad; e++) bad = nx[e] < -1 || nx[e] >= N;
+        if (bad) {
+            PyErr_SetString(PyExc_ValueError, "_csearch.astar: an index of the graph or the successor tables is out of range");
+            goto done;
+        }
+    }
     Ctx c;
     c.node_token = bf[0].b.buf;
     c.node_state = bf[1].b.buf;

@@ -185,18 +185,17 @@ def _successor_tables(problem: Any) -> tuple:
     return tables
 
 
-def _bound_contexts(problem: Any, graph: ModelGraph, h: Any) -> tuple[np.ndarray, np.ndarray]:
-    """(N,) int32: per graph node the column of ``h.H`` its context reads (-1: h = inf); and
-    ``h.H`` as the C loop reads it (C-contiguous float64: the same array where it already is)."""
+def _bound_contexts(problem: Any, graph: ModelGraph, h: Any) -> np.ndarray:
+    """(N,) int32: per graph node the column of ``h.H`` its context reads (-1: h = inf), kept per
+    bound in ``problem.model_graphs``."""
     cache = problem.model_graphs.setdefault("bound_contexts", {})
     hit = cache.get(id(h))
     if hit is not None and hit[0] is h:
-        return hit[1:]
+        return hit[1]
     c = h.context
     cols = np.array([h._ctx.get(ctx[-c:], -1) for _, ctx in graph.keys], dtype=np.int32)
-    table = np.ascontiguousarray(h.H, dtype=np.float64)
-    cache[id(h)] = (h, cols, table)  # h kept alive with it: its id cannot be reused
-    return cols, table
+    cache[id(h)] = (h, cols)  # h kept alive with it: its id cannot be reused
+    return cols
 
 
 def applies(problem: Any) -> bool:
@@ -217,7 +216,8 @@ def run(problem: Any, graph: ModelGraph, heuristic: Any, start: Any, *, max_iter
     was) after the start, as (token id, model state, translation_m, estimated, cost, position_m,
     log10_prob, penalty) per step."""
     tok_off, t, est, mask, keep, begin, contact, (bps, at, between, before) = _successor_tables(problem)
-    cols, H = _bound_contexts(problem, graph, heuristic)
+    cols = _bound_contexts(problem, graph, heuristic)
+    H = np.ascontiguousarray(heuristic.H, dtype=np.float64)  # (K + 1, contexts): no copy where it is already
     hold = np.array(start.hold_start_m, dtype=np.float64)
     slip = np.full(8, np.nan)
     if start.slip is not None:

@@ -851,6 +851,7 @@ def _astar_compiled(s: "_Search", hf: Callable) -> "_Node | None":
     s.slip_rejected += slip_rejected
     s.lm_calls += states  # one row per distinct state expanded, as rows() counts them
     node = None if steps is None else start
+    # the path's nodes carry no hold starts or slip (only the Plan is built from them)
     for token_id, lm_state, translation_m, estimated, cost, pos_m, lp, pen in steps or ():
         node = _Node(cost, pos_m, token_id, lm_state, None, node, lp, pen, translation_m, estimated)
     if status == 0:
