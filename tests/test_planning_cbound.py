@@ -177,6 +177,21 @@ def test_paper_tasks_bit_for_bit(n, model):
         assert h.kind == ("penalty" if kind == "penalty" else "lm+penalty")
 
 
+@pytest.mark.parametrize("model", ["bigram", "trigram"])
+@pytest.mark.parametrize("context", [1, 2, 3])
+def test_the_model_costs_read_from_the_search_graph_are_the_enumerations(model, context):
+    # optimistic_lm_costs reads its minima off csearch.model_graph (the graph A*'s C loop searches);
+    # a seed equal to the start takes the breadth-first enumeration over the same pairs instead
+    problem = Problem(paper_task(1), MODELS[model], TM)
+    scorer = problem.scorer
+    s0 = scorer.advance(scorer.initial_state(), problem.start_id)
+    bfs = optimistic_lm_costs(problem, context=context, seeds=((s0, (-1,) * (context - 1) + (problem.start_id,)),))
+    assert optimistic_lm_costs(problem, context=context) == bfs and bfs
+    graph = search.csearch.model_graph(problem, context=context)
+    assert optimistic_lm_costs(problem, context=context, max_states=len(graph.keys) - 1) is None  # over the limit
+    assert optimistic_lm_costs(problem, context=context, max_states=len(graph.keys)) == bfs
+
+
 def test_a_twelve_metre_walk_bit_for_bit():
     task = dataclasses.replace(long_walk_task(12.0), start_token="LFRF_1", end_token="LFRF_1")
     problem = Problem(task, MODELS["bigram"], TM)
