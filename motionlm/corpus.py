@@ -19,17 +19,21 @@ import math
 from collections import Counter, defaultdict
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterable, Mapping, Sequence
+from typing import TYPE_CHECKING, Iterable, Mapping, Sequence
 
 import numpy as np
-import pandas as pd
 from numpy.typing import NDArray
 
 from motionlm._io import atomic_write_json, atomic_write_text
 from motionlm.errors import CorpusFormatError, InvalidRecordError
 from motionlm.segmentation.taxonomy import SUPPORT_POSES, TABLE1_GROUPS, token_support
 
+if TYPE_CHECKING:  # pragma: no cover  (pandas is imported where a table is built: not by the plan app)
+    import pandas as pd
+
 CORPUS_FORMAT_VERSION = 1
+#: the columns of :meth:`PoseCorpus.transitions` (and keys of :meth:`PoseCorpus.transition_rows`)
+TRANSITION_COLUMNS = ("origin", "destination", "count", "mean_m", "std_m", "min_m", "max_m")
 
 
 @dataclass(frozen=True, eq=False, kw_only=True)
@@ -181,11 +185,9 @@ class PoseCorpus:
         return out
 
     # ---- transitions and translations -----------------------------------------------------
-    def transitions(self) -> pd.DataFrame:
-        """Every observed transition: origin, destination, count, mean/std/min/max translation (m).
-
-        Sorted by (origin, destination). Translations are NaN where CoM positions are unknown.
-        """
+    def transition_rows(self) -> list[dict]:
+        """The rows of :meth:`transitions` as plain dicts (keys :data:`TRANSITION_COLUMNS`), without
+        pandas: what the planner's translation model reads (the plan app does not import pandas)."""
         acc: dict[tuple[str, str], list[float]] = defaultdict(list)
         for s in self.sentences:
             tr = s.translations_m()
@@ -202,12 +204,23 @@ class PoseCorpus:
                 "min_m": float(finite.min()) if finite.size else float("nan"),
                 "max_m": float(finite.max()) if finite.size else float("nan"),
             })
-        return pd.DataFrame(rows, columns=["origin", "destination", "count", "mean_m", "std_m", "min_m", "max_m"])
+        return rows
+
+    def transitions(self) -> pd.DataFrame:
+        """Every observed transition: origin, destination, count, mean/std/min/max translation (m).
+
+        Sorted by (origin, destination). Translations are NaN where CoM positions are unknown.
+        """
+        import pandas as pd
+
+        return pd.DataFrame(self.transition_rows(), columns=list(TRANSITION_COLUMNS))
 
     # ---- Table I --------------------------------------------------------------------------
     def stats(self) -> pd.DataFrame:
         """The paper's Table I: per support pose, occurrences and number of distinct shape poses,
         plus a 'Total' row; ``df.attrs`` holds transitions and transitions used >= 10 times."""
+        import pandas as pd
+
         occ: Counter = Counter()
         shapes: dict[str, set] = defaultdict(set)
         for s in self.sentences:

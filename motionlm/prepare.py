@@ -28,10 +28,9 @@ import itertools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable, Iterator, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Iterable, Iterator, Mapping, Sequence
 
 import numpy as np
-import pandas as pd
 
 from motionlm._config import build
 from motionlm.corpus import PoseCorpus, PoseSentence
@@ -44,6 +43,9 @@ from motionlm.segmentation.shapes import CatalogueParams, ShapePoseCatalogue, Sh
 from motionlm.segmentation.support import SupportInterval, SupportSettings, segment_motion
 from motionlm.segmentation.taxonomy import (FLIGHT, PAPER_TABLE1, PAPER_TOTALS, TABLE1_GROUPS, TOKEN_CLASSES, mirror_support,
                                             support_class, support_label)
+
+if TYPE_CHECKING:  # pragma: no cover  (pandas is imported where a table is built: not by the plan app)
+    import pandas as pd
 
 #: The catalogue is fitted on the samples of at most this many motions (spread evenly over the
 #: corpus); the medoid search is quadratic in a code's sample count. The default corpus (140)
@@ -348,6 +350,8 @@ def check_strict(row: Mapping[str, Any]) -> None:
 def plausibility_frame(rows: Sequence[Mapping[str, Any]]) -> pd.DataFrame:
     """The plausibility report (plausibility.csv): one row per motion, the columns
     :data:`motionlm.motion.plausibility.PLAUSIBILITY_COLUMNS`."""
+    import pandas as pd
+
     from motionlm.motion.plausibility import PLAUSIBILITY_COLUMNS
 
     return pd.DataFrame(list(rows), columns=list(PLAUSIBILITY_COLUMNS))
@@ -356,6 +360,8 @@ def plausibility_frame(rows: Sequence[Mapping[str, Any]]) -> pd.DataFrame:
 def plausibility_text(report: pd.DataFrame, *, max_rows: int = 40) -> str:
     """The report as the prepare app prints it: a fixed-width table of the main figures (the first
     ``max_rows`` motions, those with warnings first), then each warning on its own line."""
+    import pandas as pd
+
     cols = ["motion_id", "body_height_m", "floor_offset_m", "floor_tilt_deg", "frame_rate_hz", "unsupported_share",
             "fastest_point", "fastest_speed_m_s", "units", "treadmill"]
     flagged = report["warnings"].fillna("").astype(bool)
@@ -398,6 +404,8 @@ def table1(corpus: PoseCorpus) -> pd.DataFrame:
 
 def table1_markdown(t1: pd.DataFrame) -> str:
     """Table I as Markdown, ours beside the paper's, with the transition counts below."""
+    import pandas as pd
+
     lines = ["| Group | Support pose | Occurrences | Shape poses | Paper occurrences | Paper shape poses |",
              "|---|---|---:|---:|---:|---:|"]
     for _, r in t1.iterrows():

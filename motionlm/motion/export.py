@@ -39,15 +39,17 @@ import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Iterable, Mapping, Sequence
 
 import numpy as np
-import pandas as pd
 from numpy.typing import NDArray
 
 from motionlm._io import atomic_write_json, atomic_write_text
 from motionlm.errors import ConfigError, InvalidRecordError, ShapeError
 from motionlm.motion.record import LIMBS, Motion, true_runs
+
+if TYPE_CHECKING:  # pragma: no cover  (pandas is imported where a table is built: not by the plan app)
+    import pandas as pd
 
 #: The columns of ``motions/index.csv``, in this order.
 INDEX_COLUMNS: tuple[str, ...] = ("motion_id", "task", "direction", "trc", "frame_rate_hz", "subject_height_m")
@@ -299,6 +301,8 @@ def export_motions(items: Iterable[tuple[Motion, Mapping[str, Sequence[Sequence[
     Files of earlier exports that this one does not name are left in place; ``index.csv`` lists
     exactly this export's motions.
     """
+    import pandas as pd
+
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     taken: set[str] = set()
@@ -323,6 +327,8 @@ def export_motions(items: Iterable[tuple[Motion, Mapping[str, Sequence[Sequence[
 def read_index(out_dir: str | os.PathLike) -> pd.DataFrame:
     """``index.csv`` of an export folder; the text columns as strings, empty fields as NaN.
     Raises InvalidRecordError unless the columns are exactly INDEX_COLUMNS."""
+    import pandas as pd
+
     path = Path(out_dir) / INDEX_FILE
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no export index; expected the index.csv written by export_motions")

@@ -31,14 +31,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Iterable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any, Iterable, Mapping, Sequence
 
 import numpy as np
-import pandas as pd
 from numpy.typing import NDArray
 
 from motionlm.errors import InvalidRecordError, ShapeError
 from motionlm.motion.record import Motion, true_runs
+
+if TYPE_CHECKING:  # pragma: no cover  (pandas is imported where a table is built: not by the plan app)
+    import pandas as pd
 
 FEET: tuple[str, str] = ("LF", "RF")
 HANDS: tuple[str, str] = ("LH", "RH")
@@ -480,6 +482,8 @@ def bone_variation(skeleton) -> pd.DataFrame:
     """Per bone (joint -> parent) of any Skeleton: ``bone`` ('parent->joint'), ``median_m``,
     ``range_m`` (max - min over frames) and ``var_frac`` (range / median; NaN for bones with a
     median under :data:`MIN_BONE_LENGTH_M`)."""
+    import pandas as pd
+
     p = skeleton.p_world_m
     pairs = [(j, par) for j, par in enumerate(skeleton.parents) if par >= 0]
     if not pairs:
@@ -591,12 +595,16 @@ def holds(motion: Motion, contacts: Mapping[str, Any] | None = None, *, motion_i
     behind the shoulder); ``surface_distance_m_max`` max over the hold of the hand point's
     distance to the nearest handrail/table surface.
     """
+    import pandas as pd
+
     rows = _Gait(motion, contacts, motion_id).hold_rows()
     return pd.DataFrame(rows, columns=list(HOLD_COLUMNS))
 
 
 def gait_table(rows: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
     """The per-motion rows of :func:`measure_gait` as a DataFrame, columns in :data:`PER_MOTION_COLUMNS` order."""
+    import pandas as pd
+
     df = pd.DataFrame(list(rows))
     missing = [c for c in PER_MOTION_COLUMNS if c not in df.columns]
     if df.empty:
@@ -686,6 +694,8 @@ def _bound_text(bounds: tuple[float | None, float | None], unit: str = "", scale
 
 
 def _col(df: pd.DataFrame, name: str) -> NDArray[np.float64]:
+    import pandas as pd
+
     if df is None or df.empty or name not in df.columns:
         return np.array([], dtype=float)
     v = pd.to_numeric(df[name], errors="coerce").to_numpy(dtype=float)
@@ -712,6 +722,8 @@ def acceptance(per_motion_df: pd.DataFrame, holds_df: pd.DataFrame | None,
     - plain walking step length, cadence, double support, CoM bob: value the median over the
       plain-walk trials, ok when every trial lies within the bounds.
     """
+    import pandas as pd
+
     B = ACCEPTANCE_BOUNDS
     df = per_motion_df if per_motion_df is not None else pd.DataFrame()
     out: list[dict[str, Any]] = []
@@ -840,6 +852,8 @@ def gait_by_task_markdown(per_motion_df: pd.DataFrame, holds_df: pd.DataFrame | 
     :func:`literature_for`; one column per row of ``reference_df``, real walks measured the same
     way), then the corpus-level acceptance (:func:`acceptance`) with measured value and pass/fail.
     Figures NaN for every motion of a task and every reference are left out of its table."""
+    import pandas as pd
+
     df = per_motion_df.copy()
     if "task" in df.columns:
         df["task"] = df["task"].where(df["task"].notna(), "?")

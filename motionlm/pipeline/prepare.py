@@ -19,9 +19,7 @@ import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterator, Mapping, Sequence
-
-import pandas as pd
+from typing import TYPE_CHECKING, Any, Iterator, Mapping, Sequence
 
 from motionlm._config import build
 from motionlm._io import atomic_write_json, atomic_write_text, provenance
@@ -35,6 +33,9 @@ from motionlm.prepare import (ACCEPTANCE, SegmentationSettings, SegmentedMotion,
                               table1, table1_markdown)
 from motionlm.segmentation.contacts import ContactTracks, detect_contacts
 from motionlm.segmentation.shapes import ShapePoseCatalogue
+
+if TYPE_CHECKING:  # pragma: no cover  (pandas is imported where a table is built: not by the plan app)
+    import pandas as pd
 
 log = logging.getLogger(__name__)
 
@@ -143,6 +144,8 @@ def run_prepare(cfg: Mapping[str, Any], out_dir: str | Path | None, *, progress:
     plausibility report. A motion outside the plausible ranges is a logged warning (its
     ``warnings`` column), and with ``data.strict`` a MotionFormatError naming its file and value.
     """
+    import pandas as pd
+
     plain = {k: v for k, v in dict(cfg).items() if k != "paths"}
     typed = build(PrepareConfig, plain, where="prepare") if not isinstance(cfg, PrepareConfig) else cfg
     references = [{"name": r.name, "path": r.path, "options": dict(r.options)} for r in typed.gait_references]

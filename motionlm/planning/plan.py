@@ -12,12 +12,13 @@ import json
 import math
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Mapping
-
-import pandas as pd
+from typing import TYPE_CHECKING, Mapping
 
 from motionlm._io import atomic_write_json
 from motionlm.errors import InvalidRecordError
+
+if TYPE_CHECKING:  # pragma: no cover  (pandas is imported where a table is built: not by the plan app)
+    import pandas as pd
 
 PLAN_FORMAT_VERSION = 1
 #: certified gaps below this are float rounding (the bound and the score sum costs in other orders)
@@ -117,6 +118,8 @@ class Plan:
     # ---- Table III ------------------------------------------------------------------------
     def to_dataframe(self) -> pd.DataFrame:
         """Table III: one row per transition, probabilities in [0, 1], penalties as negatives."""
+        import pandas as pd
+
         rows = [{"Origin Pose": s.origin, "Destination P.": s.destination, "Transl.": s.translation_m,
                  "Dist.": s.distance_m, "LM Prob.": s.prob, "Pen.": -s.penalty} for s in self.steps]
         df = pd.DataFrame(rows, columns=list(TABLE3_COLUMNS))

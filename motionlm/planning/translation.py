@@ -65,13 +65,12 @@ class TranslationModel:
         if self.geometric_estimate and not representatives:
             raise ConfigError("TranslationModel(geometric_estimate=True).fit needs the catalogue's representatives "
                               "(token -> 12-D vector); pass representatives=catalogue.representatives_")
-        tr = corpus.transitions()
         table: dict[tuple[str, str], float] = {}
         counts: dict[tuple[str, str], int] = {}
-        for row in tr.itertuples(index=False):
-            if row.count >= self.min_count and math.isfinite(row.mean_m):
-                table[(row.origin, row.destination)] = float(row.mean_m)
-                counts[(row.origin, row.destination)] = int(row.count)
+        for row in corpus.transition_rows():
+            if row["count"] >= self.min_count and math.isfinite(row["mean_m"]):
+                table[(row["origin"], row["destination"])] = float(row["mean_m"])
+                counts[(row["origin"], row["destination"])] = int(row["count"])
         if not table:
             raise ConfigError("TranslationModel.fit: the corpus has no transition with a known CoM translation "
                               "(a corpus read from SRILM text has none: use the JSON corpus of a prepare run)")

@@ -17,14 +17,15 @@ import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterable, Mapping, Sequence
-
-import pandas as pd
+from typing import TYPE_CHECKING, Iterable, Mapping, Sequence
 
 from motionlm._io import atomic_write_text, json_float
 from motionlm.errors import ConfigError
 from motionlm.study.jobs import METRICS_FILE, flatten
 from motionlm.paper import PAPER_TABLE2  # the paper's numbers (motionlm/paper.py)
+
+if TYPE_CHECKING:  # pragma: no cover  (pandas is imported where a table is built: not by the plan app)
+    import pandas as pd
 
 MODEL_KINDS = ("ngram", "lstm", "transformer", "mixture")
 #: what makes runs one model: the same kind and settings on the same corpus and folds (seeds vary)
@@ -151,6 +152,8 @@ def scan_runs(roots: Iterable[str | Path]) -> pd.DataFrame:
     sweeps) keeps the newest file; runs that differ only in ``cv.seed`` are kept (they are one
     model over several seeds: :func:`model_groups`).
     """
+    import pandas as pd
+
     rows = []
     for root in roots:
         root = Path(root)
@@ -272,6 +275,8 @@ class Table2:
 
     def to_frame(self) -> pd.DataFrame:
         """The layout as strings (CSV): numbers with 6 decimals, 'failed' for failed cells."""
+        import pandas as pd
+
         out = pd.DataFrame(index=self.values.index, columns=self.values.columns, dtype=object)
         for order in self.values.index:
             for col in self.values.columns:
@@ -313,6 +318,8 @@ def _latex_escape(text: str) -> str:
 
 def table2(df: pd.DataFrame, *, value: str = "pooled_ppl", corpus_sha256: str | None = None) -> Table2:
     """Lay the n-gram rows of ``scan_runs`` out as Table II (``value``: pooled_ppl | mean_ppl)."""
+    import pandas as pd
+
     if value not in ("pooled_ppl", "mean_ppl"):
         raise ConfigError(f"table2: value must be 'pooled_ppl' or 'mean_ppl', got {value!r}")
     ng = df[df["kind"] == "ngram"].copy()
@@ -360,6 +367,8 @@ def model_groups(df: pd.DataFrame) -> pd.DataFrame:
     (``cv.seed``) together. ``pooled_ppl``, ``mean_ppl``, ``pooled_ppl1`` are the means over the
     seeds that finished, ``seed_sd`` the standard deviation of the pooled perplexity over them
     (NaN for one seed), ``seeds`` how many finished, ``run_dirs`` every run (seed order)."""
+    import pandas as pd
+
     rows = []
     for _, g in df.groupby(GROUP_KEY, sort=False, dropna=False):
         g = g.sort_values("seed", kind="stable")
@@ -392,6 +401,8 @@ def model_table(df: pd.DataFrame, *, value: str = "pooled_ppl") -> pd.DataFrame:
     them (``pooled_ppl``, ``mean_ppl``, ``pooled_ppl1``), ``seed_sd`` (the standard deviation of
     the pooled ppl over the seeds) and ``seeds``. ``std_ppl`` is the spread over folds.
     """
+    import pandas as pd
+
     groups = model_groups(df)
     rows = []
     best = best_ngram(groups, value=value) if not groups.empty else None
@@ -426,6 +437,8 @@ def significance_table(df: pd.DataFrame, models: pd.DataFrame | None = None, *, 
     Returns (the table, columns SIGNIFICANCE_COLUMNS; notes): a model without per-sentence scores
     (a run from before they were recorded, or failed) is left out with a note.
     """
+    import pandas as pd
+
     from motionlm.study import significance as sig
 
     groups = model_groups(df)

@@ -15,15 +15,12 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Mapping, Protocol, Sequence
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure  # the object API, no pyplot: Agg renders the PNG, nothing is kept open
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from motionlm.motion.record import LIMBS  # noqa: E402
-from motionlm.segmentation.taxonomy import support_limbs, token_support  # noqa: E402
-from motionlm.viz.skeleton import draw_pose  # noqa: E402
+from motionlm.motion.record import LIMBS
+from motionlm.segmentation.taxonomy import support_limbs, token_support
+from motionlm.viz.skeleton import draw_pose
 
 class WindowLike(Protocol):
     """A hand or foot support window along the walk (``motionlm.planning.ContactWindow``)."""
@@ -92,11 +89,13 @@ def plan_figure(plan: PlanLike, task: TaskLike, *, representatives: Mapping[str,
 
     representatives, skeletons: the catalogue's ``representatives_`` and ``skeletons_``.
 
-    Returns the matplotlib Figure (saved to ``path`` when given, then closed).
+    Returns the matplotlib Figure (saved to ``path`` when given), made with the object API: not
+    registered with pyplot, so nothing needs closing (``plt.close(fig)`` is harmless).
     """
     pos = np.array(plan.positions_m())
     span_m = max(float(pos[-1]), task.distance_m)
-    fig, ax = plt.subplots(figsize=(min(4 + 1.6 * span_m, 40), 3.6))
+    fig = Figure(figsize=(min(4 + 1.6 * span_m, 40), 3.6))
+    ax = fig.subplots()
     for a, b, colour in _window_spans(task):
         ax.axvspan(a * x_stretch, b * x_stretch, color=colour, alpha=0.15, lw=0)
     ax.axhline(0.0, color="k", lw=0.8)
@@ -118,5 +117,4 @@ def plan_figure(plan: PlanLike, task: TaskLike, *, representatives: Mapping[str,
     fig.tight_layout()
     if path is not None:
         fig.savefig(path, dpi=110)
-        plt.close(fig)
     return fig

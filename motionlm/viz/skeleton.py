@@ -11,19 +11,14 @@ from __future__ import annotations
 
 from typing import Iterable, Sequence
 
-import matplotlib
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure  # the object API, no pyplot (the plan app draws without it)
+from numpy.typing import NDArray
 
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.axes import Axes  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-from numpy.typing import NDArray  # noqa: E402
-
-from motionlm.errors import ConfigError, ShapeError  # noqa: E402
-from motionlm.motion.record import LIMBS  # noqa: E402
-from motionlm.segmentation.taxonomy import support_limbs, token_support  # noqa: E402
+from motionlm.errors import ConfigError, ShapeError
+from motionlm.motion.record import LIMBS
+from motionlm.segmentation.taxonomy import support_limbs, token_support
 
 CONTACT_COLOUR = "red"
 BODY_COLOUR = "0.25"
@@ -125,7 +120,8 @@ def plot_catalogue(catalogue, *, view: str = "side", spacing_m: float = 0.9, max
         for start in range(0, len(toks), max_per_row):
             rows.append(toks[start:start + max_per_row])
     n_cols = max((len(r) for r in rows), default=1)
-    fig, axes = plt.subplots(len(rows), 1, figsize=(1.0 + 0.9 * n_cols, 1.9 * len(rows)), squeeze=False)
+    fig = Figure(figsize=(1.0 + 0.9 * n_cols, 1.9 * len(rows)))
+    axes = fig.subplots(len(rows), 1, squeeze=False)
     for ax, toks in zip(axes[:, 0], rows):
         for k, token in enumerate(toks):
             draw_pose(ax, catalogue.representatives_[token], in_contact=token,

@@ -20,10 +20,12 @@ another experiment.
 from __future__ import annotations
 
 import math
-import re
 import sys
 
 from motionlm.errors import MotionLMError
+
+# -help answers before numpy, re (with enum: 10-25 ms of a 20-70 ms start) or functools is imported:
+# each is imported where a flag or the work needs it (tests/test_ngram_cli.py checks sys.modules)
 
 MAX_ORDER = 9  # SRILM's maxorder (counts.MAX_ORDER; not imported here: -help must not load numpy)
 MAX_GTMAX = 10_000  # Good-Turing maximum counts above this are refused (SRILM would loop over them)
@@ -82,8 +84,15 @@ def _take(argv: list[str], i: int, flag: str) -> str:
     return argv[i + 1]
 
 
+def _fullmatch(pattern: str, text: str):
+    """``re.fullmatch``, with ``re`` imported on first use (not by -help)."""
+    import re
+
+    return re.fullmatch(pattern, text)
+
+
 def _int(value: str, flag: str, lo: int | None = None, hi: int | None = None) -> int:
-    if not re.fullmatch(r"[+-]?\d{1,30}", value.strip()):
+    if not _fullmatch(r"[+-]?\d{1,30}", value.strip()):
         raise _Usage(f"option {flag}: {value!r} is not an integer")
     v = int(value)
     if (lo is not None and v < lo) or (hi is not None and v > hi):
@@ -127,22 +136,22 @@ def parse_count_args(argv: list[str]) -> dict:
             o["prune"] = _float(_take(argv, i, a), a, 0.0); i += 2; continue
         if a == "-minprune":
             o["minprune"] = _int(_take(argv, i, a), a, 0, MAX_ORDER); i += 2; continue
-        m = re.fullmatch(r"-(wb|kn|ukn)discount(\d?)", a)
+        m = _fullmatch(r"-(wb|kn|ukn)discount(\d?)", a)
         if m:
             _set_method(o, m.group(1), int(m.group(2) or 0))
             i += 1; continue
-        m = re.fullmatch(r"-(cdiscount|addsmooth)(\d?)", a)
+        m = _fullmatch(r"-(cdiscount|addsmooth)(\d?)", a)
         if m:
             n = int(m.group(2) or 0)
             _set_method(o, m.group(1), n)
             hi = 1.0 if m.group(1) == "cdiscount" else 1e6
             o["const"][n] = _float(_take(argv, i, a), a, 0.0, hi)
             i += 2; continue
-        m = re.fullmatch(r"-interpolate(\d?)", a)
+        m = _fullmatch(r"-interpolate(\d?)", a)
         if m:
             o["interp"][int(m.group(1) or 0)] = True
             i += 1; continue
-        m = re.fullmatch(r"-gt(\d?)(min|max)", a)
+        m = _fullmatch(r"-gt(\d?)(min|max)", a)
         if m:
             hi = MAX_GTMAX if m.group(2) == "max" else 10**12
             val = _int(_take(argv, i, a), a, 0, hi)
@@ -194,16 +203,20 @@ def _parse_or_usage(parse, argv, prog: str, usage: str):
 
 
 # warnings SRILM's discount estimators print whatever the debug level (Discount.cc: cerr)
-_ALWAYS = re.compile(r"^(warning: no singleton counts|warning: count of count \d+ is zero|GT discounting disabled|"
-                     r"warning: discount coeff \d+ is out of range)")
+_ALWAYS = (r"^(warning: no singleton counts|warning: count of count \d+ is zero|GT discounting disabled|"
+           r"warning: discount coeff \d+ is out of range)")
+
+
+def _always(line: str) -> bool:
+    """Whether ``line`` is one of the warnings ngram-count prints at every debug level (:data:`_ALWAYS`)."""
+    import re
+
+    return re.match(_ALWAYS, line) is not None
 
 
 def _pipe_safe(main):
     """``... -lm - | head``: a reader that closes the pipe ends the command quietly with 141 (as a
     shell reports SIGPIPE), not with a BrokenPipeError traceback."""
-    import functools
-
-    @functools.wraps(main)
     def run(argv: list[str] | None = None) -> int:
         try:
             return main(argv)
@@ -217,6 +230,8 @@ def _pipe_safe(main):
                 pass
             return 141
 
+    # functools.wraps by hand (functools is not imported by -help)
+    run.__name__, run.__qualname__, run.__doc__, run.__wrapped__ = main.__name__, main.__qualname__, main.__doc__, main
     return run
 
 
@@ -276,14 +291,14 @@ def _ngram_count(o: dict, err) -> int:
             counts = None  # the model holds what it needs: the count tables go before pruning and writing
         except MotionLMError as e:
             if getattr(e, "srilm_message", None):
-                lines = log if o["debug"] >= 1 else [ln for ln in log if _ALWAYS.match(ln)] + [
+                lines = log if o["debug"] >= 1 else [ln for ln in log if _always(ln)] + [
                     e.srilm_message, f"error in discount estimator for order {e.order}"]
                 for ln in lines:
                     print(ln, file=err)
             else:
                 print(f"motionlm-ngram-count: {e}", file=err)
             return 1
-        for ln in log if o["debug"] >= 1 else (ln for ln in log if _ALWAYS.match(ln)):
+        for ln in log if o["debug"] >= 1 else (ln for ln in log if _always(ln)):
             print(ln, file=err)
         if o["prune"] > 0:
             from motionlm.lm.ngram.prune import prune
@@ -332,7 +347,7 @@ def parse_ppl_args(argv: list[str]) -> dict:
                 raise _Usage(f"option -bayes {v}: only -bayes 0 (a dynamic mixture with fixed weights) is implemented; "
                              "posterior weights from a context of length > 0 are not")
             o["bayes"] = v; i += 2; continue
-        m = re.fullmatch(r"-mix-lm(\d?)", a)
+        m = _fullmatch(r"-mix-lm(\d?)", a)
         if m:
             n = int(m.group(1) or 1)
             if n < 1:
@@ -340,7 +355,7 @@ def parse_ppl_args(argv: list[str]) -> dict:
             o["mix"][n] = _take(argv, i, a); i += 2; continue
         if a == "-lambda":
             o["lambda"][1] = _float(_take(argv, i, a), a, 0.0, 1.0); i += 2; continue
-        m = re.fullmatch(r"-mix-lambda(\d)", a)
+        m = _fullmatch(r"-mix-lambda(\d)", a)
         if m and int(m.group(1)) >= 2:
             o["lambda"][int(m.group(1))] = _float(_take(argv, i, a), a, 0.0, 1.0); i += 2; continue
         raise _Usage(f"unknown option {a!r}")
