@@ -373,11 +373,45 @@ GROUP_SCHEMAS: dict[str, dict[str, type]] = {
 _REGISTERED = False
 
 
+def _lazy_store(cs: Any, name: str, make: Any, group: str | None = None) -> None:
+    """``cs.store(name=name, node=make(), group=group)`` with the OmegaConf conversion deferred to
+    the node's first load: converting every schema costs 0.35-0.6 s (the data group alone ~0.15 s),
+    and an app loads only the few its defaults list names (the plan app: its own, the model, the
+    planner, the paths and a task). Hydra sees the same repository entry (a ``ConfigNode`` whose
+    ``node`` is built on first access, once, and shared with the copies ``ConfigStore.load`` makes);
+    ``tests/test_config_schema.py`` composes every app through it."""
+    from hydra.core.config_store import ConfigNode
+    from omegaconf import OmegaConf
+
+    class _LazyConfigNode(ConfigNode):
+        def __init__(self) -> None:  # not the dataclass __init__: node is built on first read
+            self.__dict__.update(name=f"{name}.yaml", group=group, package=None, provider=None, _built=[])
+
+        @property  # type: ignore[override]
+        def node(self):
+            if "_own" in self.__dict__:  # ConfigStore.load sets a copy's node to a deep copy
+                return self.__dict__["_own"]
+            if not self._built:  # shared by the shallow copies: converted once per process
+                self._built.append(OmegaConf.structured(make()))
+            return self._built[0]
+
+        @node.setter
+        def node(self, value) -> None:
+            self.__dict__["_own"] = value
+
+    cur = cs.repo
+    for part in (group.split("/") if group else ()):
+        cur = cur.setdefault(part, {})
+    cur[f"{name}.yaml"] = _LazyConfigNode()
+
+
 def register() -> None:
     """Store every schema in Hydra's ConfigStore, and the paper's tasks as the ``task`` options
     ``paper_task1..3``; set ``$PROJECT_ROOT`` to :func:`project_root` unless it is set (child
     processes of any launcher inherit it, so ``paths.root_dir`` and the run directories below it
-    are the same from any working directory). Idempotent; called on import of this module."""
+    are the same from any working directory). Idempotent; called on import of this module. Each
+    schema is converted to an OmegaConf node when Hydra first loads it (:func:`_lazy_store`), so
+    registering costs an app only the schemas its config uses."""
     global _REGISTERED
     if _REGISTERED:
         return
@@ -388,12 +422,12 @@ def register() -> None:
     os.environ.setdefault(ROOT_ENV, str(project_root()))
     cs = ConfigStore.instance()
     for name, cls in APPS.items():
-        cs.store(name=f"{name}_schema", node=twin(cls))
+        _lazy_store(cs, f"{name}_schema", lambda cls=cls: twin(cls))
     for group, options in GROUP_SCHEMAS.items():
         for name, cls in options.items():
-            cs.store(group=group, name=name, node=twin(cls))
+            _lazy_store(cs, name, lambda cls=cls: twin(cls), group=group)
     for k, task in PAPER_TASKS.items():
-        cs.store(group="task", name=f"paper_task{k}", node=dict(task))
+        _lazy_store(cs, f"paper_task{k}", lambda task=task: dict(task), group="task")
     _REGISTERED = True
 
 
