@@ -101,16 +101,24 @@ def _best_interleaved(fns: dict, repeats: int) -> dict:
     return best
 
 
-def _process_s(cmd: list[str], repeats: int) -> float:
-    """Best wall time of running ``cmd`` as a whole process (its output discarded)."""
+def _processes_s(cmds: dict[str, list[str]], repeats: int) -> dict[str, float]:
+    """{name: best wall time} of running each command as a whole process (output discarded),
+    ``repeats`` rounds, each round running every command once (interleaved)."""
     import subprocess
 
-    out = float("inf")
+    best = {k: float("inf") for k in cmds}
     for _ in range(repeats):
-        t = time.perf_counter()
-        subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True)
-        out = min(out, time.perf_counter() - t)
-    return out
+        for name, cmd in cmds.items():
+            t = time.perf_counter()
+            subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True)
+            best[name] = min(best[name], time.perf_counter() - t)
+    return best
+
+
+def _stdout(cmd: list[str]) -> str:
+    import subprocess
+
+    return subprocess.run(cmd, capture_output=True, text=True, check=True).stdout.strip()
 
 
 def query_rows(lm, test: list[list[str]], tmp: str, repeats: int) -> list[tuple]:
@@ -184,23 +192,32 @@ def query_rows(lm, test: list[list[str]], tmp: str, repeats: int) -> list[tuple]
     qc = len(states) * len(cands)
     rows.append((f"(e) logprobs({len(states)} states, 16 candidates) (q/s)", qc / best["cand"], q / best["kenlm"],
                  best["kenlm"] / best["cand"] * qc / q, "kenlm BaseScore", ">= 0.5x"))
-    # whole processes
+    # whole processes, interleaved (A B A B ...: the machine's load falls on every side alike)
     ngram = [sys.executable, "-c", "import sys; from motionlm.lm.ngram.cli import ngram_main; sys.exit(ngram_main())"]
     kscript = ("import sys, kenlm; m = kenlm.Model(sys.argv[1]); "
                "print(sum(m.score(l.strip()) for l in open(sys.argv[2])))")
     reps = max(3, repeats // 2)
-    t_bin = _process_s(ngram + ["-order", str(lm.order), "-lm", bin_path, "-ppl", text], reps)
-    t_arpa = _process_s(ngram + ["-order", str(lm.order), "-lm", arpa, "-ppl", text], 2)
-    t_k = _process_s([sys.executable, "-c", kscript, arpa, text], reps)
-    t_py = _process_s([sys.executable, "-c", "pass"], reps)
-    t_np = _process_s([sys.executable, "-c", "import numpy"], reps)
-    t_help = _process_s(ngram + ["-help"], reps)
+    cmds = {"bin": ngram + ["-order", str(lm.order), "-lm", bin_path, "-ppl", text],
+            "arpa": ngram + ["-order", str(lm.order), "-lm", arpa, "-ppl", text],
+            "kenlm": [sys.executable, "-c", kscript, arpa, text],
+            "py": [sys.executable, "-c", "pass"], "np": [sys.executable, "-c", "import numpy"], "help": ngram + ["-help"]}
     srilm = os.environ.get("MOTIONLM_SRILM_BIN")
-    if srilm:
-        sng = os.path.join(srilm, "ngram")
-        t_s = _process_s([sng, "-order", str(lm.order), "-lm", arpa, "-ppl", text], reps)
+    sng = os.path.join(srilm, "ngram") if srilm else None
+    if sng:
+        if not os.access(sng, os.X_OK):
+            raise SystemExit(f"MOTIONLM_SRILM_BIN={srilm}: no executable 'ngram' there")
+        cmds["srilm"] = [sng, "-order", str(lm.order), "-lm", arpa, "-ppl", text]
+        cmds["srilm_help"] = [sng, "-help"]
+    t = _processes_s(cmds, reps)
+    t_bin, t_arpa, t_k, t_py, t_np, t_help = (t[k] for k in ("bin", "arpa", "kenlm", "py", "np", "help"))
+    if sng:
+        t_s, t_sh = t["srilm"], t["srilm_help"]
+        out = {k: _stdout(cmds[k]) for k in ("bin", "arpa", "srilm")}
+        same = out["bin"] == out["srilm"] and out["arpa"] == out["srilm"]
+        print(f"(e) -ppl output of the binary and ARPA paths {'identical to' if same else 'DIFFERS from'} SRILM's: "
+              + " | ".join(out["srilm"].split("\n")))
         rows.append(("(e) ngram -ppl process, binary model (s)", t_bin, t_s, t_s / t_bin, "SRILM ngram -ppl", ">= 0.5x"))
-        t_sh = _process_s([sng, "-help"], reps)
+        rows.append(("(e) ngram -ppl process, ARPA model (s)", t_arpa, t_s, t_s / t_arpa, "SRILM ngram -ppl", ">= 0.5x"))
         rows.append(("(e) ngram -help process (s)", t_help, t_sh, t_sh / t_help, "SRILM ngram -help", "<= 0.05 s"))
     else:
         print("(e) SRILM rows skipped: set MOTIONLM_SRILM_BIN to the folder holding SRILM's ngram")

@@ -44,6 +44,14 @@ def test_the_ngram_command_lines_answer_help_without_loading_numpy():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
     assert out.returncode == 0, out.stderr[-1500:]
     assert out.stdout.strip() == "[]"
+    # nor re, enum or functools (10-25 ms of a 20-70 ms start): seen without site (-S), whose .pth
+    # files (an editable install's finder) import them before any motionlm code runs
+    code = (f"import sys\nsys.path.insert(0, {str(ROOT)!r})\nfrom motionlm.lm.ngram.cli import ngram_count_main, ngram_main\n"
+            "assert ngram_main(['-help']) == 0 and ngram_count_main(['-help']) == 0\n"
+            "print(sorted(m for m in ('re', 'enum', 'functools', 'numpy') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-S", "-c", code], capture_output=True, text=True, cwd=ROOT)
+    assert out.returncode == 0, out.stderr[-1500:]
+    assert out.stdout.strip() == "[]"
     from motionlm.lm.ngram import NgramLM, estimate  # the lazy names still import as before
 
     assert NgramLM.__name__ == "NgramLM" and callable(estimate)

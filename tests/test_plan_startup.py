@@ -92,12 +92,35 @@ def test_no_cache_dir_and_other_sources_are_read_as_usual(tmp_path, monkeypatch)
     assert calls == [SPEC, spec] and not list(tmp_path.glob("corpus-*"))
 
 
-def test_the_plan_modules_import_no_torch_tensorboard_or_matplotlib():
+def test_the_plan_modules_import_no_torch_tensorboard_matplotlib_or_pandas():
     code = ("import sys\nimport motionlm.pipeline.plan, motionlm.pipeline.jobs, motionlm.pipeline.schema\n"
-            "print(sorted(m for m in ('torch', 'tensorboard', 'matplotlib') if m in sys.modules))")
+            "print(sorted(m for m in ('torch', 'tensorboard', 'matplotlib', 'pandas') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=PROJECT_ROOT)
     assert out.returncode == 0, out.stderr[-1500:]
     assert out.stdout.strip() == "[]"
+
+
+def test_a_whole_plan_run_imports_no_pandas_pyplot_or_torch(tmp_path):
+    """The plan app end to end (compose, corpus, fit, plan, plan.png, TensorBoard): matplotlib's
+    object API draws the figure (no pyplot), the translation model reads the corpus's transitions
+    without pandas, and only the five schemas the plan config names are converted by Hydra."""
+    code = ("import runpy, sys\n"
+            "sys.argv = ['experiments/plan.py', 'task=paper_task1', 'hydra.run.dir=' + sys.argv[1]]\n"
+            "try:\n    runpy.run_path('experiments/plan.py', run_name='__main__')\nexcept SystemExit as e:\n"
+            "    assert not e.code, e.code\n"
+            "from hydra.core.config_store import ConfigStore\n"
+            "def walk(d):\n"
+            "    for v in d.values():\n"
+            "        yield from walk(v) if isinstance(v, dict) else [v]\n"
+            "built = sorted(n.name for n in walk(ConfigStore.instance().repo) if getattr(n, '_built', [1]))\n"
+            "print(sorted(m for m in ('pandas', 'matplotlib.pyplot', 'torch') if m in sys.modules), built)")
+    out = subprocess.run([sys.executable, "-c", code, str(tmp_path / "run")], capture_output=True, text=True,
+                         cwd=PROJECT_ROOT)
+    assert out.returncode == 0, out.stderr[-1500:]
+    loaded, built = out.stdout.strip().splitlines()[-1].split("] ", 1)
+    assert loaded == "["
+    assert "plan_schema.yaml" in built and "prepare_schema.yaml" not in built and "synthetic_schema.yaml" not in built
+    assert (tmp_path / "run" / "plan.png").stat().st_size > 0 and (tmp_path / "run" / "metrics.json").is_file()
 
 
 def test_event_writer_is_read_back_by_tensorboard(tmp_path):

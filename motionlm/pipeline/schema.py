@@ -24,10 +24,14 @@ compose API.
 
 from __future__ import annotations
 
+import copy
 import os
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 from typing import Any, Mapping
+
+from hydra.core.config_store import ConfigNode
 
 from motionlm._config import check_known, instantiate, to_real, twin
 from motionlm.errors import ConfigError
@@ -373,36 +377,47 @@ GROUP_SCHEMAS: dict[str, dict[str, type]] = {
 _REGISTERED = False
 
 
+class _LazyConfigNode(ConfigNode):
+    """A ConfigStore entry whose ``node`` (the OmegaConf form of ``make()``) is built on first read,
+    once per process: the copies Hydra makes of the store (a deep copy per composition, a shallow
+    one per load) share it, and it is never handed out (``ConfigStore.load`` deep-copies it)."""
+
+    def __init__(self, name: str, make: Any, group: str | None) -> None:  # not the dataclass __init__
+        self.__dict__.update(name=f"{name}.yaml", group=group, package=None, provider=None, _make=make, _built=[])
+
+    @property  # type: ignore[override]
+    def node(self) -> Any:
+        if "_own" in self.__dict__:  # ConfigStore.load sets its copy's node to a deep copy
+            return self.__dict__["_own"]
+        if not self._built:
+            from omegaconf import OmegaConf
+
+            self._built.append(OmegaConf.structured(self._make()))
+        return self._built[0]
+
+    @node.setter
+    def node(self, value: Any) -> None:
+        self.__dict__["_own"] = value
+
+    def __deepcopy__(self, memo: dict) -> "_LazyConfigNode":
+        out = copy.copy(self)
+        if "_own" in self.__dict__:
+            out.__dict__["_own"] = copy.deepcopy(self.__dict__["_own"], memo)
+        return out
+
+
 def _lazy_store(cs: Any, name: str, make: Any, group: str | None = None) -> None:
-    """``cs.store(name=name, node=make(), group=group)`` with the OmegaConf conversion deferred to
-    the node's first load: converting every schema costs 0.35-0.6 s (the data group alone ~0.15 s),
-    and an app loads only the few its defaults list names (the plan app: its own, the model, the
-    planner, the paths and a task). Hydra sees the same repository entry (a ``ConfigNode`` whose
-    ``node`` is built on first access, once, and shared with the copies ``ConfigStore.load`` makes);
-    ``tests/test_config_schema.py`` composes every app through it."""
-    from hydra.core.config_store import ConfigNode
-    from omegaconf import OmegaConf
-
-    class _LazyConfigNode(ConfigNode):
-        def __init__(self) -> None:  # not the dataclass __init__: node is built on first read
-            self.__dict__.update(name=f"{name}.yaml", group=group, package=None, provider=None, _built=[])
-
-        @property  # type: ignore[override]
-        def node(self):
-            if "_own" in self.__dict__:  # ConfigStore.load sets a copy's node to a deep copy
-                return self.__dict__["_own"]
-            if not self._built:  # shared by the shallow copies: converted once per process
-                self._built.append(OmegaConf.structured(make()))
-            return self._built[0]
-
-        @node.setter
-        def node(self, value) -> None:
-            self.__dict__["_own"] = value
-
+    """``cs.store(name=name, node=make(), group=group)`` (``make`` picklable: a launcher ships the
+    store to its workers) with the OmegaConf conversion deferred to
+    the node's first load (:class:`_LazyConfigNode`): converting every schema costs 0.35-0.6 s (the
+    data group alone ~0.15 s), and, as Hydra deep-copies the whole store for each of its two
+    compositions, copying them all cost as much again; an app converts only the few its defaults
+    list names (the plan app: its own, the model, the planner, the paths and a task).
+    ``tests/test_config_schema.py`` composes every app through them."""
     cur = cs.repo
     for part in (group.split("/") if group else ()):
         cur = cur.setdefault(part, {})
-    cur[f"{name}.yaml"] = _LazyConfigNode()
+    cur[f"{name}.yaml"] = _LazyConfigNode(name, make, group)
 
 
 def register() -> None:
@@ -422,12 +437,12 @@ def register() -> None:
     os.environ.setdefault(ROOT_ENV, str(project_root()))
     cs = ConfigStore.instance()
     for name, cls in APPS.items():
-        _lazy_store(cs, f"{name}_schema", lambda cls=cls: twin(cls))
+        _lazy_store(cs, f"{name}_schema", partial(twin, cls))
     for group, options in GROUP_SCHEMAS.items():
         for name, cls in options.items():
-            _lazy_store(cs, name, lambda cls=cls: twin(cls), group=group)
+            _lazy_store(cs, name, partial(twin, cls), group=group)
     for k, task in PAPER_TASKS.items():
-        _lazy_store(cs, f"paper_task{k}", lambda task=task: dict(task), group="task")
+        _lazy_store(cs, f"paper_task{k}", partial(dict, task), group="task")
     _REGISTERED = True
 
 
