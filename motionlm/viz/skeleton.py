@@ -14,6 +14,7 @@ from typing import Iterable, Sequence
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure  # the object API, no pyplot (the plan app draws without it)
+from matplotlib.lines import Line2D
 from numpy.typing import NDArray
 
 from motionlm.errors import ConfigError, ShapeError
@@ -75,8 +76,12 @@ def draw_pose(ax: Axes, vec12: NDArray[np.float64], *, in_contact: Iterable[str]
     artists = []
 
     def seg(a, b, c):
+        # the Line2D that ax.plot would make (colour given: the property cycle is not used), added
+        # directly: ax.plot's argument parsing was half of a plan figure's 25 x 18 bones (the PNG
+        # is byte-identical)
         a, b = a + shift, b + shift
-        artists.extend(ax.plot([a[h], b[h]], [a[v], b[v]], color=c, lw=linewidth, solid_capstyle="round"))
+        artists.append(ax.add_line(Line2D([float(a[h]), float(b[h])], [float(a[v]), float(b[v])], color=c,
+                                          lw=linewidth, solid_capstyle="round")))
 
     if skeleton is not None:
         _names, parents, p = skeleton
