@@ -11,19 +11,15 @@ from __future__ import annotations
 
 from typing import Iterable, Sequence
 
-import matplotlib
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure  # the object API, no pyplot (the plan app draws without it)
+from matplotlib.lines import Line2D
+from numpy.typing import NDArray
 
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.axes import Axes  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-from numpy.typing import NDArray  # noqa: E402
-
-from motionlm.errors import ConfigError, ShapeError  # noqa: E402
-from motionlm.motion.record import LIMBS  # noqa: E402
-from motionlm.segmentation.taxonomy import support_limbs, token_support  # noqa: E402
+from motionlm.errors import ConfigError, ShapeError
+from motionlm.motion.record import LIMBS
+from motionlm.segmentation.taxonomy import support_limbs, token_support
 
 CONTACT_COLOUR = "red"
 BODY_COLOUR = "0.25"
@@ -80,8 +76,12 @@ def draw_pose(ax: Axes, vec12: NDArray[np.float64], *, in_contact: Iterable[str]
     artists = []
 
     def seg(a, b, c):
+        # the Line2D that ax.plot would make (colour given: the property cycle is not used), added
+        # directly: ax.plot's argument parsing was half of a plan figure's 25 x 18 bones (the PNG
+        # is byte-identical)
         a, b = a + shift, b + shift
-        artists.extend(ax.plot([a[h], b[h]], [a[v], b[v]], color=c, lw=linewidth, solid_capstyle="round"))
+        artists.append(ax.add_line(Line2D([float(a[h]), float(b[h])], [float(a[v]), float(b[v])], color=c,
+                                          lw=linewidth, solid_capstyle="round")))
 
     if skeleton is not None:
         _names, parents, p = skeleton
@@ -125,7 +125,8 @@ def plot_catalogue(catalogue, *, view: str = "side", spacing_m: float = 0.9, max
         for start in range(0, len(toks), max_per_row):
             rows.append(toks[start:start + max_per_row])
     n_cols = max((len(r) for r in rows), default=1)
-    fig, axes = plt.subplots(len(rows), 1, figsize=(1.0 + 0.9 * n_cols, 1.9 * len(rows)), squeeze=False)
+    fig = Figure(figsize=(1.0 + 0.9 * n_cols, 1.9 * len(rows)))
+    axes = fig.subplots(len(rows), 1, squeeze=False)
     for ax, toks in zip(axes[:, 0], rows):
         for k, token in enumerate(toks):
             draw_pose(ax, catalogue.representatives_[token], in_contact=token,
