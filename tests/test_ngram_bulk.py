@@ -106,3 +106,35 @@ def test_count_ngrams_rows_are_sorted_distinct_and_closed():
         ids = counts_mod.ngram_ids(c.tables, k, np.arange(len(t)), B)
         sfx = counts_mod.ngram_ids(c.tables, k - 1, t.suffix, B)
         np.testing.assert_array_equal(ids[:, 1:], sfx)
+
+
+@pytest.mark.parametrize("packed", [True, False])
+def test_the_buffer_list_form_counts_the_same_and_lets_go_of_the_buffers(monkeypatch, packed):
+    """count_ngrams([seq, sent_end], None, ...) (what count_text passes, so that the arrays can be
+    freed before the last order, which keeps no row per position) gives the array form's tables and
+    empties the list."""
+    if not packed:
+        monkeypatch.setattr(counts_mod, "_PACKED_BITS", 0)
+    voc = count_sentences(CORPUS, 1).vocab
+    ids = np.array([voc.id(w) for s in CORPUS for w in s], dtype=np.int64)
+    lengths = np.array([len(s) for s in CORPUS])
+    seq, sent_end, _ = counts_mod.pad_sentences(ids, lengths, voc)
+    for order in (1, 2, 4):
+        want = counts_mod.count_ngrams(seq, sent_end, order, len(voc))
+        held = [seq.copy(), sent_end.copy()]
+        got = counts_mod.count_ngrams(held, None, order, len(voc))
+        assert held == []
+        for a, b in zip(want, got):
+            for f in ("keys", "counts", "suffix"):
+                np.testing.assert_array_equal(getattr(a, f), getattr(b, f))
+
+
+def test_ngram_rows_without_a_row_buffer_gives_the_same_tables():
+    from motionlm.lm import _kernels as kernels
+
+    srt = np.sort(np.array([5 << 3 | 0, 5 << 3 | 2, 7 << 3 | 1, 9 << 3 | 3], dtype=np.uint64))
+    prev = np.array([0, 1, 2, 3, 4], dtype=np.int32)
+    row = np.empty(5, dtype=np.int32)
+    with_row = [bytes(a) for a in kernels.ngram_rows(srt, 3, None, prev, row)]
+    assert [bytes(a) for a in kernels.ngram_rows(srt, 3, None, prev, None)] == with_row
+    assert row.tolist() == [0, 1, 0, 2, -1]

@@ -875,7 +875,8 @@ done:
 /* ngram_rows(sorted, pbits, positions, row_prev, row): the rows of one order from its sorted keys
  * (ngram_keys' values, sorted; pbits > 0: each holds its position, positions is None; pbits 0:
  * keys alone, positions[j], int64, the position of sorted[j]). Every distinct key is a row, in
- * order. Fills row (int32, n: the row of the n-gram at each position, -1 where none) and returns
+ * order. Fills row (int32, n: the row of the n-gram at each position, -1 where none; None: the
+ * last order, whose rows per position nothing reads) and returns
  * (keys, counts, suffix): bytearrays of int64 per row; suffix = row_prev[position + 1], the row of
  * the n-gram without its oldest word (the same for every position of one n-gram). */
 static PyObject *ngram_rows(PyObject *self, PyObject *args) {
@@ -883,7 +884,7 @@ static PyObject *ngram_rows(PyObject *self, PyObject *args) {
     int pbits;
     if (!PyArg_ParseTuple(args, "OiOOO", &o_sorted, &pbits, &o_pos, &o_prev, &o_row)) return NULL;
     Py_buffer srt, pos, prev, row;
-    int got = 0, have_pos = o_pos != Py_None;
+    int got = 0, have_pos = o_pos != Py_None, have_row = o_row != Py_None;
     PyObject *res = NULL, *arrs[3] = {NULL, NULL, NULL};
     if (int_arg(o_sorted, &srt, 0, "ngram_rows", "sorted", 8) < 0) goto done;
     got = 1;
@@ -891,17 +892,17 @@ static PyObject *ngram_rows(PyObject *self, PyObject *args) {
     got = 2;
     if (int_arg(o_prev, &prev, 0, "ngram_rows", "row_prev", 4) < 0) goto done;
     got = 3;
-    if (int_arg(o_row, &row, 1, "ngram_rows", "row", 4) < 0) goto done;
+    if (have_row && int_arg(o_row, &row, 1, "ngram_rows", "row", 4) < 0) goto done;
     got = 4;
-    const Py_ssize_t m = srt.len / 8, n = row.len / 4;
-    if (prev.len / 4 != n || pbits < 0 || pbits > 63 || (pbits == 0) != have_pos || (have_pos && pos.len / 8 != m)) {
+    const Py_ssize_t m = srt.len / 8, n = prev.len / 4;
+    if ((have_row && row.len / 4 != n) || pbits < 0 || pbits > 63 || (pbits == 0) != have_pos || (have_pos && pos.len / 8 != m)) {
         PyErr_SetString(PyExc_ValueError, "ngram_rows: row_prev and row of one length; positions (int64, one per key) exactly when pbits is 0");
         goto done;
     }
     const uint64_t *sv = srt.buf;
     const int64_t *pv = have_pos ? pos.buf : NULL;
     const int32_t *rp = prev.buf;
-    int32_t *ro = row.buf;
+    int32_t *ro = have_row ? row.buf : NULL;
     const uint64_t pmask = pbits ? (1ULL << pbits) - 1 : 0;
     Py_ssize_t g = 0;
     for (Py_ssize_t j = 0; j < m; j++) g += j == 0 || (sv[j] >> pbits) != (sv[j - 1] >> pbits);
@@ -910,7 +911,7 @@ static PyObject *ngram_rows(PyObject *self, PyObject *args) {
         if (!(arrs[t] = PyByteArray_FromStringAndSize(NULL, g * 8))) goto done;
     int64_t *ko = (int64_t *)PyByteArray_AS_STRING(arrs[0]), *co = (int64_t *)PyByteArray_AS_STRING(arrs[1]),
             *so = (int64_t *)PyByteArray_AS_STRING(arrs[2]);
-    memset(ro, 0xff, (size_t)n * 4);
+    if (ro) memset(ro, 0xff, (size_t)n * 4);
     g = -1;
     for (Py_ssize_t j = 0; j < m; j++) {
         const uint64_t key = sv[j] >> pbits;
@@ -923,12 +924,12 @@ static PyObject *ngram_rows(PyObject *self, PyObject *args) {
             so[g] = rp[i + 1];
         }
         co[g]++;
-        ro[i] = (int32_t)g;
+        if (ro) ro[i] = (int32_t)g;
     }
     res = PyTuple_Pack(3, arrs[0], arrs[1], arrs[2]);
 done:
     for (int t = 0; t < 3; t++) Py_XDECREF(arrs[t]);
-    if (got >= 4) PyBuffer_Release(&row);
+    if (got >= 4 && have_row) PyBuffer_Release(&row);
     if (got >= 3) PyBuffer_Release(&prev);
     if (got >= 2 && have_pos) PyBuffer_Release(&pos);
     if (got >= 1) PyBuffer_Release(&srt);

@@ -96,7 +96,7 @@ def pad_sentences(ids: np.ndarray, lengths: np.ndarray, vocab: Vocabulary) -> tu
 _PACKED_BITS = 64  # an n-gram's key and its position are sorted as one uint64 where their bits fit in it
 
 
-def count_ngrams(seq: np.ndarray, sent_end: np.ndarray, order: int, base: int) -> list[CountTable]:
+def count_ngrams(seq: np.ndarray | list, sent_end: np.ndarray | None, order: int, base: int) -> list[CountTable]:
     """Count every n-gram of orders 1..order; tables[0] is the empty context. Order 1 is a
     bincount; order k >= 2 sorts one uint64 per position, the k-gram's key (its prefix's row *
     base + its last word) above the position's bits (``_kernels.ngram_keys``; ``np.sort`` of plain
@@ -104,7 +104,15 @@ def count_ngrams(seq: np.ndarray, sent_end: np.ndarray, order: int, base: int) -
     the sorted values (``_kernels.ngram_rows``). Where key and position do not fit in 64 bits the
     keys alone are argsorted. Rows per position are int32 (a table holds fewer than 2**31 rows);
     ``sent_end`` (the exclusive end of every position's sentence) is read as it is, with no
-    per-position array of distances made from it."""
+    per-position array of distances made from it.
+
+    ``seq`` may be the list ``[seq, sent_end]`` (``sent_end`` then None), which this function
+    empties: holding the only references, it frees both before the last order's pass, and the
+    last order keeps no row per position (nothing reads it): ``ngram-count``'s peak memory."""
+    if isinstance(seq, list):
+        held = seq
+        seq, sent_end = held
+        held.clear()
     n = len(seq)
     seq = np.ascontiguousarray(seq, dtype=np.int32)
     tables: list[CountTable] = [CountTable(0, np.zeros(1, np.int64), np.array([n], np.int64), np.zeros(1, np.int64), base),
@@ -122,7 +130,9 @@ def count_ngrams(seq: np.ndarray, sent_end: np.ndarray, order: int, base: int) -
             perm = np.argsort(key, kind="stable")
             srt, positions, shift = key[perm], np.flatnonzero(sent_end - np.arange(n, dtype=sent_end.dtype) >= k)[perm], 0
             del key, perm
-        row = np.empty(n, dtype=np.int32)
+        row = np.empty(n, dtype=np.int32) if k < order else None
+        if k == order:
+            del seq, sent_end  # the last order reads only its sorted keys and the previous rows
         keys, counts, suffix = (np.frombuffer(a, dtype=np.int64) for a in kernels.ngram_rows(srt, shift, positions, row_prev, row))
         del srt, positions
         tables.append(CountTable(k, keys, counts, suffix, base))
@@ -293,9 +303,9 @@ def count_text(path: str | os.PathLike, order: int, vocab_words: list[str] | Non
     ids = remap[tmp[keep]]
     del tmp, keep, got
     n_words = len(ids)
-    seq, sent_end, oovs = pad_sentences(ids, lengths, voc)
+    *held, oovs = pad_sentences(ids, lengths, voc)
     del ids
-    return NgramCounts(voc, count_ngrams(seq, sent_end, order, len(voc)), oovs), TextStats(n_lines, len(lengths), n_words)
+    return NgramCounts(voc, count_ngrams(held, None, order, len(voc)), oovs), TextStats(n_lines, len(lengths), n_words)
 
 
 def read_counts(path: str | os.PathLike, order: int, *, vocab_words: list[str] | None = None,
