@@ -12,7 +12,8 @@ $(STAMP): pyproject.toml motionlm/lm/_ckernels.c motionlm/planning/_cbound.c mot
 	$(PY) -m venv $(VENV)
 	$(BIN)/pip install -q --upgrade pip
 	$(BIN)/pip install -q torch==2.13.0
-	$(BIN)/pip install -q -e '.[test]' --config-settings editable_mode=compat  # a path entry: no import hook at start-up
+	$(BIN)/pip install -q -e '.[test]' --config-settings editable_mode=compat \
+		|| $(BIN)/pip install -q -e '.[test]'  # compat: a path entry, no import hook at every start (setuptools calls the mode transitional)
 	touch $(STAMP)
 
 setup: $(STAMP)
