@@ -272,11 +272,11 @@ class TestSharedAcrossProblems:
         lm = MODELS["trigram"]
         problem = Problem(paper_task(1), lm, TM)
         h0 = build_heuristic(problem)
-        kept = len(search._SHARED)
+        kept = len(search.csearch._SHARED)
         seed = (lm.advance(lm.advance(lm.initial_state(), problem.start_id), problem.start_id),
                 (-1, problem.start_id, problem.start_id))
         h = build_heuristic(problem, from_m=0.5, seeds=[seed])
-        assert len(search._SHARED) == kept and h.lm_costs is not h0.lm_costs
+        assert len(search.csearch._SHARED) == kept and h.lm_costs is not h0.lm_costs
         ref = reference_bound(problem, optimistic_lm_costs(problem, context=3, seeds=[seed]), from_m=0.5)
         _assert_same(h, ref)
 

@@ -15,12 +15,14 @@ SearchStats counts: plans equal to the last bit.
 
 ``search._astar_compiled`` drives it and returns None (``astar`` then runs the Python loop
 unchanged) where the C path does not apply: ``USE_C`` is False (tests compare the two paths), the
-extension is not built, the heuristic is not a ``Heuristic`` with a model bound
+heuristic is not a ``Heuristic`` with a model bound
 (``heuristic='none'`` or ``'penalty'``, or a scorer whose states could not be enumerated: a neural
 model), the walk is longer than ``_MAX_DISTANCE_M`` (the C key rounding's range), or the scorer's
 initial state recurs in the graph. Re-planning (``replan``, with its ``learned`` bounds and shared
 ``rows_cache``) always runs in Python. This module imports nothing of the planner (search.py
-imports it): it sees a Problem, a Heuristic and a start path through their attributes.
+imports it): it sees a Problem, a Heuristic and a start path through their attributes. It also
+keeps the one cache of what the Problems of one model share (:func:`shared`: this graph, the
+bound's model costs and its graph, ``search.clear_shared_bounds`` empties it).
 
 Good: astar(problem)                       # the C loop when the model bound applies
       csearch.USE_C = False; astar(problem)  # the Python loop (the same plan, slower)
@@ -30,7 +32,9 @@ from __future__ import annotations
 
 import math
 import weakref
+from collections import OrderedDict
 from dataclasses import dataclass
+from typing import Callable
 from typing import Any, Hashable
 
 import numpy as np
@@ -51,10 +55,66 @@ _MAX_DISTANCE_M = 1e5
 MAX_SEARCH_NODES = 10_000_000
 #: the most graph nodes enumerated (the bound's own enumeration is capped by max_heuristic_states)
 _MAX_GRAPH_NODES = 2_000_000
-#: the graphs shared between Problems: scorer -> translation model -> (start id, usable, context) -> graph
-_SHARED: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+#: what the Problems of one model share (:func:`shared`): key -> (weak references, pinned objects,
+#: value), oldest first
+_SHARED: "OrderedDict[tuple, tuple]" = OrderedDict()
+#: the most values it keeps (then the oldest goes)
+_SHARED_MAX = 16
+_MISSING = object()
 
 _INF = math.inf
+
+
+def shared_get(weak: tuple, pinned: tuple, key: tuple) -> object:
+    """The value :func:`shared_put` stored for the same ``weak`` objects (alive, the same objects),
+    the same ``pinned`` objects (compared by identity) and an equal ``key``; ``_MISSING`` when none."""
+    try:
+        hit = _SHARED.get(tuple(id(o) for o in weak + pinned) + key)
+    except TypeError:  # a key that does not hash (a re-plan's seeds holding a neural state)
+        return _MISSING
+    if hit is None or not all(r() is o for r, o in zip(hit[0], weak)) or \
+            not all(a is b for a, b in zip(hit[1], pinned)):
+        return _MISSING
+    _SHARED.move_to_end(tuple(id(o) for o in weak + pinned) + key)
+    return hit[2]
+
+
+def shared_put(weak: tuple, pinned: tuple, key: tuple, value: object) -> None:
+    """Keep ``value`` for :func:`shared_get`: ``weak`` objects by weak reference (a dropped model
+    frees its entries at the latest when it is pushed out), ``pinned`` ones held; the oldest entry
+    goes beyond ``_SHARED_MAX``. Objects that take no weak reference, or a key that does not
+    hash, are not kept."""
+    try:
+        refs = tuple(weakref.ref(o) for o in weak)
+        _SHARED[tuple(id(o) for o in weak + pinned) + key] = (refs, pinned, value)
+    except TypeError:
+        return
+    while len(_SHARED) > _SHARED_MAX:
+        _SHARED.popitem(last=False)
+
+
+def shared(weak: tuple, pinned: tuple, key: tuple, make: Callable[[], object]) -> object:
+    """``make()``, computed once per process for the same ``weak`` objects (the scorer and the
+    translation model: held by weak reference), the same ``pinned`` objects (held, compared by
+    identity: a refitted translation model, whose table is a new dict, misses) and an equal
+    ``key``. What every task of one scene shares: the model's state graph, the bound's model
+    costs and its graph; a new Problem of that model pays only its own tables and the DP."""
+    hit = shared_get(weak, pinned, key)
+    if hit is _MISSING:
+        hit = make()
+        shared_put(weak, pinned, key, hit)
+    return hit
+
+
+def is_shared(value: object) -> bool:
+    """Whether ``value`` itself is kept by :func:`shared` (what may key another shared value)."""
+    return any(entry[2] is value for entry in _SHARED.values())
+
+
+def clear_shared() -> None:
+    """Forget everything :func:`shared` keeps (the next Problem of every model enumerates and
+    builds again: what a fresh process pays)."""
+    _SHARED.clear()
 
 
 @dataclass(frozen=True, eq=False)
@@ -84,24 +144,19 @@ def model_graph(problem: Any, *, context: int = 3, max_nodes: int = _MAX_GRAPH_N
     """The model-state graph of ``problem`` (:class:`ModelGraph`); None when it has more than
     ``max_nodes`` nodes (a model whose states do not merge).
 
-    It depends on the scorer, the translation model (which transitions exist), the start pose,
-    the usable limbs and ``context`` only: kept in ``problem.model_graphs`` and shared with every
-    Problem of the same scorer and translation model through a module cache keyed weakly by both
-    (a scorer or translation model that takes no weak reference is cached per Problem only).
+    It depends on the scorer, the translation model (which transitions exist: its table is
+    pinned, so a model refitted in place misses), the start pose, the usable limbs and ``context``
+    only: kept in ``problem.model_graphs`` and shared with every Problem of the same model through
+    :func:`shared_get` / :func:`shared_put`. What is kept is a graph or, where the enumeration
+    stopped at its limit, that limit: a graph of n nodes answers every ``max_nodes >= n``, a limit
+    L every ``max_nodes <= L``; anything else enumerates again.
     """
     key = ("graph", context)
-    shared_key = (problem.start_id, problem.usable.tobytes(), context)
-    try:
-        by_translation = _SHARED.setdefault(problem.scorer, weakref.WeakKeyDictionary())
-        shared = by_translation.setdefault(problem.translation, {})
-    except TypeError:  # no weak references to this scorer or translation model
-        shared = {}
-    # a graph or, where the enumeration stopped at its limit, the limit: valid for any max_nodes
-    # it answers (a graph of n nodes for max_nodes >= n, a limit L for max_nodes <= L)
-    # (a translation table refitted in place is a new dict: the entry holds the one it was built on)
-    table = problem.translation.translations_
-    entry = shared.get(shared_key)
-    hit = problem.model_graphs.get(key, entry[1] if entry is not None and entry[0] is table else None)
+    weak, pinned = (problem.scorer, problem.translation), (problem.translation.translations_,)
+    shared_key = ("model_graph", problem.start_id, problem.usable.tobytes(), context)
+    hit = problem.model_graphs.get(key, _MISSING)
+    if hit is _MISSING:
+        hit = shared_get(weak, pinned, shared_key)
     if isinstance(hit, ModelGraph) and len(hit.keys) <= max_nodes:
         graph = problem.model_graphs[key] = hit
     elif isinstance(hit, ModelGraph) or (isinstance(hit, int) and max_nodes <= hit):
@@ -109,15 +164,9 @@ def model_graph(problem: Any, *, context: int = 3, max_nodes: int = _MAX_GRAPH_N
     else:
         graph = _enumerate(problem, context, max_nodes)
         hit = graph if graph is not None else max_nodes
-        shared[shared_key] = (table, hit)
+        shared_put(weak, pinned, shared_key, hit)
         problem.model_graphs[key] = hit
     return graph
-
-
-def clear_shared() -> None:
-    """Forget the graphs shared between Problems (the next Problem of every model enumerates
-    again: what a fresh process pays)."""
-    _SHARED.clear()
 
 
 def _enumerate(problem: Any, context: int, max_nodes: int) -> ModelGraph | None:
@@ -277,4 +326,5 @@ def run(problem: Any, graph: ModelGraph, heuristic: Any, start: Any, *, max_iter
     return status, (iterations, expansions, slip_rejected, states_expanded), steps
 
 
-__all__ = ["MAX_SEARCH_NODES", "ModelGraph", "USE_C", "applies", "clear_shared", "lm_costs_of", "model_graph", "run"]
+__all__ = ["MAX_SEARCH_NODES", "ModelGraph", "USE_C", "applies", "clear_shared", "is_shared", "lm_costs_of", "model_graph", "run", "shared", "shared_get",
+           "shared_put"]

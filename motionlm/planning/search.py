@@ -33,8 +33,6 @@ import bisect
 import heapq
 import math
 import time
-import weakref
-from collections import OrderedDict
 from typing import Callable, Hashable, Mapping, Sequence
 
 import numpy as np
@@ -344,7 +342,7 @@ class _BoundGraph:
 
 
 def _bound_graph(problem: Problem, lm_costs: dict | None, context: int) -> _BoundGraph:
-    """The bound's graph for ``problem`` (shared by the problems of one model, :func:`_shared`).
+    """The bound's graph for ``problem`` (shared by the problems of one model, :func:`csearch.shared`).
     Edges: every known transition (penalty-only, context 1) or every (context, next pose) of
     ``lm_costs`` sorted; contexts are numbered in order of first appearance over the edges, the
     start context last if no edge has it. Shared only for the penalty-only bound and for an
@@ -365,51 +363,17 @@ def _bound_graph(problem: Problem, lm_costs: dict | None, context: int) -> _Boun
         keys = keys.reshape(-1, context + 1)
         return _BoundGraph(keys, t.reshape(-1), cost, (-1,) * (context - 1) + (problem.start_id,))
 
-    if lm_costs is not None and not any(entry[2] is lm_costs for entry in _SHARED.values()):
+    if lm_costs is not None and not csearch.is_shared(lm_costs):
         return make()  # a re-plan's seeded enumeration, or a caller's own dict: not shared
-    return _shared((problem.scorer, problem.translation), (problem.translation.translations_, lm_costs),
-                   ("graph", context, problem.start_id, problem.scale, problem.usable.tobytes()), make)
-
-
-#: what :func:`_shared` keeps: key -> (weak references, pinned objects, value), oldest first
-_SHARED: "OrderedDict[tuple, tuple]" = OrderedDict()
-#: the most values it keeps (then the oldest goes)
-_SHARED_MAX = 16
+    return csearch.shared((problem.scorer, problem.translation), (problem.translation.translations_, lm_costs),
+                          ("graph", context, problem.start_id, problem.scale, problem.usable.tobytes()), make)
 
 
 def clear_shared_bounds() -> None:
-    """Forget the state enumerations and bound graphs shared by the Problems of one model (the
-    next bound of every model is built from scratch: what a fresh process pays), A*'s model
-    graphs (:func:`motionlm.planning.csearch.model_graph`) with them."""
-    _SHARED.clear()
+    """Forget the state enumerations, model graphs and bound graphs shared by the Problems of one
+    model (:func:`motionlm.planning.csearch.shared`): the next bound of every model is built from
+    scratch, what a fresh process pays."""
     csearch.clear_shared()
-
-
-def _shared(weak: tuple, pinned: tuple, key: tuple, make: Callable[[], object]) -> object:
-    """``make()``, computed once per process for the same ``weak`` objects (the scorer and the
-    translation model: held by weak reference, so a dropped model frees its entries), the same
-    ``pinned`` objects (held: compared by identity, so a refitted translation model, whose table
-    is a new dict, misses) and an equal ``key``. The state enumeration and the bound's graph of a
-    model are what every task of one scene shares: a new Problem of that model pays only its
-    penalty rows and the DP. Objects that take no weak reference are not cached."""
-    full = tuple(id(o) for o in weak + pinned) + key
-    try:
-        hit = _SHARED.get(full)
-    except TypeError:  # a key that does not hash (a re-plan's seeds holding a neural state)
-        return make()
-    if hit is not None and all(r() is o for r, o in zip(hit[0], weak)) and \
-            all(a is b for a, b in zip(hit[1], pinned)):
-        _SHARED.move_to_end(full)
-        return hit[2]
-    value = make()
-    try:
-        refs = tuple(weakref.ref(o) for o in weak)
-    except TypeError:
-        return value
-    _SHARED[full] = (refs, pinned, value)
-    while len(_SHARED) > _SHARED_MAX:
-        _SHARED.popitem(last=False)
-    return value
 
 
 class Heuristic:
@@ -541,10 +505,10 @@ def build_heuristic(problem: Problem, kind: str = _ASTAR.heuristic, *, max_state
         elif seeds:  # a re-plan's own enumeration (from its current state): nothing to share
             lm_costs = optimistic_lm_costs(problem, max_states=max_states, context=context, seeds=seeds)
         else:
-            lm_costs = _shared((problem.scorer, problem.translation), (problem.translation.translations_,),
-                               ("lm_costs",) + _lm_key(problem, max_states, context, seeds)[2:],
-                               lambda: optimistic_lm_costs(problem, max_states=max_states, context=context,
-                                                           seeds=seeds))
+            lm_costs = csearch.shared((problem.scorer, problem.translation), (problem.translation.translations_,),
+                                      ("lm_costs",) + _lm_key(problem, max_states, context, seeds)[2:],
+                                      lambda: optimistic_lm_costs(problem, max_states=max_states, context=context,
+                                                                  seeds=seeds))
         if lm_costs is None and kind == "lm":
             raise ConfigError(f"planner.heuristic=lm: the model has more than {max_states} reachable states "
                               "(a neural model?); use heuristic=auto or penalty")
@@ -890,7 +854,7 @@ def _astar_compiled(s: "_Search", hf: Callable) -> "_Node | None":
     same goal node, counts and NoPlanFound. None, with ``s`` untouched, where it does not apply:
     hf not a Heuristic with a model bound (penalty-only, none, a neural scorer), the model graph
     over its node limit, the scorer's initial state met again after a pose, or csearch.applies
-    false (turned off, not built, a walk over 100 km)."""
+    false (turned off, a walk over 100 km)."""
     p = s.p
     if not (isinstance(hf, Heuristic) and hf.lm_costs is not None and csearch.applies(p)):
         return None
