@@ -248,8 +248,8 @@ def count_sentences(sentences: list[list[str]], order: int, vocab_words: list[st
     if vocab_words is not None and any(PAUSE in s for s in sentences):
         vocab_words = list(vocab_words) + [PAUSE]
     voc = build_vocabulary(sentences, vocab_words)
-    seq, sent_end, oovs = encode(sentences, voc)
-    return NgramCounts(voc, count_ngrams(seq, sent_end, order, len(voc)), oovs)
+    *held, oovs = encode(sentences, voc)
+    return NgramCounts(voc, count_ngrams(held, None, order, len(voc)), oovs)
 
 
 @dataclass(frozen=True)
