@@ -37,6 +37,10 @@ _LIMB_JOINTS = {"LF": ("knee_L", "ankle_L", "toe_L"), "RF": ("knee_R", "ankle_R"
                 "LH": ("elbow_L", "wrist_L", "hand_L"), "RH": ("elbow_R", "wrist_R", "hand_R")}
 
 
+#: the drawing's flat colours, always in the GIF's palette (the event text's blue appears later)
+_GIF_COLOURS = (CONTACT_COLOUR, BODY_COLOUR, SUPPORT_COLOUR, "tab:blue", "0.5", "white", "black")
+
+
 def _write_gif(frames, path: Path, fps: float) -> None:
     """The frames as a GIF (Pillow), each mapped without dithering onto one palette: the first
     frame's colours and the drawing's own flat colours (the contact red, the event blue)."""
@@ -46,10 +50,10 @@ def _write_gif(frames, path: Path, fps: float) -> None:
     for rgb in frames:
         img = Image.fromarray(rgb)
         if palette is None:
-            swatch = np.array([[matplotlib.colors.to_rgb(c) for c in (CONTACT_COLOUR, BODY_COLOUR, SUPPORT_COLOUR,
-                                                                     "tab:blue", "0.5", "white", "black")]])
-            probe = np.concatenate([rgb, np.repeat((swatch * 255).round().astype(np.uint8), rgb.shape[1] // 7 + 1,
-                                                   axis=1)[:, :rgb.shape[1]].repeat(4, axis=0)])
+            w = rgb.shape[1]
+            swatch = (np.array([matplotlib.colors.to_rgb(c) for c in _GIF_COLOURS]) * 255).round().astype(np.uint8)
+            stripe = np.repeat(swatch, -(-w // len(swatch)), axis=0)[:w]  # (w, 3): every colour, side by side
+            probe = np.concatenate([rgb, np.broadcast_to(stripe, (4, w, 3))])  # the first frame, 4 rows of them below
             palette = Image.fromarray(probe).quantize(colors=128, method=Image.Quantize.MEDIANCUT,
                                                       dither=Image.Dither.NONE)
         images.append(img.quantize(palette=palette, dither=Image.Dither.NONE))
