@@ -177,19 +177,47 @@ def test_paper_tasks_bit_for_bit(n, model):
         assert h.kind == ("penalty" if kind == "penalty" else "lm+penalty")
 
 
+def _bfs_lm_costs(problem, context, seeds=(), max_states=50_000):
+    """The breadth-first enumeration optimistic_lm_costs made before it read the model graph: the
+    least -log10 P(b | s) per (last ``context`` poses, b) over the reachable (state, poses) pairs."""
+    scorer = problem.scorer
+    s0 = scorer.advance(scorer.initial_state(), problem.start_id)
+    layer = list(dict.fromkeys([(s0, (-1,) * (context - 1) + (problem.start_id,))] + [(s, tuple(c)) for s, c in seeds]))
+    seen, cost = set(layer), {}
+    while layer:
+        nxt = []
+        for (s, ctx), row in zip(layer, scorer.logprobs([s for s, _ in layer])):
+            for b, _, _ in problem.succ[ctx[-1]]:
+                lp = float(row[b])
+                if lp == -math.inf:
+                    continue
+                cost[(ctx, b)] = min(cost.get((ctx, b), math.inf), -lp)
+                key = (scorer.advance(s, b), ctx[1:] + (b,))
+                if key not in seen:
+                    seen.add(key)
+                    if len(seen) > max_states:
+                        return None
+                    nxt.append(key)
+        layer = nxt
+    return cost
+
+
 @pytest.mark.parametrize("model", ["bigram", "trigram"])
 @pytest.mark.parametrize("context", [1, 2, 3])
 def test_the_model_costs_read_from_the_search_graph_are_the_enumerations(model, context):
-    # optimistic_lm_costs reads its minima off csearch.model_graph (the graph A*'s C loop searches);
-    # a seed equal to the start takes the breadth-first enumeration over the same pairs instead
+    # optimistic_lm_costs reads its minima off the enumerated model graph (csearch.model_graph, the
+    # graph A*'s C loop searches; with seeds csearch.enumerate_graph): the breadth-first
+    # enumeration's values, node limits included
     problem = Problem(paper_task(1), MODELS[model], TM)
-    scorer = problem.scorer
-    s0 = scorer.advance(scorer.initial_state(), problem.start_id)
-    bfs = optimistic_lm_costs(problem, context=context, seeds=((s0, (-1,) * (context - 1) + (problem.start_id,)),))
+    bfs = _bfs_lm_costs(problem, context)
     assert optimistic_lm_costs(problem, context=context) == bfs and bfs
     graph = search.csearch.model_graph(problem, context=context)
     assert optimistic_lm_costs(problem, context=context, max_states=len(graph.keys) - 1) is None  # over the limit
     assert optimistic_lm_costs(problem, context=context, max_states=len(graph.keys)) == bfs
+    lm = problem.scorer
+    seed = (lm.advance(lm.advance(lm.initial_state(), problem.start_id), problem.start_id),
+            (-1,) * (context - 1) + (problem.start_id,))
+    assert optimistic_lm_costs(problem, context=context, seeds=[seed]) == _bfs_lm_costs(problem, context, [seed])
 
 
 def test_a_twelve_metre_walk_bit_for_bit():

@@ -162,19 +162,23 @@ def model_graph(problem: Any, *, context: int = 3, max_nodes: int = _MAX_GRAPH_N
     elif isinstance(hit, ModelGraph) or (isinstance(hit, int) and max_nodes <= hit):
         return None
     else:
-        graph = _enumerate(problem, context, max_nodes)
+        graph = enumerate_graph(problem, context, max_nodes)
         hit = graph if graph is not None else max_nodes
         shared_put(weak, pinned, shared_key, hit)
         problem.model_graphs[key] = hit
     return graph
 
 
-def _enumerate(problem: Any, context: int, max_nodes: int) -> ModelGraph | None:
-    """Breadth-first from <s> start, one batched ``logprobs`` call per layer's new states."""
+def enumerate_graph(problem: Any, context: int, max_nodes: int, seeds: tuple = ()) -> ModelGraph | None:
+    """The graph of the (model state, last ``context`` pose ids) pairs reachable from ``<s> start``
+    and from every pair of ``seeds`` (a re-plan's current state), breadth-first, one batched
+    ``logprobs`` call per layer's new states; None beyond ``max_nodes`` nodes. Not cached (what
+    :func:`model_graph` keeps is this without seeds)."""
     scorer = problem.scorer
     s0 = scorer.advance(scorer.initial_state(), problem.start_id)
-    keys: list[tuple[Hashable, tuple[int, ...]]] = [(s0, (-1,) * (context - 1) + (problem.start_id,))]
-    index = {keys[0]: 0}
+    start = (s0, (-1,) * (context - 1) + (problem.start_id,))
+    keys: list[tuple[Hashable, tuple[int, ...]]] = list(dict.fromkeys([start] + [(s, tuple(c)) for s, c in seeds]))
+    index = {k: i for i, k in enumerate(keys)}
     succ_b = [np.array([b for b, _, _ in lst], dtype=np.int64) for lst in problem.succ]
     state_index: dict[Hashable, int] = {}
     states: list[Hashable] = []
@@ -326,5 +330,5 @@ def run(problem: Any, graph: ModelGraph, heuristic: Any, start: Any, *, max_iter
     return status, (iterations, expansions, slip_rejected, states_expanded), steps
 
 
-__all__ = ["MAX_SEARCH_NODES", "ModelGraph", "USE_C", "applies", "clear_shared", "is_shared", "lm_costs_of", "model_graph", "run", "shared", "shared_get",
+__all__ = ["MAX_SEARCH_NODES", "ModelGraph", "USE_C", "applies", "clear_shared", "enumerate_graph", "is_shared", "lm_costs_of", "model_graph", "run", "shared", "shared_get",
            "shared_put"]

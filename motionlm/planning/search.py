@@ -226,40 +226,11 @@ def optimistic_lm_costs(problem: Problem, *, max_states: int = 50_000, context: 
     when more than ``max_states`` pairs exist (a neural model's states never merge), and the
     caller falls back to a penalty-only bound.
     """
-    if not seeds:  # the enumeration A*'s compiled loop searches (csearch.model_graph), shared per model
-        graph = csearch.model_graph(problem, context=context, max_nodes=max_states)
-        return None if graph is None else csearch.lm_costs_of(problem, graph)
-    scorer = problem.scorer
-    s0 = scorer.advance(scorer.initial_state(), problem.start_id)
-    c0 = (-1,) * (context - 1) + (problem.start_id,)
-    layer = list(dict.fromkeys([(s0, c0)] + [(s, tuple(c)) for s, c in seeds]))
-    seen = set(layer)
-    cost: dict[tuple[tuple[int, ...], int], float] = {}
-    succ = [[b for b, _, _ in lst] for lst in problem.succ]
-    # (state, last pose) -> [(next pose, -log10 P, the state after it)]: many contexts share them
-    steps: dict[tuple, list[tuple[int, float, Hashable]]] = {}
-    while layer:
-        nxt = []
-        for chunk_start in range(0, len(layer), 1024):
-            chunk = layer[chunk_start:chunk_start + 1024]
-            todo = list(dict.fromkeys((s, ctx[-1]) for s, ctx in chunk if (s, ctx[-1]) not in steps))
-            if todo:
-                rows = scorer.logprobs([s for s, _ in todo]).tolist()
-                for (s, a), row in zip(todo, rows):
-                    steps[(s, a)] = [(b, -row[b], scorer.advance(s, b)) for b in succ[a] if row[b] != -INF]
-            for s, ctx in chunk:
-                tail = ctx[1:]
-                for b, c, s2 in steps[(s, ctx[-1])]:
-                    if c < cost.get((ctx, b), INF):
-                        cost[(ctx, b)] = c
-                    key = (s2, tail + (b,))
-                    if key not in seen:
-                        seen.add(key)
-                        if len(seen) > max_states:
-                            return None
-                        nxt.append(key)
-        layer = nxt
-    return cost
+    # the enumeration A*'s compiled loop searches (csearch.model_graph, shared per model); a
+    # re-plan's, from its seeds too, is its own
+    graph = (csearch.model_graph(problem, context=context, max_nodes=max_states) if not seeds
+             else csearch.enumerate_graph(problem, context, max_states, tuple(seeds)))
+    return None if graph is None else csearch.lm_costs_of(problem, graph)
 
 
 def _min_penalty_rows(problem: Problem, pen_of_mask: np.ndarray, K: int, cell_m: float) -> np.ndarray:
