@@ -8,6 +8,7 @@ matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.collections import LineCollection  # noqa: E402
 import pytest  # noqa: E402
 
 from motionlm.errors import ConfigError, NotFittedError, ShapeError  # noqa: E402
@@ -18,20 +19,34 @@ from motionlm.viz.timeline import plot_timeline  # noqa: E402
 VEC = np.array([0.3, 0.1, -0.95, -0.3, -0.1, -0.95, 0.4, 0.3, -0.1, 0.0, -0.3, -0.1])
 
 
-def _colours(artists):
-    return [matplotlib.colors.to_hex(a.get_color()) for a in artists if hasattr(a, "get_xdata")]
+def _bones(artists):
+    """(colour hex, ((x0, y0), (x1, y1))) per bone: draw_pose's LineCollection, segment by segment."""
+    (coll,) = [a for a in artists if isinstance(a, LineCollection)]
+    colours = [matplotlib.colors.to_hex(c) for c in coll.get_colors()]
+    return list(zip(colours, coll.get_segments()))
+
+
+def _markers(artists):
+    """The contact points: (colour hex, x (n,), y (n,)) of the Line2D of markers, None when none."""
+    lines = [a for a in artists if hasattr(a, "get_xdata")]
+    assert len(lines) <= 1
+    return [(matplotlib.colors.to_hex(a.get_color()), a.get_xdata(), a.get_ydata()) for a in lines]
 
 
 def test_limbs_in_contact_are_red_and_the_pose_stands_at_its_offset():
     fig, ax = plt.subplots()
     artists = draw_pose(ax, VEC, in_contact="LFLH_2", forward_offset_m=2.0)
-    red = [a for a in artists if hasattr(a, "get_xdata") and matplotlib.colors.to_hex(a.get_color())
-           == matplotlib.colors.to_hex(CONTACT_COLOUR)]
-    assert len(red) == 4  # two limb lines, two contact markers
-    xs = np.concatenate([a.get_xdata() for a in artists if hasattr(a, "get_xdata")])
-    ys = np.concatenate([a.get_ydata() for a in artists if hasattr(a, "get_ydata")])
+    red_hex = matplotlib.colors.to_hex(CONTACT_COLOUR)
+    bones = _bones(artists)
+    assert len(bones) == 10  # pelvis-neck, neck-head, and root + limb per limb
+    assert sum(c == red_hex for c, _ in bones) == 2  # the two limbs in contact
+    ((colour, mx, my),) = _markers(artists)
+    assert colour == red_hex and len(mx) == 2  # a marker at each contact
+    xs = np.concatenate([np.asarray(s)[:, 0] for _, s in bones] + [mx])
+    ys = np.concatenate([np.asarray(s)[:, 1] for _, s in bones] + [my])
     assert xs.min() == pytest.approx(2.0 - 0.3) and xs.max() == pytest.approx(2.0 + 0.4)
     assert ys.min() == pytest.approx(0.0)  # the soles stand on the ground line
+    assert artists[0] in ax.collections and artists[0].get_zorder() == 2  # above the window spans, as lines
     plt.close(fig)
 
 
@@ -41,8 +56,12 @@ def test_a_skeleton_colours_the_bones_of_the_contact_limb_chain():
     p = np.array([[0, 0, 0], [0.15, 0.1, -0.5], VEC[0:3], [-0.15, -0.1, -0.5], VEC[3:6], [0, 0, 0.5], VEC[6:9],
                   VEC[9:12]], dtype=float)
     fig, ax = plt.subplots()
-    colours = _colours(draw_pose(ax, VEC, in_contact={"RF"}, skeleton=(names, parents, p)))
-    assert colours.count(matplotlib.colors.to_hex(CONTACT_COLOUR)) == 3  # r_knee, r_foot bones + marker
+    artists = draw_pose(ax, VEC, in_contact={"RF"}, skeleton=(names, parents, p))
+    red_hex = matplotlib.colors.to_hex(CONTACT_COLOUR)
+    bones = _bones(artists)
+    assert len(bones) == 7  # one per joint with a parent, in joint order
+    assert [i + 1 for i, (c, _) in enumerate(bones) if c == red_hex] == [3, 4]  # r_knee, r_foot bones
+    assert [len(m[1]) for m in _markers(artists)] == [1]  # the right foot's contact marker
     plt.close(fig)
 
 

@@ -13,6 +13,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 from matplotlib.axes import Axes
+from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure  # the object API, no pyplot (the plan app draws without it)
 from matplotlib.lines import Line2D
 from numpy.typing import NDArray
@@ -51,13 +52,18 @@ def draw_pose(ax: Axes, vec12: NDArray[np.float64], *, in_contact: Iterable[str]
               skeleton: tuple | None = None, forward_offset_m: float = 0.0, view: str = "side",
               colour: str = BODY_COLOUR, contact_colour: str = CONTACT_COLOUR, linewidth: float = 1.5,
               chain_bones: int = 3, label: str | None = None) -> list:
-    """Draw one pose on ``ax``; returns the artists.
+    """Draw one pose on ``ax``; returns the artists: the bones as one LineCollection (one segment
+    per bone, in joint order, each with its colour), then the contact points as one Line2D of
+    markers (when a limb is in contact), then the label's Text (when given).
 
     vec12: (12,) end-effectors relative to the pelvis, body frame, metres.
     in_contact: the limbs in contact (a set like {'LF', 'RH'} or a support/token name 'LFRH_2').
     skeleton: (names, parents, p_body_m (J, 3)) in the same frame, or None for a simple figure.
     forward_offset_m: where the pelvis stands along the horizontal axis (side and top views).
     view: 'side' (forward x, up z), 'front' (left y, up z) or 'top' (forward x, left y).
+
+    One collection per pose rather than a Line2D per bone: a plan figure's 25 poses x 18 bones
+    drew, laid out and saved in 0.8 s as 450 lines, most of the plan app's figure time.
     """
     vec = np.asarray(vec12, dtype=np.float64)
     if vec.shape != (12,):
@@ -73,15 +79,13 @@ def draw_pose(ax: Axes, vec12: NDArray[np.float64], *, in_contact: Iterable[str]
     lift = np.array([0.0, 0.0, -min(ee[0, 2], ee[1, 2])])  # the lower sole on the ground line
     shift = np.array([forward_offset_m, 0.0, 0.0]) + lift
     h, v = _VIEWS[view]
-    artists = []
+    segments: list[tuple[tuple[float, float], tuple[float, float]]] = []
+    colours: list[str] = []
 
     def seg(a, b, c):
-        # the Line2D that ax.plot would make (colour given: the property cycle is not used), added
-        # directly: ax.plot's argument parsing was half of a plan figure's 25 x 18 bones (the PNG
-        # is byte-identical)
         a, b = a + shift, b + shift
-        artists.append(ax.add_line(Line2D([float(a[h]), float(b[h])], [float(a[v]), float(b[v])], color=c,
-                                          lw=linewidth, solid_capstyle="round")))
+        segments.append(((float(a[h]), float(a[v])), (float(b[h]), float(b[v]))))
+        colours.append(c)
 
     if skeleton is not None:
         _names, parents, p = skeleton
@@ -106,10 +110,13 @@ def draw_pose(ax: Axes, vec12: NDArray[np.float64], *, in_contact: Iterable[str]
             else:
                 seg(_NECK_M, root, colour)
             seg(root, ee[i], contact_colour if limb in contact else colour)
-    for i, limb in enumerate(LIMBS):
-        if limb in contact:
-            q = ee[i] + shift
-            artists.extend(ax.plot([q[h]], [q[v]], "o", color=contact_colour, ms=3))
+    # zorder 2 and round caps: what the Line2D bones had
+    artists: list = [ax.add_collection(LineCollection(segments, colors=colours, linewidths=linewidth,
+                                                      capstyle="round", zorder=2))]
+    points = np.array([ee[i] + shift for i, limb in enumerate(LIMBS) if limb in contact]).reshape(-1, 3)
+    if len(points):
+        artists.append(ax.add_line(Line2D(points[:, h], points[:, v], color=contact_colour, marker="o",
+                                          linestyle="none", ms=3)))
     if label:
         artists.append(ax.text(forward_offset_m if view != "front" else 0.0, -0.12, label, ha="center", va="top",
                                fontsize=6))
