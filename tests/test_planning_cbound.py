@@ -324,3 +324,33 @@ def test_the_kernel_refuses_arrays_of_the_wrong_kind():
                         0.5, POSITION_TOL_M, 0, 2)
     with pytest.raises(ValueError, match="rows out of range"):
         _cbound.dp_rows(H, *ok.values(), 0.5, POSITION_TOL_M, 0, 3)
+
+
+@pytest.mark.parametrize("context", [1, 2, 3])
+def test_the_bound_graph_from_the_enumerations_arrays_is_the_one_from_its_dict(context):
+    # csearch.LMCosts hands _bound_graph its sorted arrays; a plain dict of the same pairs (a
+    # caller's own) goes through the dict path: the same contexts, numbering, edges and targets
+    problem = Problem(paper_task(2), MODELS["trigram"], TM)
+    costs = optimistic_lm_costs(problem, context=context)
+    assert isinstance(costs, search.csearch.LMCosts) and not costs.table_keys.flags.writeable
+    assert dict(costs) == costs and len(dict(costs)) == len(costs) == len(costs.table_costs)
+    assert list(map(tuple, costs.table_keys.tolist())) == sorted(k + (b,) for k, b in dict(costs))
+    a, b = search._bound_graph(problem, costs, context), search._bound_graph(problem, dict(costs), context)
+    assert a.ctx == b.ctx and list(a.ctx) == list(b.ctx)
+    for name in ("last", "start", "tgt", "cost", "t_u", "tgt_dst", "tgt_tu"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    with pytest.raises(ValueError, match="context"):
+        search._bound_graph(problem, costs, context + 1)
+
+
+def test_contexts_too_wide_to_pack_are_numbered_alike():
+    # _BoundGraph packs each context into one int64 where it fits, else takes numpy's row unique:
+    # pose ids so large that four of them do not fit give the numbering of the packed path
+    keys = np.array([[5, 7, 9, 2], [7, 9, 2, 5], [5, 7, 9, 1], [3, 5, 7, 9]], dtype=np.int64)
+    t, cost = np.array([0.1, 0.2, 0.3, 0.4]), np.arange(4.0)
+    small = search._BoundGraph(keys, t, cost, (-1, -1, 3))
+    big = search._BoundGraph(keys * 10 ** 6, t, cost, (-1, -1, 3 * 10 ** 6))
+    assert [tuple(v // 10 ** 6 if v > 0 else v for v in k) for k in big.ctx] == list(small.ctx)
+    assert list(big.ctx.values()) == list(small.ctx.values())
+    for name in ("last", "start", "tgt", "tgt_dst", "tgt_tu"):
+        assert np.array_equal(getattr(big, name) if name != "last" else big.last // 10 ** 6, getattr(small, name)), name

@@ -33,6 +33,7 @@ from __future__ import annotations
 import math
 import weakref
 from collections import OrderedDict
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Callable
 from typing import Any, Hashable
@@ -229,26 +230,62 @@ def enumerate_graph(problem: Any, context: int, max_nodes: int, seeds: tuple = (
                       edge_next=np.array(edge_next, dtype=np.int32))
 
 
-def lm_costs_of(problem: Any, graph: ModelGraph) -> dict[tuple[tuple[int, ...], int], float]:
+class LMCosts(Mapping):
+    """The bound's model costs, ``(context, b) -> min -log10 P(b | state)`` (what
+    ``search.optimistic_lm_costs`` returns), held as arrays in sorted key order: ``table_keys``
+    (M, context + 1) int64 (the context's pose ids, then b) and ``table_costs`` (M,) float64,
+    which the bound's graph reads directly; read-only. As a mapping (equal to the dict of the
+    same pairs) it builds that dict on first use: a cold bound never needs it."""
+
+    __slots__ = ("table_keys", "table_costs", "_dict")
+
+    def __init__(self, keys: np.ndarray, costs: np.ndarray) -> None:
+        self.table_keys, self.table_costs, self._dict = keys, costs, None
+        keys.flags.writeable = costs.flags.writeable = False
+
+    def _as_dict(self) -> dict:
+        if self._dict is None:
+            k = self.table_keys
+            self._dict = dict(zip(zip(map(tuple, k[:, :-1].tolist()), k[:, -1].tolist()), self.table_costs.tolist()))
+        return self._dict
+
+    def __getitem__(self, key):
+        return self._as_dict()[key]
+
+    def __iter__(self):
+        return iter(self._as_dict())
+
+    def __len__(self) -> int:
+        return len(self.table_costs)
+
+    def __repr__(self) -> str:
+        return f"LMCosts({len(self)} (context, pose) pairs)"
+
+
+def lm_costs_of(problem: Any, graph: ModelGraph) -> LMCosts:
     """min over the graph's nodes with context c of -log10 P(b | node's state), per (c, b) with a
     possible b: the bound's model costs (``search.optimistic_lm_costs``) from the one enumeration."""
     n_edges = np.diff(graph.node_off)
+    E = int(graph.node_off[-1])
     src = np.repeat(np.arange(len(graph.keys)), n_edges)
     lp = graph.edge_lp
     ok = lp != -_INF
-    succ_b = [[b for b, _, _ in lst] for lst in problem.succ]
     # the edges' successor ids, node by node in Problem.succ order
-    b = np.concatenate([np.asarray(succ_b[int(a)], dtype=np.int64) for a in graph.node_token.tolist()]) \
-        if len(graph.keys) else np.zeros(0, np.int64)
+    tok_off = np.cumsum([0] + [len(lst) for lst in problem.succ], dtype=np.int64)
+    succ_b = np.array([b for lst in problem.succ for b, _, _ in lst], dtype=np.int64)
+    b = succ_b[np.repeat(tok_off[graph.node_token] - graph.node_off[:-1], n_edges) + np.arange(E)] if E \
+        else np.zeros(0, np.int64)
     ctx_id: dict[tuple[int, ...], int] = {}
     node_ctx = np.array([ctx_id.setdefault(c, len(ctx_id)) for _, c in graph.keys], dtype=np.int64)
     V = len(problem.vocab)
     pair = node_ctx[src[ok]] * V + b[ok]
     best = np.full(len(ctx_id) * V, _INF)
     np.minimum.at(best, pair, -lp[ok])
-    ctxs = list(ctx_id)
+    ctxs = np.array(list(ctx_id), dtype=np.int64).reshape(len(ctx_id), graph.context)
     hit = np.flatnonzero(best < _INF)
-    return {(ctxs[i // V], int(i % V)): float(best[i]) for i in hit.tolist()}
+    keys = np.column_stack([ctxs[hit // V], hit % V]) if len(hit) else np.zeros((0, graph.context + 1), np.int64)
+    order = np.lexsort(keys.T[::-1]) if len(keys) else np.zeros(0, np.int64)  # sorted by (context, b)
+    return LMCosts(np.ascontiguousarray(keys[order]), best[hit][order])
 
 
 def _successor_tables(problem: Any) -> tuple:
@@ -330,5 +367,5 @@ def run(problem: Any, graph: ModelGraph, heuristic: Any, start: Any, *, max_iter
     return status, (iterations, expansions, slip_rejected, states_expanded), steps
 
 
-__all__ = ["MAX_SEARCH_NODES", "ModelGraph", "USE_C", "applies", "clear_shared", "enumerate_graph", "is_shared", "lm_costs_of", "model_graph", "run", "shared", "shared_get",
+__all__ = ["MAX_SEARCH_NODES", "ModelGraph", "USE_C", "applies", "clear_shared", "enumerate_graph", "is_shared", "LMCosts", "lm_costs_of", "model_graph", "run", "shared", "shared_get",
            "shared_put"]

@@ -216,7 +216,7 @@ def _contact_table(problem: Problem, representatives: Mapping[str, object],
 
 def optimistic_lm_costs(problem: Problem, *, max_states: int = 50_000, context: int = 3,
                         seeds: Sequence[tuple[Hashable, tuple[int, ...]]] = ()
-                        ) -> dict[tuple[tuple[int, ...], int], float] | None:
+                        ) -> Mapping[tuple[tuple[int, ...], int], float] | None:
     """min over reachable model states s of -log10 P(b | s), per (last ``context`` poses, next pose).
 
     Enumerates the (state, last poses) pairs reachable from ``<s> start`` (and from every
@@ -224,7 +224,8 @@ def optimistic_lm_costs(problem: Problem, *, max_states: int = 50_000, context: 
     transitions, one batched ``logprobs`` call per layer; poses before the start are -1 (``<s>``).
     Exact for finite-state models (n-grams, whose state is the shortest context); returns None
     when more than ``max_states`` pairs exist (a neural model's states never merge), and the
-    caller falls back to a penalty-only bound.
+    caller falls back to a penalty-only bound. The mapping is a read-only
+    :class:`~motionlm.planning.csearch.LMCosts` (arrays, a dict built only when it is read as one).
     """
     # the enumeration A*'s compiled loop searches (csearch.model_graph, shared per model); a
     # re-plan's, from its seeds too, is its own
@@ -292,18 +293,27 @@ class _BoundGraph:
         E, width = keys.shape
         seq = np.empty((2 * E + 1, width - 1), dtype=np.int64)
         seq[0:2 * E:2], seq[1:2 * E:2], seq[2 * E] = keys[:, :-1], keys[:, 1:], start_ctx
-        uniq, first, inv = np.unique(seq, axis=0, return_index=True, return_inverse=True)
+        # the distinct contexts and their first appearance: each row packed into one int64 (pose
+        # ids >= -1, base max + 2) where it fits, a 1-D unique being much cheaper than axis=0's
+        base = int(seq.max(initial=0)) + 2
+        if base ** (width - 1) < 2 ** 62:
+            packed = np.zeros(len(seq), dtype=np.int64)
+            for col in range(width - 1):
+                packed = packed * base + (seq[:, col] + 1)
+            _, first, inv = np.unique(packed, return_index=True, return_inverse=True)
+        else:
+            _, first, inv = np.unique(seq, axis=0, return_index=True, return_inverse=True)
         rank = np.argsort(first)  # the contexts in order of first appearance
-        ids = np.empty(len(uniq), dtype=np.int64)
-        ids[rank] = np.arange(len(uniq))
+        ids = np.empty(len(first), dtype=np.int64)
+        ids[rank] = np.arange(len(first))
         ids = ids[inv.reshape(-1)]
-        ordered = uniq[rank]
+        ordered = seq[first[rank]]
         self.ctx = {tuple(row): i for i, row in enumerate(ordered.tolist())}
         self.last = np.ascontiguousarray(ordered[:, -1])
         src, dst = ids[0:2 * E:2], ids[1:2 * E:2]
         order = np.argsort(src, kind="stable")
         self.n_edges = E
-        self.start = np.searchsorted(src[order], np.arange(len(uniq) + 1)).astype(np.int64)
+        self.start = np.searchsorted(src[order], np.arange(len(first) + 1)).astype(np.int64)
         self.cost = np.ascontiguousarray(cost[order], dtype=float)
         t_u, t_inv = np.unique(t, return_inverse=True)
         self.t_u = t_u if t_u.size else np.zeros(1)
@@ -312,7 +322,7 @@ class _BoundGraph:
         self.tgt_dst, self.tgt_tu = tgt // len(self.t_u), tgt % len(self.t_u)
 
 
-def _bound_graph(problem: Problem, lm_costs: dict | None, context: int) -> _BoundGraph:
+def _bound_graph(problem: Problem, lm_costs: Mapping | None, context: int) -> _BoundGraph:
     """The bound's graph for ``problem`` (shared by the problems of one model, :func:`csearch.shared`).
     Edges: every known transition (penalty-only, context 1) or every (context, next pose) of
     ``lm_costs`` sorted; contexts are numbered in order of first appearance over the edges, the
@@ -325,12 +335,27 @@ def _bound_graph(problem: Problem, lm_costs: dict | None, context: int) -> _Boun
             t = np.array([t for lst in problem.succ for _, t, _ in lst], dtype=float)
             cost = np.zeros(len(t))
         else:
-            keys = np.array([key + (b,) for key, b in lm_costs], dtype=np.int64)
-            cost = np.fromiter(lm_costs.values(), dtype=float, count=len(lm_costs))
-            order = np.lexsort(keys.T[::-1]) if len(keys) else np.zeros(0, np.int64)  # sorted(lm_costs)
-            keys, cost = keys[order], cost[order]
-            succ_t = {(a, b): t for a, lst in enumerate(problem.succ) for b, t, _ in lst}
-            t = np.array([succ_t[ab] for ab in zip(keys[:, -2].tolist(), keys[:, -1].tolist())], dtype=float)
+            if isinstance(lm_costs, csearch.LMCosts):  # the enumeration's own arrays, already sorted
+                keys, cost = lm_costs.table_keys, lm_costs.table_costs
+                if keys.shape[1] != context + 1:
+                    raise ValueError(f"model costs of {keys.shape[1] - 1} poses of context for a bound of {context}")
+            else:
+                keys = np.array([key + (b,) for key, b in lm_costs], dtype=np.int64).reshape(-1, context + 1)
+                cost = np.fromiter(lm_costs.values(), dtype=float, count=len(lm_costs))
+                order = np.lexsort(keys.T[::-1]) if len(keys) else np.zeros(0, np.int64)  # sorted(lm_costs)
+                keys, cost = keys[order], cost[order]
+            # each edge's translation: its (last pose, b) transition's, looked up among the sorted
+            # transitions
+            V = len(problem.vocab)
+            pairs = np.array([a * V + b for a, lst in enumerate(problem.succ) for b, _, _ in lst], dtype=np.int64)
+            t_ab = np.array([t for lst in problem.succ for _, t, _ in lst], dtype=float)
+            order = np.argsort(pairs, kind="stable")
+            pairs, t_ab = pairs[order], t_ab[order]
+            want = keys[:, -2] * V + keys[:, -1]
+            at = np.minimum(np.searchsorted(pairs, want), max(len(pairs) - 1, 0))
+            if len(want) and (not len(pairs) or (pairs[at] != want).any()):
+                raise ValueError("the bound's model costs name a transition the problem does not have")
+            t = t_ab[at] if len(want) else np.zeros(0)
         keys = keys.reshape(-1, context + 1)
         return _BoundGraph(keys, t.reshape(-1), cost, (-1,) * (context - 1) + (problem.start_id,))
 
@@ -365,7 +390,7 @@ class Heuristic:
     poses the same one (equal task, the same scorer and translation model).
     """
 
-    def __init__(self, problem: Problem, lm_costs: dict[tuple[tuple[int, ...], int], float] | None, *,
+    def __init__(self, problem: Problem, lm_costs: Mapping[tuple[tuple[int, ...], int], float] | None, *,
                  cell_m: float = DEFAULT_CELL_M, context: int = _ASTAR.context, from_m: float = 0.0,
                  previous: "Heuristic | None" = None) -> None:
         """from_m: the bound is needed only at positions >= from_m (a re-plan's): the rows of
