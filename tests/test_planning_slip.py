@@ -205,3 +205,24 @@ def test_a_window_that_ends_early_replans_within_the_slip():
         assert str(exc)
         return
     assert validate(splice(full, k, rest), changed, translation=TM, scorer=lm, representatives=REPS) == []
+
+
+def test_contact_offsets_take_each_skeletons_com_and_refuse_a_bad_representative():
+    # the offsets are rep.x - com.x per limb, scaled; every skeleton's CoM comes from one
+    # vectorised call, the same as skeleton_com_x_m's pose by pose
+    from motionlm.motion.synthetic.body import SKELETON_NAMES
+    from motionlm.planning.slip import skeleton_com_x_m
+
+    rng = np.random.default_rng(3)
+    toks = sorted(REPS)[:6]
+    skels = {tok: (SKELETON_NAMES, None, rng.normal(0.0, 0.3, (len(SKELETON_NAMES), 3))) for tok in toks[:4]}
+    skels[toks[4]] = (("pelvis",), (-1,), np.zeros((1, 3)))  # not the generator's joints: CoM at the pelvis
+    off = contact_offsets_x_m({t: REPS[t] for t in toks}, skels, scale=0.9)
+    assert list(off) == toks
+    for tok in toks:
+        expect = 0.9 * (REPS[tok].reshape(4, 3)[:, 0] - skeleton_com_x_m(skels.get(tok)))
+        assert off[tok].tobytes() == expect.tobytes()
+    assert skeleton_com_x_m(skels[toks[0]]) != 0.0 and skeleton_com_x_m(skels[toks[4]]) == 0.0
+    for bad in (np.zeros(11), np.r_[np.zeros(11), np.nan]):
+        with pytest.raises(ConfigError, match=f"the representative of {toks[1]} must be 12 finite numbers"):
+            contact_offsets_x_m({toks[0]: REPS[toks[0]], toks[1]: bad})

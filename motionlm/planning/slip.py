@@ -46,15 +46,23 @@ def contact_offsets_x_m(representatives: Mapping[str, object], skeletons: Mappin
     contact along the walk. representatives: the catalogue's ``representatives_`` (token -> (12,)
     LF, RF, LH, RH xyz relative to the pelvis, body frame); skeletons: its ``skeletons_``
     (default: the CoM at the pelvis). ConfigError for a representative that is not 12 finite numbers."""
-    out = {}
-    for tok, v in representatives.items():
-        a = np.asarray(v, dtype=np.float64).reshape(-1)
-        if a.shape != (12,) or not np.all(np.isfinite(a)):
-            raise ConfigError(f"max_slip_m: the representative of {tok} must be 12 finite numbers (LF, RF, LH, RH "
-                              f"xyz relative to the pelvis), got shape {a.shape}")
-        com_x = skeleton_com_x_m((skeletons or {}).get(tok))
-        out[tok] = scale * (a.reshape(len(LIMBS), 3)[:, 0] - com_x)
-    return out
+    toks = list(representatives)
+    reps = [np.asarray(representatives[tok], dtype=np.float64).reshape(-1) for tok in toks]
+    if any(a.shape != (12,) for a in reps) or (reps and not np.isfinite(np.stack(reps)).all()):
+        for tok, a in zip(toks, reps):
+            if a.shape != (12,) or not np.all(np.isfinite(a)):
+                raise ConfigError(f"max_slip_m: the representative of {tok} must be 12 finite numbers (LF, RF, LH, "
+                                  f"RH xyz relative to the pelvis), got shape {a.shape}")
+    # every skeleton's CoM in one call (the same arithmetic per pose as skeleton_com_x_m's)
+    com_x = np.zeros(len(toks))
+    skels = skeletons or {}
+    with_skel = [i for i, tok in enumerate(toks)
+                 if skels.get(tok) is not None and tuple(skels[tok][0]) == SKELETON_NAMES]
+    if with_skel:
+        p = np.stack([np.asarray(skels[toks[i]][2], dtype=np.float64) for i in with_skel])  # (n, J, 3)
+        com_x[with_skel] = com_of({name: p[:, j] for j, name in enumerate(SKELETON_NAMES)})[:, 0]
+    x = np.stack(reps)[:, 0::3] if reps else np.zeros((0, len(LIMBS)))  # (T, 4) the limbs' forward offsets
+    return {tok: scale * (x[i] - com_x[i]) for i, tok in enumerate(toks)}
 
 
 __all__ = ["contact_offsets_x_m", "skeleton_com_x_m"]

@@ -28,6 +28,7 @@ Bad:  Task(distance_m=6.0, windows=(ContactWindow("RH", 5.0, 7.0),))   # TaskErr
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import types
 from dataclasses import dataclass, field
@@ -58,8 +59,10 @@ def limbs_mask(limbs: Iterable[str]) -> int:
     return m
 
 
+@functools.lru_cache(maxsize=65536)
 def token_mask(token: str) -> int:
-    """The bit mask of the limbs in contact in shape pose ``token`` ('LFRH_2' -> LF|RH)."""
+    """The bit mask of the limbs in contact in shape pose ``token`` ('LFRH_2' -> LF|RH); cached
+    (a function of the name alone: every Problem asks it for the whole vocabulary)."""
     return limbs_mask(support_limbs(token_support(token)))
 
 
