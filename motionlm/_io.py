@@ -40,14 +40,16 @@ import io
 import json
 import os
 import re
-import secrets
 import stat
-import subprocess
 import sys
 import threading
 import zlib
 from pathlib import Path
 from typing import Any, Mapping
+
+# secrets (through hmac: hashlib and OpenSSL's libcrypto, about 3.6 MB resident) and subprocess
+# (0.5 MB) are not imported here: motionlm-ngram-count reads this module and its peak memory starts
+# from what the interpreter holds (tests/test_ngram_cli.py checks sys.modules)
 
 #: the name that means standard input (:func:`open_input`) or standard output (:func:`write_output`)
 STDIO = "-"
@@ -97,8 +99,9 @@ def srilm_sentences(text: str) -> list[tuple[int, list[str]]]:
     return out
 
 
-def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
-    """Write ``data`` to ``path`` atomically; returns ``Path(path)``.
+def atomic_write_bytes(path: str | os.PathLike, data) -> Path:
+    """Write ``data`` (bytes, or an iterable of bytes pieces, written in turn: the whole never needs
+    to be in memory) to ``path`` atomically; returns ``Path(path)``.
 
     See the module doc: temp file beside the target (removed on failure), fsync, rename; mode as a
     plain ``open()`` would give (an existing file's mode is kept); a symlink's target is written;
@@ -117,7 +120,7 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
         raise IsADirectoryError(errno.EISDIR, "is a directory, cannot write a file over it", str(path))
     if st is not None and not stat.S_ISREG(st.st_mode):
         with open(target, "wb") as fh:  # /dev/null, /dev/stdout, a FIFO: write in place like SRILM
-            fh.write(data)
+            _write_pieces(fh, data)
         return path
     _remove_stale_temps(parent, target.name)
     fd, tmp = _create_temp(parent, target.name)
@@ -126,7 +129,7 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
             _copy_mode_and_owner(fd, st)
         with os.fdopen(fd, "wb") as fh:
             fd = -1  # the file object owns it now
-            fh.write(data)
+            _write_pieces(fh, data)
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, target)
@@ -141,6 +144,15 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
                 pass
     _note_folder_state(parent)
     return path
+
+
+def _write_pieces(fh, data) -> None:
+    """Write bytes, or each bytes piece of an iterable in turn, to the binary file ``fh``."""
+    if isinstance(data, (bytes, bytearray, memoryview)):
+        fh.write(data)
+        return
+    for piece in data:
+        fh.write(piece)
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
@@ -199,7 +211,7 @@ def _create_temp(parent: Path, name: str) -> tuple[int, str]:
     """Create ``parent/.name.<pid>.<random>.tmp`` exclusively, mode 0o666 less the umask."""
     flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0) | getattr(os, "O_BINARY", 0)
     for _ in range(100):
-        tmp = os.path.join(parent, f".{name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
+        tmp = os.path.join(parent, f".{name}.{os.getpid()}.{os.urandom(4).hex()}.tmp")
         try:
             return os.open(tmp, flags, 0o666), tmp
         except FileExistsError:
@@ -330,24 +342,29 @@ def write_output(path: str | os.PathLike, data: str | bytes) -> Path | None:
       then written atomically.
     * anything else: :func:`atomic_write_bytes`.
 
-    ``data`` is text (encoded as UTF-8) or bytes. Returns ``Path(path)`` for a file. A file
-    literally named ``-`` is written by passing ``Path("-")`` or ``"./-"``.
+    ``data`` is text (encoded as UTF-8), bytes, or an iterable of bytes pieces (written piece by
+    piece, so that the whole output need not be in memory at once; joined first for ``.gz``).
+    Returns ``Path(path)`` for a file. A file literally named ``-`` is written by passing
+    ``Path("-")`` or ``"./-"``.
     """
+    if isinstance(data, str):
+        data = data.encode("utf-8")
+    elif isinstance(data, (bytearray, memoryview)):
+        data = bytes(data)
     if isinstance(path, str) and path == STDIO:
         out = sys.stdout
         buf = getattr(out, "buffer", None)
-        if buf is not None:
-            out.flush()
-            buf.write(data.encode("utf-8") if isinstance(data, str) else data)
-            buf.flush()
-        else:
-            out.write(data if isinstance(data, str) else data.decode("utf-8", errors="surrogateescape"))
-            out.flush()
+        out.flush()
+        for piece in (data,) if isinstance(data, bytes) else data:
+            if buf is not None:
+                buf.write(piece)
+            else:
+                out.write(piece.decode("utf-8", errors="surrogateescape"))
+        (buf if buf is not None else out).flush()
         return None
-    raw = data.encode("utf-8") if isinstance(data, str) else bytes(data)
     if os.fspath(path).endswith(".gz"):
-        raw = gzip_bytes(raw)
-    return atomic_write_bytes(path, raw)
+        data = gzip_bytes(data if isinstance(data, bytes) else b"".join(data))
+    return atomic_write_bytes(path, data)
 
 
 def input_name(path: str | os.PathLike) -> str:
@@ -406,6 +423,8 @@ def _json_default(obj: Any) -> Any:
 
 def git_commit(cwd: str | os.PathLike | None = None) -> str | None:
     """The current git commit of the project, or None outside a repository."""
+    import subprocess
+
     try:
         out = subprocess.run(
             ["git", "rev-parse", "HEAD"], cwd=cwd or Path(__file__).resolve().parent,

@@ -836,35 +836,75 @@ static int int_arg(PyObject *obj, Py_buffer *v, int writable, const char *fn, co
     return 0;
 }
 
-/* ngram_keys(seq, sent_end, row_prev, k, base, pbits): the sort keys of the k-grams (k >= 2) of the
- * padded id stream seq (int32, n positions; sent_end[i], int32 or int64, the exclusive end of the
- * sentence of position i; row_prev[i], int32, the row of the (k-1)-gram at i), one for every
- * position i with sent_end[i] - i >= k, in position order: key = row_prev[i] * base + seq[i + k - 1], shifted left
- * by pbits and the position in the low pbits bits (pbits 0: the key alone). Returns a bytearray
- * of uint64 (the caller checked that key and position fit in 64 bits). */
+/* ngram_keys(seq, sent_end, row_prev, k, base, pbits[, per_sentence[, suffix_low]]): the sort keys
+ * of the k-grams (k >= 2) of the padded id stream seq (int32, n positions; sent_end[i], int32 or
+ * int64, the exclusive end of the sentence of position i; row_prev[i], int32, the row of the
+ * (k-1)-gram at i), one for every position i with sent_end[i] - i >= k, in position order: key =
+ * row_prev[i] * base + seq[i + k - 1], shifted left by pbits and the position in the low pbits
+ * bits (pbits 0: the key alone). Returns a bytearray of uint64 (the caller checked that key and
+ * position fit in 64 bits).
+ * per_sentence (default 0): sent_end holds one value per sentence instead, the exclusive end of
+ * each, ascending, the last one n (the same keys, without an array over the positions).
+ * suffix_low (default 0; pbits > 0): the low bits hold row_prev[i + 1], the row of the k-gram
+ * without its oldest word, instead of the position (which nothing then needs: ngram_rows reads
+ * the suffix rows from them); a value that does not fit in pbits bits is an error. */
 static PyObject *ngram_keys(PyObject *self, PyObject *args) {
     PyObject *o_seq, *o_left, *o_prev;
-    int k, pbits;
+    int k, pbits, per_sentence = 0, suffix_low = 0;
     long long base;
-    if (!PyArg_ParseTuple(args, "OOOiLi", &o_seq, &o_left, &o_prev, &k, &base, &pbits)) return NULL;
+    if (!PyArg_ParseTuple(args, "OOOiLi|pp", &o_seq, &o_left, &o_prev, &k, &base, &pbits, &per_sentence, &suffix_low)) return NULL;
     Py_buffer seq, left, prev;
     PyObject *out = NULL;
     if (int_arg(o_seq, &seq, 0, "ngram_keys", "seq", 4) < 0) return NULL;
     if (int_arg(o_left, &left, 0, "ngram_keys", "sent_end", 12) < 0) { PyBuffer_Release(&seq); return NULL; }
     if (int_arg(o_prev, &prev, 0, "ngram_keys", "row_prev", 4) < 0) { PyBuffer_Release(&seq); PyBuffer_Release(&left); return NULL; }
-    const Py_ssize_t n = seq.len / 4;
-    if (left.len / left.itemsize != n || prev.len / 4 != n || k < 2 || base < 1 || pbits < 0 || pbits > 63) {
-        PyErr_SetString(PyExc_ValueError, "ngram_keys: seq, sent_end and row_prev of one length, k >= 2, base >= 1, 0 <= pbits < 64");
+    const Py_ssize_t n = seq.len / 4, n_left = left.len / left.itemsize;
+    if ((per_sentence ? (n_left ? int_at(&left, n_left - 1) != n : n != 0) : n_left != n) || prev.len / 4 != n || k < 2 || base < 1
+        || pbits < 0 || pbits > 63 || (suffix_low && pbits == 0)) {
+        PyErr_SetString(PyExc_ValueError, "ngram_keys: seq, sent_end and row_prev of one length (per_sentence: sent_end's last value "
+                                          "is the length), k >= 2, base >= 1, 0 <= pbits < 64 (> 0 with suffix_low)");
         goto done;
     }
     const int32_t *sq = seq.buf, *rp = prev.buf;
-    Py_ssize_t m = 0;
-    for (Py_ssize_t i = 0; i < n; i++) m += int_at(&left, i) - i >= k;
+    Py_ssize_t m = 0, s = 0;
+    for (Py_ssize_t j = 0; per_sentence && j < n_left; j++)
+        if (int_at(&left, j) < (j ? int_at(&left, j - 1) : 0)) {
+            PyErr_SetString(PyExc_ValueError, "ngram_keys: per-sentence ends must ascend (from 0) to the length");
+            goto done;
+        }
+    int64_t end = per_sentence && n_left ? int_at(&left, 0) : 0;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        if (per_sentence) {
+            while (i >= end && s + 1 < n_left) end = int_at(&left, ++s);
+        } else {
+            end = int_at(&left, i);
+        }
+        m += end - i >= k;
+    }
     if (!(out = PyByteArray_FromStringAndSize(NULL, m * 8))) goto done;
     uint64_t *o = (uint64_t *)PyByteArray_AS_STRING(out);
-    for (Py_ssize_t i = 0; i < n; i++)
-        if (int_at(&left, i) - i >= k)
-            *o++ = (((uint64_t)rp[i] * (uint64_t)base + (uint64_t)sq[i + k - 1]) << pbits) | (uint64_t)(pbits ? i : 0);
+    const uint64_t pmask = pbits ? (1ULL << pbits) - 1 : 0;
+    s = 0;
+    end = per_sentence && n_left ? int_at(&left, 0) : 0;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        if (per_sentence) {
+            while (i >= end && s + 1 < n_left) end = int_at(&left, ++s);
+        } else {
+            end = int_at(&left, i);
+        }
+        if (end - i < k) continue;
+        uint64_t low = (uint64_t)(pbits ? i : 0);
+        if (suffix_low) {
+            const int32_t sfx = rp[i + 1];
+            if (sfx < 0 || ((uint64_t)sfx & ~pmask)) {
+                Py_CLEAR(out);
+                PyErr_SetString(PyExc_ValueError, "ngram_keys: a suffix row that is negative or does not fit in pbits bits");
+                goto done;
+            }
+            low = (uint64_t)sfx;
+        }
+        *o++ = (((uint64_t)rp[i] * (uint64_t)base + (uint64_t)sq[i + k - 1]) << pbits) | low;
+    }
 done:
     PyBuffer_Release(&seq);
     PyBuffer_Release(&left);
@@ -878,30 +918,34 @@ done:
  * order. Fills row (int32, n: the row of the n-gram at each position, -1 where none; None: the
  * last order, whose rows per position nothing reads) and returns
  * (keys, counts, suffix): bytearrays of int64 per row; suffix = row_prev[position + 1], the row of
- * the n-gram without its oldest word (the same for every position of one n-gram). */
+ * the n-gram without its oldest word (the same for every position of one n-gram).
+ * row_prev None (then positions and row None too, pbits > 0): the low pbits bits of the sorted
+ * values are the suffix rows themselves (ngram_keys' suffix_low). */
 static PyObject *ngram_rows(PyObject *self, PyObject *args) {
     PyObject *o_sorted, *o_pos, *o_prev, *o_row;
     int pbits;
     if (!PyArg_ParseTuple(args, "OiOOO", &o_sorted, &pbits, &o_pos, &o_prev, &o_row)) return NULL;
     Py_buffer srt, pos, prev, row;
-    int got = 0, have_pos = o_pos != Py_None, have_row = o_row != Py_None;
+    int got = 0, have_pos = o_pos != Py_None, have_row = o_row != Py_None, have_prev = o_prev != Py_None;
     PyObject *res = NULL, *arrs[3] = {NULL, NULL, NULL};
     if (int_arg(o_sorted, &srt, 0, "ngram_rows", "sorted", 8) < 0) goto done;
     got = 1;
     if (have_pos && int_arg(o_pos, &pos, 0, "ngram_rows", "positions", 8) < 0) goto done;
     got = 2;
-    if (int_arg(o_prev, &prev, 0, "ngram_rows", "row_prev", 4) < 0) goto done;
+    if (have_prev && int_arg(o_prev, &prev, 0, "ngram_rows", "row_prev", 4) < 0) goto done;
     got = 3;
     if (have_row && int_arg(o_row, &row, 1, "ngram_rows", "row", 4) < 0) goto done;
     got = 4;
-    const Py_ssize_t m = srt.len / 8, n = prev.len / 4;
-    if ((have_row && row.len / 4 != n) || pbits < 0 || pbits > 63 || (pbits == 0) != have_pos || (have_pos && pos.len / 8 != m)) {
-        PyErr_SetString(PyExc_ValueError, "ngram_rows: row_prev and row of one length; positions (int64, one per key) exactly when pbits is 0");
+    const Py_ssize_t m = srt.len / 8, n = have_prev ? prev.len / 4 : 0;
+    if ((have_row && row.len / 4 != n) || pbits < 0 || pbits > 63 || (pbits == 0) != have_pos || (have_pos && pos.len / 8 != m)
+        || (!have_prev && (have_pos || have_row || pbits == 0))) {
+        PyErr_SetString(PyExc_ValueError, "ngram_rows: row_prev and row of one length; positions (int64, one per key) exactly when pbits is 0; "
+                                          "row_prev None (suffix rows in the low bits) only with pbits > 0 and no positions or row");
         goto done;
     }
     const uint64_t *sv = srt.buf;
     const int64_t *pv = have_pos ? pos.buf : NULL;
-    const int32_t *rp = prev.buf;
+    const int32_t *rp = have_prev ? prev.buf : NULL;
     int32_t *ro = have_row ? row.buf : NULL;
     const uint64_t pmask = pbits ? (1ULL << pbits) - 1 : 0;
     Py_ssize_t g = 0;
@@ -915,6 +959,16 @@ static PyObject *ngram_rows(PyObject *self, PyObject *args) {
     g = -1;
     for (Py_ssize_t j = 0; j < m; j++) {
         const uint64_t key = sv[j] >> pbits;
+        if (!rp) {  /* the low bits are the suffix row */
+            if (g < 0 || (int64_t)key != ko[g]) {
+                g++;
+                ko[g] = (int64_t)key;
+                co[g] = 0;
+                so[g] = (int64_t)(sv[j] & pmask);
+            }
+            co[g]++;
+            continue;
+        }
         const Py_ssize_t i = pv ? (Py_ssize_t)pv[j] : (Py_ssize_t)(sv[j] & pmask);
         if (i < 0 || i + 1 >= n) { PyErr_SetString(PyExc_ValueError, "ngram_rows: a position outside the stream"); goto done; }
         if (g < 0 || (int64_t)key != ko[g]) {
@@ -930,7 +984,7 @@ static PyObject *ngram_rows(PyObject *self, PyObject *args) {
 done:
     for (int t = 0; t < 3; t++) Py_XDECREF(arrs[t]);
     if (got >= 4 && have_row) PyBuffer_Release(&row);
-    if (got >= 3) PyBuffer_Release(&prev);
+    if (got >= 3 && have_prev) PyBuffer_Release(&prev);
     if (got >= 2 && have_pos) PyBuffer_Release(&pos);
     if (got >= 1) PyBuffer_Release(&srt);
     return res;
@@ -1126,7 +1180,7 @@ static PyMethodDef module_methods[] = {
     {"text_ids", text_ids, METH_VARARGS, "text_ids(text) -> (ids, words) or None: a training text's words as int32 ids, 0 a line end"},
     {"return_freed_memory", return_freed_memory, METH_NOARGS, "return_freed_memory() -> bool: glibc gives freed blocks >= 128 KiB back at once"},
     {"arpa_section", arpa_section, METH_VARARGS, "arpa_section(ids, k, words, lp, bow) -> bytes: the lines of one \\k-grams: section"},
-    {"ngram_keys", ngram_keys, METH_VARARGS, "ngram_keys(seq, sent_end, row_prev, k, base, pbits) -> uint64 sort keys of the k-grams"},
+    {"ngram_keys", ngram_keys, METH_VARARGS, "ngram_keys(seq, sent_end, row_prev, k, base, pbits[, per_sentence[, suffix_low]]) -> uint64 sort keys of the k-grams"},
     {"ngram_rows", ngram_rows, METH_VARARGS, "ngram_rows(sorted, pbits, positions, row_prev, row) -> (keys, counts, suffix)"},
     {NULL, NULL, 0, NULL},
 };

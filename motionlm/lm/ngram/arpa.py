@@ -59,30 +59,42 @@ def _strcmp_order(rank: np.ndarray, ids: np.ndarray) -> np.ndarray:
     return np.argsort(packed)
 
 
-def arpa_bytes(lm) -> bytes:
-    """The ARPA file SRILM's ``ngram-count -lm`` writes for ``lm``, UTF-8 encoded: n-grams sorted
-    by their words' bytes (strcmp), the last word first; numbers as ``%.7g`` of the float32 values
-    (``-99`` for log 0); the backoff weight only where the n-gram is a context. Each section's
-    lines are written by the compiled ``arpa_section`` (every distinct value formatted once, by
-    Python's own ``%.7g``), byte for byte what the line-by-line :func:`_arpa_text_lines` writes."""
+#: lines per piece of :func:`arpa_pieces`: a piece is a few MB at most, whatever the model's size
+ARPA_PIECE_LINES = 1 << 16
+
+
+def arpa_pieces(lm):
+    """The ARPA file SRILM's ``ngram-count -lm`` writes for ``lm``, UTF-8 encoded, as an iterator of
+    bytes pieces (the header, each section's title, its lines ``ARPA_PIECE_LINES`` at a time, the
+    end): n-grams sorted by their words' bytes (strcmp), the last word first; numbers as ``%.7g``
+    of the float32 values (``-99`` for log 0); the backoff weight only where the n-gram is a
+    context. The lines are written by the compiled ``arpa_section`` (every distinct value
+    formatted once per piece, by Python's own ``%.7g``), byte for byte what the line-by-line
+    :func:`_arpa_text_lines` writes. Made as they are consumed, so that a writer
+    (:func:`write_arpa`) holds one piece of text at a time, not the whole file."""
     vocab = lm.vocab
     enc = [t.encode("utf-8") for t in vocab.tokens]
     order_by_bytes = sorted(range(len(enc)), key=enc.__getitem__)
     rank = np.empty(len(enc), dtype=np.int64)
     rank[order_by_bytes] = np.arange(len(enc))
+    del order_by_bytes
     counts = lm.ngram_counts()
-    head = "\n\\data\\\n" + "".join(f"ngram {k}={counts[k]}\n" for k in range(1, lm.order + 1))
-    out = [head.encode("ascii")]
+    yield ("\n\\data\\\n" + "".join(f"ngram {k}={counts[k]}\n" for k in range(1, lm.order + 1))).encode("ascii")
     for k in range(1, lm.order + 1):
-        out.append(f"\n\\{k}-grams:\n".encode("ascii"))
+        yield f"\n\\{k}-grams:\n".encode("ascii")
         ids, lp, bow = lm.ngrams(k)
-        if len(ids):
-            perm = _strcmp_order(rank, ids)
-            out.append(kernels.arpa_section(np.ascontiguousarray(ids[perm], dtype=np.int64), k, enc,
-                                            np.ascontiguousarray(lp[perm], dtype=F32), np.ascontiguousarray(bow[perm], dtype=F32)))
-            del ids, lp, bow, perm
-    out.append(b"\n\\end\\\n")
-    return b"".join(out)
+        perm = _strcmp_order(rank, ids) if len(ids) else np.zeros(0, np.int64)
+        for a in range(0, len(perm), ARPA_PIECE_LINES):
+            rows = perm[a:a + ARPA_PIECE_LINES]
+            yield kernels.arpa_section(np.ascontiguousarray(ids[rows], dtype=np.int64), k, enc,
+                                       np.ascontiguousarray(lp[rows], dtype=F32), np.ascontiguousarray(bow[rows], dtype=F32))
+        del ids, lp, bow, perm
+    yield b"\n\\end\\\n"
+
+
+def arpa_bytes(lm) -> bytes:
+    """The ARPA file SRILM's ``ngram-count -lm`` writes for ``lm``, UTF-8 encoded (:func:`arpa_pieces`, joined)."""
+    return b"".join(arpa_pieces(lm))
 
 
 def arpa_text(lm) -> str:
@@ -123,7 +135,7 @@ def _arpa_text_lines(lm) -> str:
 def write_arpa(lm, path: str | os.PathLike) -> Path | None:
     """Write ``lm`` to ``path`` with :func:`motionlm._io.write_output`: atomically (no partial file
     on failure), gzip-compressed for a name ending in ``.gz``, to standard output for ``"-"``."""
-    return write_output(path, arpa_bytes(lm))
+    return write_output(path, arpa_pieces(lm))  # piece by piece: the file's text is never whole in memory
 
 
 # ------------------------------------------------------------------ reader

@@ -22,7 +22,7 @@ import numpy as np
 
 from motionlm.lm.ngram.counts import PAUSE, ngram_ids
 from motionlm.lm.ngram.discount import PROB_EPSILON
-from motionlm.lm.ngram.model import F32, NEG_INF32, OrderTable, find_keys
+from motionlm.lm.ngram.model import F32, NEG_INF32, OrderTable, context_spans, find_keys
 from motionlm.lm.scoring import Vocabulary
 
 LN10 = math.log(10.0)
@@ -101,49 +101,73 @@ def bow_terms(k: int, tables: Sequence[OrderTable], vocab: Vocabulary, log: list
     each in row order. Returns ``(num, den, fail, rows, par, words, lower)``: per order-k row the
     numerator, denominator and failure flag; per explicit (k+1)-gram its row, context row, word and
     float32 backoff probability p_BO(w|h')."""
+    n_ctx = len(tables[k].keys)
+    num, den, fail, rows, par, w, lower, failed, rescaled = _bow_span(k, tables, vocab, contexts, 0, len(tables[k + 1].keys), 0, n_ctx)
+    log.extend(failed)
+    log.extend(rescaled)
+    return num, den, fail, rows, par, w, lower
+
+
+def _bow_span(k: int, tables: Sequence[OrderTable], vocab: Vocabulary, contexts, r0: int, r1: int, c0: int, c1: int):
+    """:func:`bow_terms` over one span of ``model.context_spans``: the (k+1)-gram rows ``r0:r1``,
+    which are those of the contexts ``c0:c1``. Returns its tuple with the per-context arrays over
+    ``c0:c1`` (rows and context rows stay the table's), then the span's two lists of warnings."""
     B = len(vocab)
     hi = tables[k + 1]
-    n_ctx = len(tables[k].keys)
-    rows = np.flatnonzero(hi.has)
+    n_ctx = c1 - c0
+    rows = np.flatnonzero(hi.has[r0:r1])
+    rows += r0
     key = hi.keys[rows]
     par = key // B
     w = key % B
+    del key
     lower = bo_lookup(tables, B, tables[k].suffix[par], k - 1, w)
-    num = 1.0 - np.bincount(par, weights=lp2p(hi.logp[rows]), minlength=n_ctx)
-    den = 1.0 - np.bincount(par, weights=lp2p(lower), minlength=n_ctx)
+    local = par - c0
+    num = 1.0 - np.bincount(local, weights=lp2p(hi.logp[rows]), minlength=n_ctx)
+    den = 1.0 - np.bincount(local, weights=lp2p(lower), minlength=n_ctx)
     num = np.where(np.abs(num) < PROB_EPSILON, 0.0, num)
     den = np.where(np.abs(den) < PROB_EPSILON, 0.0, den)
-    ctx = np.ones(n_ctx, dtype=bool) if contexts is None else contexts
+    ctx = np.ones(n_ctx, dtype=bool) if contexts is None else contexts[c0:c1]
     rescale = ctx & (den < PROB_EPSILON) & (num > PROB_EPSILON)
     fail = ctx & ~rescale & (num < 0)
     zero = ctx & ~rescale & ~fail & (den <= 0)
-    for ci in np.flatnonzero(fail):
-        log.append(f"BOW numerator for context \"{context_text(vocab, tables, k, int(ci), B)}\" is {num[ci]:g} < 0")
+    failed = [f"BOW numerator for context \"{context_text(vocab, tables, k, int(ci) + c0, B)}\" is {num[ci]:g} < 0"
+              for ci in np.flatnonzero(fail)]
+    rescaled = []
     if rescale.any():
         scale = np.zeros(n_ctx, dtype=F32)
         scale[rescale] = -p2lp(1.0 - num[rescale])
-        sel = rescale[par]
-        hi.logp[rows[sel]] = (hi.logp[rows[sel]] + scale[par[sel]]).astype(F32)
-        for ci in np.flatnonzero(rescale):
-            log.append(f"BOW denominator for context \"{context_text(vocab, tables, k, int(ci), B)}\" is zero; "
-                       "scaling probabilities to sum to 1")
+        sel = rescale[local]
+        hi.logp[rows[sel]] = (hi.logp[rows[sel]] + scale[local[sel]]).astype(F32)
+        rescaled = [f"BOW denominator for context \"{context_text(vocab, tables, k, int(ci) + c0, B)}\" is zero; "
+                    "scaling probabilities to sum to 1" for ci in np.flatnonzero(rescale)]
     num = np.where(rescale | zero, 0.0, num)
     den = np.where(rescale | zero, 0.0, den)
-    return num, den, fail, rows, par, w, lower
+    return num, den, fail, rows, par, w, lower, failed, rescaled
 
 
 def compute_bows(k: int, tables: Sequence[OrderTable], vocab: Vocabulary, log: list, contexts=None) -> None:
     """SRILM's computeBOWs(k) for k >= 1: :func:`bow_terms`, then ``tables[k].bow`` (in place) =
     log10 numerator - log10 denominator, 0 where both are below Prob_Epsilon, -inf (-99) for a failed
-    context; 0 for the rows outside ``contexts``."""
-    num, den, fail, *_ = bow_terms(k, tables, vocab, log, contexts)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        b = (np.log10(num) - np.log10(den)).astype(F32)
-    b[(num < PROB_EPSILON) & (den < PROB_EPSILON)] = 0
-    b[fail] = NEG_INF32
-    if contexts is not None:
-        b[~contexts] = 0
-    tables[k].bow[...] = b
+    context; 0 for the rows outside ``contexts``. Done one span of contexts at a time
+    (``model.context_spans``: the same sums, a span's temporaries), the warnings as bow_terms
+    gives them."""
+    failed: list[str] = []
+    rescaled: list[str] = []
+    bow = tables[k].bow
+    for r0, r1, c0, c1 in context_spans(tables[k + 1].keys, len(vocab), len(tables[k].keys)):
+        num, den, fail, *_, f, r = _bow_span(k, tables, vocab, contexts, r0, r1, c0, c1)
+        failed += f
+        rescaled += r
+        with np.errstate(divide="ignore", invalid="ignore"):
+            b = (np.log10(num) - np.log10(den)).astype(F32)
+        b[(num < PROB_EPSILON) & (den < PROB_EPSILON)] = 0
+        b[fail] = NEG_INF32
+        if contexts is not None:
+            b[~contexts[c0:c1]] = 0
+        bow[c0:c1] = b
+    log.extend(failed)
+    log.extend(rescaled)
 
 
 def distribute_unigram_mass(uni: OrderTable, events, log: list, *, sequential_sum: bool = False) -> None:

@@ -286,11 +286,11 @@ def _ngram_count(o: dict, err) -> int:
         cutoffs = dict(o["gtmin"]) if o["gtmin"] else "default"
         log: list[str] = []
         try:
-            lm = estimate_counts(counts, order=o["order"], smoothing=smoothing, interpolate=interp, cutoffs=cutoffs,
+            held, counts = [counts], None  # estimate_counts empties the list: each order's counts go once read
+            lm = estimate_counts(held, order=o["order"], smoothing=smoothing, interpolate=interp, cutoffs=cutoffs,
                                  gtmax=o["gtmax"] or None, unk=o["unk"], log=log,
                                  cdiscount={k: v for k, v in const.items() if smoothing[k] == "cdiscount"} or None,
                                  addsmooth={k: v for k, v in const.items() if smoothing[k] == "addsmooth"} or None)
-            counts = None  # the model holds what it needs: the count tables go before pruning and writing
         except MotionLMError as e:
             if getattr(e, "srilm_message", None):
                 lines = log if o["debug"] >= 1 else [ln for ln in log if _always(ln)] + [

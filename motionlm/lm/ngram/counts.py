@@ -57,20 +57,24 @@ def build_vocabulary(sentences: list[list[str]], vocab_words: list[str] | None) 
     return Vocabulary.build(set(chain.from_iterable(sentences)))
 
 
-def encode(sentences: list[list[str]], vocab: Vocabulary) -> tuple[np.ndarray, np.ndarray, int]:
+def encode(sentences: list[list[str]], vocab: Vocabulary, *, per_sentence: bool = False) -> tuple[np.ndarray, np.ndarray, int]:
     """(seq, sent_end, oovs): the padded id stream ``<s> ... </s>`` of every sentence, for each
-    position the exclusive end of its sentence, and the number of training words mapped to <unk>."""
+    position the exclusive end of its sentence (``per_sentence``: for each sentence, as
+    :func:`pad_sentences` gives it), and the number of training words mapped to <unk>."""
     index = vocab._index  # noqa: SLF001 - same package family, hot path
     lengths = np.fromiter(map(len, sentences), dtype=np.int64, count=len(sentences))
     n_words = int(lengths.sum())
     ids = np.fromiter(map(index.get, chain.from_iterable(sentences), repeat(-1)), dtype=np.int64, count=n_words)
-    return pad_sentences(ids, lengths, vocab)
+    return pad_sentences(ids, lengths, vocab, per_sentence=per_sentence)
 
 
-def pad_sentences(ids: np.ndarray, lengths: np.ndarray, vocab: Vocabulary) -> tuple[np.ndarray, np.ndarray, int]:
+def pad_sentences(ids: np.ndarray, lengths: np.ndarray, vocab: Vocabulary, *,
+                  per_sentence: bool = False) -> tuple[np.ndarray, np.ndarray, int]:
     """:func:`encode` from the word ids of every sentence end to end (``ids``, -1 for a word outside
     ``vocab``: it becomes <unk>) and the sentences' ``lengths`` (all > 0). ``seq`` is int32 (word
-    ids), ``sent_end`` int32 below 2**31 positions, else int64."""
+    ids), ``sent_end`` int32 below 2**31 positions, else int64. ``per_sentence``: ``sent_end`` holds
+    one value per sentence (int64, ascending, the last one ``len(seq)``) instead of one per position,
+    as :func:`count_ngrams` takes it with ``per_sentence=True`` (4 bytes a position less)."""
     padded = np.asarray(lengths, dtype=np.int64) + 2
     ends = np.cumsum(padded)
     n = int(ends[-1]) if len(ends) else 0
@@ -89,6 +93,8 @@ def pad_sentences(ids: np.ndarray, lengths: np.ndarray, vocab: Vocabulary) -> tu
     if oovs:
         seq[oov] = vocab.unk_id
     del oov
+    if per_sentence:
+        return seq, ends, oovs
     sent_end = np.repeat(ends.astype(pos_type), padded)
     return seq, sent_end, oovs
 
@@ -96,7 +102,8 @@ def pad_sentences(ids: np.ndarray, lengths: np.ndarray, vocab: Vocabulary) -> tu
 _PACKED_BITS = 64  # an n-gram's key and its position are sorted as one uint64 where their bits fit in it
 
 
-def count_ngrams(seq: np.ndarray | list, sent_end: np.ndarray | None, order: int, base: int) -> list[CountTable]:
+def count_ngrams(seq: np.ndarray | list, sent_end: np.ndarray | None, order: int, base: int, *,
+                 per_sentence: bool = False) -> list[CountTable]:
     """Count every n-gram of orders 1..order; tables[0] is the empty context. Order 1 is a
     bincount; order k >= 2 sorts one uint64 per position, the k-gram's key (its prefix's row *
     base + its last word) above the position's bits (``_kernels.ngram_keys``; ``np.sort`` of plain
@@ -106,9 +113,15 @@ def count_ngrams(seq: np.ndarray | list, sent_end: np.ndarray | None, order: int
     ``sent_end`` (the exclusive end of every position's sentence) is read as it is, with no
     per-position array of distances made from it.
 
+    ``per_sentence``: ``sent_end`` holds the exclusive end of every sentence instead (ascending,
+    the last one ``len(seq)``; :func:`pad_sentences` with ``per_sentence=True``): the same tables.
+
     ``seq`` may be the list ``[seq, sent_end]`` (``sent_end`` then None), which this function
-    empties: holding the only references, it frees both before the last order's pass, and the
-    last order keeps no row per position (nothing reads it): ``ngram-count``'s peak memory."""
+    empties: holding the only references, it frees both, and the previous order's rows, once the
+    last order's keys are made: those keys carry each n-gram's suffix row in their low bits instead
+    of its position (``ngram_keys``' ``suffix_low``; an n-gram's positions all have the same
+    suffix), so the last order's pass holds its sorted keys and its tables only, and keeps no row
+    per position (nothing reads it): ``ngram-count``'s peak memory."""
     if isinstance(seq, list):
         held = seq
         seq, sent_end = held
@@ -118,21 +131,25 @@ def count_ngrams(seq: np.ndarray | list, sent_end: np.ndarray | None, order: int
     tables: list[CountTable] = [CountTable(0, np.zeros(1, np.int64), np.array([n], np.int64), np.zeros(1, np.int64), base),
                                 CountTable(1, np.arange(base, dtype=np.int64), np.bincount(seq, minlength=base).astype(np.int64),
                                            np.zeros(base, dtype=np.int64), base)]
-    pbits = max(1, (n - 1).bit_length())  # a position's bits
+    pbits = max(1, (n - 1).bit_length())  # a position's bits (a row of order < k has fewer)
     row_prev = seq  # the row of the (k-1)-gram at each position (order 1: the word), -1 where none
     for k in range(2, order + 1):
+        last = k == order
         if (len(tables[k - 1]) * base - 1).bit_length() + pbits <= _PACKED_BITS:
-            srt = np.frombuffer(kernels.ngram_keys(seq, sent_end, row_prev, k, base, pbits), dtype=np.uint64)
+            srt = np.frombuffer(kernels.ngram_keys(seq, sent_end, row_prev, k, base, pbits, per_sentence, last), dtype=np.uint64)
+            if last:  # the keys hold the suffix rows: the stream and the previous rows go before the sort
+                seq = sent_end = row_prev = None
             srt.sort()
             positions, shift = None, pbits
         else:  # a vocabulary and corpus too big to pack: sort the keys alone, carrying their positions
-            key = np.frombuffer(kernels.ngram_keys(seq, sent_end, row_prev, k, base, 0), dtype=np.uint64)
+            key = np.frombuffer(kernels.ngram_keys(seq, sent_end, row_prev, k, base, 0, per_sentence), dtype=np.uint64)
             perm = np.argsort(key, kind="stable")
-            srt, positions, shift = key[perm], np.flatnonzero(sent_end - np.arange(n, dtype=sent_end.dtype) >= k)[perm], 0
-            del key, perm
-        row = np.empty(n, dtype=np.int32) if k < order else None
-        if k == order:
-            del seq, sent_end  # the last order reads only its sorted keys and the previous rows
+            ends = np.repeat(sent_end, np.diff(sent_end, prepend=0)) if per_sentence else sent_end
+            srt, positions, shift = key[perm], np.flatnonzero(ends - np.arange(n, dtype=ends.dtype) >= k)[perm], 0
+            del key, perm, ends
+        row = None if last else np.empty(n, dtype=np.int32)
+        if last:
+            seq = sent_end = None  # the last order reads only its sorted keys (and, unpacked, the previous rows)
         keys, counts, suffix = (np.frombuffer(a, dtype=np.int64) for a in kernels.ngram_rows(srt, shift, positions, row_prev, row))
         del srt, positions
         tables.append(CountTable(k, keys, counts, suffix, base))
@@ -248,8 +265,8 @@ def count_sentences(sentences: list[list[str]], order: int, vocab_words: list[st
     if vocab_words is not None and any(PAUSE in s for s in sentences):
         vocab_words = list(vocab_words) + [PAUSE]
     voc = build_vocabulary(sentences, vocab_words)
-    *held, oovs = encode(sentences, voc)
-    return NgramCounts(voc, count_ngrams(held, None, order, len(voc)), oovs)
+    *held, oovs = encode(sentences, voc, per_sentence=True)
+    return NgramCounts(voc, count_ngrams(held, None, order, len(voc), per_sentence=True), oovs)
 
 
 @dataclass(frozen=True)
@@ -303,9 +320,9 @@ def count_text(path: str | os.PathLike, order: int, vocab_words: list[str] | Non
     ids = remap[tmp[keep]]
     del tmp, keep, got
     n_words = len(ids)
-    *held, oovs = pad_sentences(ids, lengths, voc)
+    *held, oovs = pad_sentences(ids, lengths, voc, per_sentence=True)
     del ids
-    return NgramCounts(voc, count_ngrams(held, None, order, len(voc)), oovs), TextStats(n_lines, len(lengths), n_words)
+    return NgramCounts(voc, count_ngrams(held, None, order, len(voc), per_sentence=True), oovs), TextStats(n_lines, len(lengths), n_words)
 
 
 def read_counts(path: str | os.PathLike, order: int, *, vocab_words: list[str] | None = None,

@@ -20,12 +20,12 @@ from motionlm.lm.ngram.arpa import _gc_paused
 from motionlm.lm.ngram.backoff import (
     bo_lookup, compute_bows, context_text, distribute_unigram_mass, lp2p, nonevent_mask, p2lp,
 )
-from motionlm.lm.ngram.counts import MAX_ORDER, NgramCounts, count_sentences, kn_modified_counts
+from motionlm.lm.ngram.counts import MAX_ORDER, CountTable, NgramCounts, count_sentences, kn_modified_counts
 from motionlm.lm.ngram.discount import (
     DEFAULT_ADDSMOOTH, DEFAULT_CDISCOUNT, DEFAULT_GTMAX, DEFAULT_GTMIN, METHODS, PROB_EPSILON, Discount,
     estimate_discount,
 )
-from motionlm.lm.ngram.model import F32, NEG_INF32, NgramLM, OrderTable, compact_tables
+from motionlm.lm.ngram.model import F32, NEG_INF32, SPAN_ROWS, NgramLM, OrderTable, compact_tables, context_spans
 from motionlm.lm.scoring import BOS, EOS
 
 
@@ -149,8 +149,8 @@ def estimate(
     if not sents:
         raise EstimationError("no training sentences: every sentence is empty; give at least one non-empty sentence")
     with _gc_paused():  # bulk arrays and the sentences' lists: no cycles, nothing for the collector to find
-        counts = count_sentences(sents, len(specs), None if vocab is None else [str(w) for w in vocab])
-        return _estimate(counts, specs, unk=unk, log=log)
+        held = [count_sentences(sents, len(specs), None if vocab is None else [str(w) for w in vocab])]
+        return _estimate(held, specs, unk=unk, log=log)
 
 
 def _strip_tags(s: list) -> list:
@@ -176,7 +176,16 @@ def estimate_counts(
 ) -> NgramLM:
     """:func:`estimate` from counts already made (``ngram-count -read COUNTS``; see
     ``counts.read_counts`` and ``counts.count_sentences``); ``order`` defaults to the counts' order
-    and may not exceed it."""
+    and may not exceed it.
+
+    ``counts`` may be the one-element list ``[counts]``, which this function empties (as
+    ``counts.count_ngrams`` empties its list): where it then holds the only reference, each order's
+    count array is freed once estimation has read it (``ngram-count``'s peak memory). The counts
+    themselves are never changed."""
+    if isinstance(counts, list):
+        if len(counts) != 1 or not isinstance(counts[0], NgramCounts):
+            raise ConfigError(f"estimate_counts: expected NgramCounts or a list holding one, got a list of {len(counts)}")
+        counts = counts.pop()
     n = counts.order if order is None else order
     specs = resolve_specs(n, smoothing, interpolate, cutoffs, gtmax, cdiscount, addsmooth)
     if len(specs) > counts.order:
@@ -185,16 +194,25 @@ def estimate_counts(
         counts = NgramCounts(counts.vocab, counts.tables[: len(specs) + 1], counts.oovs)
     if int(counts.tables[1].counts.sum()) == 0:
         raise EstimationError("no n-gram counts: the counts are empty; give a counts file with 'w1 ... wk<TAB>count' lines")
+    held = [counts]
+    del counts  # _estimate's list holds the only reference this function had
     with _gc_paused():
-        return _estimate(counts, specs, unk=unk, log=log)
+        return _estimate(held, specs, unk=unk, log=log)
 
 
-def _estimate(counts: NgramCounts, specs: list[OrderSpec], *, unk: bool, log: list | None) -> NgramLM:
-    """SRILM's estimate2 over counted n-grams (see estimate)."""
+def _estimate(held: list, specs: list[OrderSpec], *, unk: bool, log: list | None) -> NgramLM:
+    """SRILM's estimate2 over counted n-grams (see estimate). ``held`` is the list ``[counts]``,
+    which this function empties: where it holds the only reference to the counts (the command
+    line's, estimate's own), every order's count array is freed once read, and the backoff model's
+    tables are made one order at a time; each order's probabilities and backoff weights are computed
+    one span of whole contexts at a time (``model.context_spans``: the same per-context sums, to the
+    last bit), so that the peak memory is the count tables plus one span's temporaries."""
+    counts = held.pop()
     N = len(specs)
     logbuf: list[str] = log if log is not None else []
     voc = counts.vocab
-    tables = counts.tables
+    tables = list(counts.tables)  # ours: an order's counts are dropped from it once read (see release)
+    del counts
     B = len(voc)
     bos, eos, unk_id = voc.bos_id, voc.eos_id, voc.unk_id
     nonevent = nonevent_mask(voc, unk)
@@ -205,12 +223,17 @@ def _estimate(counts: NgramCounts, specs: list[OrderSpec], *, unk: bool, log: li
         modified = specs[k - 1].method in ("kn", "ukn") and k < N
         return kn_modified_counts(tables, k, nonevent, B) if modified else tables[k].counts
 
+    def release(k: int) -> None:  # order k's counts are read no more: only its keys and suffixes stay
+        tables[k] = CountTable(k, tables[k].keys, None, tables[k].suffix, B)
+
     discounts: list[Discount] = []
     for k in range(1, N + 1):
         sp = specs[k - 1]
         modified = sp.method in ("kn", "ukn") and k < N
         c = used_counts(k)
-        ev = ~nonevent[tables[k].words] & (c > 0)
+        ev = nonevent[tables[k].words]
+        np.logical_not(ev, out=ev)
+        ev &= c > 0
         try:
             d = estimate_discount(sp.method, k, c[ev], gtmin=sp.gtmin, gtmax=sp.gtmax,
                                   interpolate=sp.interpolate, modified=modified, constant=sp.constant, vocab_size=V)
@@ -221,112 +244,128 @@ def _estimate(counts: NgramCounts, specs: list[OrderSpec], *, unk: bool, log: li
         discounts.append(d)
         del c, ev
 
-    # ---- the model's tables over the count tables' rows
-    tabs = [OrderTable.root()] + [OrderTable.blank(t.keys, t.suffix) for t in tables[1:]]
-    cu = [np.zeros(1, bool)]  # per row: the n-gram holds <unk>
-    for k in range(1, N + 1):
-        cu.append(cu[k - 1][tables[k].parent] | (tables[k].words == unk_id))
+    # ---- the model's tables over the count tables' rows, made as each order is reached
+    tabs: list = [OrderTable.root()] + [None] * N
+    cu = [np.zeros(1, bool)]  # per row of order k < N: the n-gram holds <unk> (closed vocabulary only)
     uniform_lp = F32(-math.log10(V))
 
-    # Each order's arrays over its rows are made once and freed before the backoff weights: the
-    # working set is one order's, not the sum of every order's temporaries.
+    # Each order's arrays are made one span of contexts at a time and freed before the backoff
+    # weights: the working set is one span's, not the sum of every order's temporaries.
     for k in range(1, N + 1):
         t = tables[k]
         disc = discounts[k - 1]
-        w = t.words
         n_ctx = len(tables[k - 1])
+        tabs[k] = OrderTable.blank(t.keys, t.suffix)
         used = used_counts(k)
-        ev = ~nonevent[w] & (used > 0)
-        if k > 1:
-            del w
         if k > 1:
             prev = tables[k - 1]
-            ctx_last = prev.keys % B
-            skip_ctx = (ctx_last == eos) | (cu[k - 1] if not unk else np.zeros(n_ctx, bool))
-            n_disc_ctx = int(np.sum(skip_ctx & (prev.counts > 0)))
-            del ctx_last
-            ev &= ~skip_ctx[t.parent]
-            del skip_ctx
+            skip_ctx = cu[k - 1].copy() if not unk else np.zeros(n_ctx, bool)
+            for r0 in range(0, n_ctx, SPAN_ROWS):  # contexts ending in </s>
+                skip_ctx[r0:r0 + SPAN_ROWS] |= prev.keys[r0:r0 + SPAN_ROWS] % B == eos
+            n_disc_ctx = int(np.count_nonzero(skip_ctx & (prev.counts > 0)))
+            del prev
         else:
             n_disc_ctx = 0
-        vi = np.flatnonzero(ev)  # the events of this order: their rows, contexts and counts
-        del ev
-        if k > 1:
-            vpar = t.keys[vi]
+        n_cut = n_events = n_kept = 0
+        for r0, r1, c0, c1 in context_spans(t.keys, B, n_ctx):
+            kc = t.keys[r0:r1]
+            ev = nonevent[kc % B]
+            np.logical_not(ev, out=ev)
+            ev &= used[r0:r1] > 0
+            if k > 1:
+                ev &= ~skip_ctx[kc // B]
+            vi = np.flatnonzero(ev)  # the events of this span: their rows, contexts and counts
+            del ev
+            vpar = kc[vi]
             vpar //= B
-        else:
-            vpar = np.zeros(len(vi), np.int64)
-        vc = used[vi].astype(np.float64)
-        del used
-        total = np.bincount(vpar, weights=vc, minlength=n_ctx)
-        obs = np.bincount(vpar, minlength=n_ctx).astype(np.float64)
-        if disc.method == "kn" and disc.interpolate:  # only modified KN's lower-order weight counts the contexts' 2s and 3+s
-            min2 = np.bincount(vpar[vc >= 2], minlength=n_ctx).astype(np.float64)
-            min3 = np.bincount(vpar[vc >= 3], minlength=n_ctx).astype(np.float64)
-        else:
-            min2 = min3 = None
-        n_cut = 0
-        if disc.gtmin > 1:  # below the cutoff d = 0: not in the model, only in the totals above (the same result, less work)
-            above = vc >= disc.gtmin
-            n_cut = len(vi) - int(np.count_nonzero(above))
-            vi, vpar, vc = vi[above], vpar[above], vc[above]
-            del above
-        if disc.interpolate:
-            if k == 1:
-                lower = np.full(len(vi), float(lp2p(uniform_lp)))
+            vpar -= c0  # the span's own context numbers
+            vc = used[r0:r1][vi].astype(np.float64)
+            n_c = c1 - c0
+            total = np.bincount(vpar, weights=vc, minlength=n_c)
+            obs = np.bincount(vpar, minlength=n_c).astype(np.float64)
+            if disc.method == "kn" and disc.interpolate:  # only modified KN's lower-order weight counts the contexts' 2s and 3+s
+                min2 = np.bincount(vpar[vc >= 2], minlength=n_c).astype(np.float64)
+                min3 = np.bincount(vpar[vc >= 3], minlength=n_c).astype(np.float64)
             else:
-                lower = lp2p(bo_lookup(tabs, B, tables[k - 1].suffix[vpar], k - 2, t.keys[vi] % B))
-        else:
-            lower = None
-        extra = None  # the retries' denominator increments per context (none until a retry)
-        interp_ctx = np.full(n_ctx, disc.interpolate, dtype=bool)
-        warned: dict[int, list[str]] = {}
-        while True:
-            tot = total if extra is None else total + extra
-            with np.errstate(divide="ignore", invalid="ignore"):
-                tv = tot[vpar]
-                d = disc.discount(vc, tv, obs[vpar])
-                p = (d * vc) / tv
-                del tv
-                if lower is not None:
-                    lam = disc.lower_weight(tot, obs, min2, min3)
-                    p = np.where(interp_ctx[vpar], p + lam[vpar] * lower, p)
-                    del lam
-            kept = d != 0
-            tp = np.bincount(vpar[kept], weights=p[kept], minlength=n_ctx)
-            if disc.nodiscount:
-                break
-            retry = (total > 0) & (tp > 1.0 - PROB_EPSILON) & (obs < V)
-            if not retry.any():
-                break
-            for ci in np.flatnonzero(retry):
-                what = "disabling interpolation" if interp_ctx[ci] else "incrementing denominator"
-                warned.setdefault(int(ci), []).append(f"warning: {1.0 - tp[ci]:g} backoff probability mass left for "
-                                                      f"\"{context_text(voc, tabs, k - 1, int(ci), B)}\" -- {what}")
-            extra = np.zeros(n_ctx) if extra is None else extra
-            extra = np.where(retry & ~interp_ctx, extra + 1, extra)
-            interp_ctx = np.where(retry, False, interp_ctx)
-        for ci in sorted(warned):  # SRILM retries one context at a time
-            logbuf.extend(warned[ci])
-        ki = vi[kept]
-        tabs[k].logp[ki] = p2lp(p[kept])
-        tabs[k].has[ki] = True
-        n_kept = len(ki)
-        del ki, p, d, tp, tot, lower, total, obs, min2, min3, extra, interp_ctx, vpar, vc
+                min2 = min3 = None
+            if disc.gtmin > 1:  # below the cutoff d = 0: not in the model, only in the totals above (the same result, less work)
+                above = vc >= disc.gtmin
+                n_cut += len(vi) - int(np.count_nonzero(above))
+                vi, vpar, vc = vi[above], vpar[above], vc[above]
+                del above
+            if disc.interpolate:
+                if k == 1:
+                    lower = np.full(len(vi), float(lp2p(uniform_lp)))
+                else:
+                    lower = lp2p(bo_lookup(tabs, B, tables[k - 1].suffix[vpar + c0], k - 2, kc[vi] % B))
+            else:
+                lower = None
+            del kc
+            extra = None  # the retries' denominator increments per context (none until a retry)
+            interp_ctx = np.full(n_c, disc.interpolate, dtype=bool)
+            warned: dict[int, list[str]] = {}
+            while True:
+                tot = total if extra is None else total + extra
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    tv = tot[vpar]
+                    d = disc.discount(vc, tv, obs[vpar])
+                    p = (d * vc) / tv
+                    del tv
+                    if lower is not None:
+                        lam = disc.lower_weight(tot, obs, min2, min3)
+                        p = np.where(interp_ctx[vpar], p + lam[vpar] * lower, p)
+                        del lam
+                kept = d != 0
+                tp = np.bincount(vpar[kept], weights=p[kept], minlength=n_c)
+                if disc.nodiscount:
+                    break
+                retry = (total > 0) & (tp > 1.0 - PROB_EPSILON) & (obs < V)
+                if not retry.any():
+                    break
+                for ci in np.flatnonzero(retry):
+                    what = "disabling interpolation" if interp_ctx[ci] else "incrementing denominator"
+                    warned.setdefault(int(ci), []).append(f"warning: {1.0 - tp[ci]:g} backoff probability mass left for "
+                                                          f"\"{context_text(voc, tabs, k - 1, int(ci) + c0, B)}\" -- {what}")
+                extra = np.zeros(n_c) if extra is None else extra
+                extra = np.where(retry & ~interp_ctx, extra + 1, extra)
+                interp_ctx = np.where(retry, False, interp_ctx)
+            for ci in sorted(warned):  # SRILM retries one context at a time (the spans come in context order)
+                logbuf.extend(warned[ci])
+            ki = vi[kept]
+            ki += r0
+            tabs[k].logp[ki] = p2lp(p[kept])
+            tabs[k].has[ki] = True
+            n_kept += len(ki)
+            n_events += len(vi)
+            del ki, p, d, tp, tot, lower, total, obs, min2, min3, extra, interp_ctx, vpar, vc, vi, kept
+        del used
+        if k > 1:
+            del skip_ctx
         if k == 1:  # non-event unigrams get log 0 (SRILM), except <unk>, dropped from a closed model
+            w = t.words
             ne = np.flatnonzero(nonevent[w] & (t.counts > 0) & (w != unk_id))
             tabs[1].logp[ne] = NEG_INF32
             tabs[1].has[ne] = True
         if n_disc_ctx:
             logbuf.append(f"discarded {n_disc_ctx} {k}-gram contexts containing pseudo-events")
-        n_zero = n_cut + len(vi) - n_kept
-        del vi, kept
+        n_zero = n_cut + n_events - n_kept
         if n_zero:
             logbuf.append(f"discarded {n_zero} {k}-gram probs discounted to zero")
         if k == 1:  # SRILM's computeBOWs(k - 1)
             distribute_unigram_mass(tabs[1], ~nonevent, logbuf, sequential_sum=True)
         else:
             compute_bows(k - 1, tabs, voc, logbuf)
+        if k < N and not unk:  # the next order's contexts that hold <unk>
+            cu.append(np.empty(len(t), bool))
+            for r0 in range(0, len(t), SPAN_ROWS):
+                kc = t.keys[r0:r0 + SPAN_ROWS]
+                cu[k][r0:r0 + SPAN_ROWS] = (cu[k - 1][kc // B] if k > 1 else False) | (kc % B == unk_id)
+            del kc
+            cu[k - 1] = None
+        if k > 1:
+            release(k - 1)
+        del t
+    release(N)
 
     # ---- fixup: every context node gets a probability (its backoff estimate)
     inserted: dict[int, int] = {}
@@ -344,4 +383,6 @@ def _estimate(counts: NgramCounts, specs: list[OrderSpec], *, unk: bool, log: li
     for k in sorted(inserted):
         logbuf.append(f"inserted {inserted[k]} redundant {k}-gram probs")
     # ---- compact: keep the n-grams in the model and the context nodes
-    return NgramLM(voc, N, compact_tables(tabs, B), unk=unk, estimation_log=logbuf, discounts=discounts)
+    model_tables = compact_tables(tabs, B)
+    del tabs, tables  # the full-size tables go before the model builds its scoring caches
+    return NgramLM(voc, N, model_tables, unk=unk, estimation_log=logbuf, discounts=discounts)

@@ -462,6 +462,31 @@ def find_keys(keys: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return pos, keys[pos] == q
 
 
+#: rows per span of :func:`context_spans`: estimation and the backoff weights work on one span of an
+#: order's rows at a time, so that their float64 temporaries are a span's, not the whole order's
+SPAN_ROWS = 1 << 15
+
+
+def context_spans(keys: np.ndarray, base: int, n_ctx: int, max_rows: int | None = None) -> list[tuple[int, int, int, int]]:
+    """Split the rows of one order (``keys`` sorted, ``parent_row * base + word``; ``n_ctx`` rows in
+    the order below) into spans of whole contexts: ``(r0, r1, c0, c1)``, the rows ``r0:r1`` are
+    every row whose context is in ``c0:c1``. The spans cover every row and every context, in order,
+    about ``max_rows`` rows each (more where a context alone has more). Per
+    context sums over a span (``np.bincount``) are therefore the whole order's, to the last bit.
+    (A span holds at most ``max_rows`` rows besides its biggest context.)
+    Order 1 (every row's context is row 0) is one span. ``max_rows`` None: ``SPAN_ROWS``."""
+    max_rows = SPAN_ROWS if max_rows is None else max_rows
+    n = len(keys)
+    if n <= max_rows:
+        return [(0, n, 0, n_ctx)]
+    ctx = keys[max_rows::max_rows] // base  # the context of every max_rows-th row
+    rows, first = np.unique(np.searchsorted(keys, ctx * base), return_index=True)  # where each starts
+    ctx = ctx[first]
+    rb = [0, *rows[rows > 0].tolist(), n]
+    cb = [0, *ctx[rows > 0].tolist(), n_ctx]
+    return list(zip(rb[:-1], rb[1:], cb[:-1], cb[1:]))
+
+
 def ngram_tables(base: int, order: int, explicit: Mapping, nodes: Mapping | None = None) -> list[OrderTable]:
     """The tables of orders 0..order (see the module doc) of the explicit n-grams ``explicit[k] =
     (ids (n, k), float32 log10 p, float32 bow with NaN where an n-gram carries none, or None: no
@@ -529,22 +554,35 @@ def ngram_tables(base: int, order: int, explicit: Mapping, nodes: Mapping | None
 
 def compact_tables(tables: Sequence[OrderTable], base: int) -> list[OrderTable]:
     """Drop the rows (above order 1) that are neither n-grams of the model nor context nodes,
-    renumbering the rows that stay."""
+    renumbering the rows that stay. The new keys and suffix rows are made ``SPAN_ROWS`` rows at a
+    time (the temporaries of a span, not of the whole order)."""
     B = base
     out = [tables[0]]
     remap_prev = np.zeros(1, dtype=np.int64)
     for k in range(1, len(tables)):
         t = tables[k]
         keep = np.ones(len(t.keys), dtype=bool) if k == 1 else t.has | t.node
-        remap = np.full(len(t.keys), -1, dtype=np.int64)
-        remap[keep] = np.arange(int(keep.sum()), dtype=np.int64)
+        if k + 1 < len(tables):  # the new row of every kept row, -1 for the others (the top order's: nobody's parents)
+            remap = np.cumsum(keep, dtype=np.int64)
+            remap -= 1
+            remap[~keep] = -1
         if k == 1:
             keys, suffix = t.keys, np.zeros(len(t.keys), np.int64)
         else:
-            kk = t.keys[keep]
-            keys = remap_prev[kk // B] * B + kk % B
-            sfx = t.suffix[keep]
-            suffix = np.where(sfx >= 0, remap_prev[np.maximum(sfx, 0)], -1)
+            n_kept = int(np.count_nonzero(keep))
+            keys = np.empty(n_kept, dtype=np.int64)
+            suffix = np.empty(n_kept, dtype=np.int64)
+            o = 0
+            for r0 in range(0, len(t.keys), SPAN_ROWS):
+                kp = keep[r0:r0 + SPAN_ROWS]
+                kk = t.keys[r0:r0 + SPAN_ROWS][kp]
+                o1 = o + len(kk)
+                keys[o:o1] = remap_prev[kk // B] * B + kk % B
+                sfx = t.suffix[r0:r0 + SPAN_ROWS][kp]
+                suffix[o:o1] = np.where(sfx >= 0, remap_prev[np.maximum(sfx, 0)], -1)
+                o = o1
         out.append(OrderTable(keys, t.logp[keep], t.has[keep], t.bow[keep], t.node[keep], suffix))
-        remap_prev = remap
+        del keep
+        if k + 1 < len(tables):
+            remap_prev = remap
     return out
