@@ -48,19 +48,19 @@ def _strcmp_order(rank: np.ndarray, ids: np.ndarray) -> np.ndarray:
     keys (last word, w1, ..., w(k-1)), w(k-1) the primary one. Where the ranks of all k words fit in
     63 bits they are packed into one int64 and sorted once (n-grams are distinct: the same order)."""
     k = ids.shape[1]
-    keys = [rank[ids[:, k - 1]]] + [rank[ids[:, j]] for j in range(0, k - 1)]
+    columns = [k - 1] + list(range(0, k - 1))  # lexsort's keys: the last one primary
     bits = max(1, int(len(rank) - 1).bit_length())
     if k * bits > 63:
-        return np.lexsort(keys)
+        return np.lexsort([rank[ids[:, j]] for j in columns])
     packed = np.zeros(len(ids), dtype=np.int64)
-    for key in reversed(keys):  # the primary key in the highest bits
+    for j in reversed(columns):  # the primary key in the highest bits; one column's ranks at a time
         packed <<= bits
-        packed |= key
+        packed |= rank[ids[:, j]]
     return np.argsort(packed)
 
 
-#: lines per piece of :func:`arpa_pieces`: a piece is a few MB at most, whatever the model's size
-ARPA_PIECE_LINES = 1 << 16
+#: lines per piece of :func:`arpa_pieces`: a piece is some 400 KB of text, whatever the model's size
+ARPA_PIECE_LINES = 1 << 14
 
 
 def arpa_pieces(lm):

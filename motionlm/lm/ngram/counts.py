@@ -318,11 +318,14 @@ def count_text(path: str | os.PathLike, order: int, vocab_words: list[str] | Non
     voc = Vocabulary.build(words if vocab_words is None else vocab_words)  # <s>, </s>: always in it
     remap = np.fromiter(map(voc._index.get, chain((None,), words), repeat(-1)), dtype=np.int32, count=len(words) + 1)  # noqa: SLF001
     ids = remap[tmp[keep]]
-    del tmp, keep, got
+    # the text's own word list and index, the per-line arrays: nothing below reads them (a few MB)
+    del tmp, keep, got, words, first_seen, remap, ends, starts, drop_bos, drop_eos, last
     n_words = len(ids)
     *held, oovs = pad_sentences(ids, lengths, voc, per_sentence=True)
     del ids
-    return NgramCounts(voc, count_ngrams(held, None, order, len(voc), per_sentence=True), oovs), TextStats(n_lines, len(lengths), n_words)
+    stats = TextStats(n_lines, len(lengths), n_words)
+    del lengths
+    return NgramCounts(voc, count_ngrams(held, None, order, len(voc), per_sentence=True), oovs), stats
 
 
 def read_counts(path: str | os.PathLike, order: int, *, vocab_words: list[str] | None = None,

@@ -555,34 +555,42 @@ def ngram_tables(base: int, order: int, explicit: Mapping, nodes: Mapping | None
 def compact_tables(tables: Sequence[OrderTable], base: int) -> list[OrderTable]:
     """Drop the rows (above order 1) that are neither n-grams of the model nor context nodes,
     renumbering the rows that stay. The new keys and suffix rows are made ``SPAN_ROWS`` rows at a
-    time (the temporaries of a span, not of the whole order)."""
+    time (the temporaries of a span, not of the whole order). An order that keeps every row, above
+    orders that kept every row, is the input table itself (its arrays shared, not copied: both
+    callers, estimation and pruning, compact a workspace of their own and drop it)."""
     B = base
     out = [tables[0]]
-    remap_prev = np.zeros(1, dtype=np.int64)
+    remap_prev = None  # the new row of every row of the order below, -1 if dropped; None: rows unchanged
     for k in range(1, len(tables)):
         t = tables[k]
-        keep = np.ones(len(t.keys), dtype=bool) if k == 1 else t.has | t.node
-        if k + 1 < len(tables):  # the new row of every kept row, -1 for the others (the top order's: nobody's parents)
+        if k == 1:  # dense: every word stays
+            out.append(OrderTable(t.keys, t.logp.copy(), t.has.copy(), t.bow.copy(), t.node.copy(), np.zeros(len(t.keys), np.int64)))
+            continue
+        keep = t.has | t.node
+        if remap_prev is None and keep.all():
+            out.append(t)
+            continue
+        top = k + 1 == len(tables)  # the top order's new row numbers are nobody's parents
+        if not top:
             remap = np.cumsum(keep, dtype=np.int64)
             remap -= 1
             remap[~keep] = -1
-        if k == 1:
-            keys, suffix = t.keys, np.zeros(len(t.keys), np.int64)
-        else:
-            n_kept = int(np.count_nonzero(keep))
-            keys = np.empty(n_kept, dtype=np.int64)
-            suffix = np.empty(n_kept, dtype=np.int64)
-            o = 0
-            for r0 in range(0, len(t.keys), SPAN_ROWS):
-                kp = keep[r0:r0 + SPAN_ROWS]
-                kk = t.keys[r0:r0 + SPAN_ROWS][kp]
-                o1 = o + len(kk)
+        keys = np.empty(int(np.count_nonzero(keep)), dtype=np.int64)
+        suffix = np.empty(len(keys), dtype=np.int64)
+        o = 0
+        for r0 in range(0, len(t.keys), SPAN_ROWS):
+            kp = keep[r0:r0 + SPAN_ROWS]
+            kk = t.keys[r0:r0 + SPAN_ROWS][kp]
+            sfx = t.suffix[r0:r0 + SPAN_ROWS][kp]
+            o1 = o + len(kk)
+            if remap_prev is None:
+                keys[o:o1] = kk
+                suffix[o:o1] = sfx
+            else:
                 keys[o:o1] = remap_prev[kk // B] * B + kk % B
-                sfx = t.suffix[r0:r0 + SPAN_ROWS][kp]
                 suffix[o:o1] = np.where(sfx >= 0, remap_prev[np.maximum(sfx, 0)], -1)
-                o = o1
+            o = o1
         out.append(OrderTable(keys, t.logp[keep], t.has[keep], t.bow[keep], t.node[keep], suffix))
         del keep
-        if k + 1 < len(tables):
-            remap_prev = remap
+        remap_prev = None if top else remap
     return out
