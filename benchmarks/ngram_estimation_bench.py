@@ -17,13 +17,15 @@ Without ``MOTIONLM_SRILM_BIN`` (the directory holding ``ngram-count``) only our 
 SRILM columns say so. Ratios are ours / SRILM: < 1 means motionlm is faster or smaller.
 ``--baseline DIR`` (another checkout of motionlm, its C module built in place) runs that code as a
 third side in the same alternation and prints its row below ours (``before``), so a change is
-measured against the code it replaces under the same load.
+measured against the code it replaces under the same load. The texts and ARPA files live in a
+temporary folder that is removed at the end.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import shutil
 import statistics
 import subprocess
 import sys
@@ -115,40 +117,43 @@ def main(argv=None) -> int:
     if srilm is None:
         print(f"SRILM rows skipped: set {SRILM_ENV} to the directory of SRILM's ngram-count to run them side by side")
     tmp = Path(tempfile.mkdtemp(prefix="ngram_est_bench_"))
-    train = tmp / "train.txt"
-    write_text(train, n_tokens)
-    print(f"corpus: {n_tokens} tokens, 50k-word Zipfian vocabulary ({train.stat().st_size / 2**20:.1f} MB); "
-          f"{args.repeats} runs per side, alternating; python {sys.version.split()[0]}, {os.cpu_count()} cpus\n")
-    print(f"{'estimate':24s} {'ours s':>8s} {'srilm s':>8s} {'ratio':>7s} {'ours MB':>8s} {'srilm MB':>8s} {'ratio':>7s}  output")
-    only = set(args.only.split(",")) if args.only else None
-    for order, method, interp in CONFIGS:
-        name = f"{order}{method}{'i' if interp else ''}"
-        if only is not None and name not in only:
-            continue
-        flags = ["-order", str(order), *FLAGS[method], *(["-interpolate"] if interp else []), "-text", str(train)]
-        sides = {"ours": OURS + flags + ["-lm", str(tmp / f"ours_{name}.arpa")]}
-        if srilm is not None:
-            sides["srilm"] = [str(srilm)] + flags + ["-lm", str(tmp / f"srilm_{name}.arpa")]
-        if args.baseline is not None:
-            sides["before"] = OURS + flags + ["-lm", str(tmp / f"before_{name}.arpa")]
-        got: dict[str, list[tuple[float, float]]] = {k: [] for k in sides}
-        for _ in range(args.repeats):
-            for side, cmd in sides.items():
-                got[side].append(run_process(cmd, args.baseline.resolve() if side == "before" else ROOT))
-        med = {k: (statistics.median(w for w, _ in v), statistics.median(m for _, m in v)) for k, v in got.items()}
-        label = f"{order}-gram {method.upper()}{'-interp' if interp else ''}"
-        if srilm is not None:
-            (tw, mw), (ts, ms) = med["ours"], med["srilm"]
-            agree = arpa_agreement(tmp / f"ours_{name}.arpa", tmp / f"srilm_{name}.arpa")
-            print(f"{label:24s} {tw:8.2f} {ts:8.2f} {tw / ts:6.2f}x {mw:8.0f} {ms:8.0f} {mw / ms:6.2f}x  {agree}")
-            if "before" in med:
-                (bw, bm) = med["before"]
-                same = "same ARPA as ours" if (tmp / f"before_{name}.arpa").read_bytes() == (tmp / f"ours_{name}.arpa").read_bytes() \
-                    else "ARPA differs from ours"
-                print(f"{'  before':24s} {bw:8.2f} {ts:8.2f} {bw / ts:6.2f}x {bm:8.0f} {ms:8.0f} {bm / ms:6.2f}x  {same}")
-        else:
-            tw, mw = med["ours"]
-            print(f"{label:24s} {tw:8.2f} {'-':>8s} {'-':>7s} {mw:8.0f} {'-':>8s} {'-':>7s}  (no SRILM)")
+    try:
+        train = tmp / "train.txt"
+        write_text(train, n_tokens)
+        print(f"corpus: {n_tokens} tokens, 50k-word Zipfian vocabulary ({train.stat().st_size / 2**20:.1f} MB); "
+              f"{args.repeats} runs per side, alternating; python {sys.version.split()[0]}, {os.cpu_count()} cpus\n")
+        print(f"{'estimate':24s} {'ours s':>8s} {'srilm s':>8s} {'ratio':>7s} {'ours MB':>8s} {'srilm MB':>8s} {'ratio':>7s}  output")
+        only = set(args.only.split(",")) if args.only else None
+        for order, method, interp in CONFIGS:
+            name = f"{order}{method}{'i' if interp else ''}"
+            if only is not None and name not in only:
+                continue
+            flags = ["-order", str(order), *FLAGS[method], *(["-interpolate"] if interp else []), "-text", str(train)]
+            sides = {"ours": OURS + flags + ["-lm", str(tmp / f"ours_{name}.arpa")]}
+            if srilm is not None:
+                sides["srilm"] = [str(srilm)] + flags + ["-lm", str(tmp / f"srilm_{name}.arpa")]
+            if args.baseline is not None:
+                sides["before"] = OURS + flags + ["-lm", str(tmp / f"before_{name}.arpa")]
+            got: dict[str, list[tuple[float, float]]] = {k: [] for k in sides}
+            for _ in range(args.repeats):
+                for side, cmd in sides.items():
+                    got[side].append(run_process(cmd, args.baseline.resolve() if side == "before" else ROOT))
+            med = {k: (statistics.median(w for w, _ in v), statistics.median(m for _, m in v)) for k, v in got.items()}
+            label = f"{order}-gram {method.upper()}{'-interp' if interp else ''}"
+            if srilm is not None:
+                (tw, mw), (ts, ms) = med["ours"], med["srilm"]
+                agree = arpa_agreement(tmp / f"ours_{name}.arpa", tmp / f"srilm_{name}.arpa")
+                print(f"{label:24s} {tw:8.2f} {ts:8.2f} {tw / ts:6.2f}x {mw:8.0f} {ms:8.0f} {mw / ms:6.2f}x  {agree}")
+                if "before" in med:
+                    (bw, bm) = med["before"]
+                    same = "same ARPA as ours" if (tmp / f"before_{name}.arpa").read_bytes() == (tmp / f"ours_{name}.arpa").read_bytes() \
+                        else "ARPA differs from ours"
+                    print(f"{'  before':24s} {bw:8.2f} {ts:8.2f} {bw / ts:6.2f}x {bm:8.0f} {ms:8.0f} {bm / ms:6.2f}x  {same}")
+            else:
+                tw, mw = med["ours"]
+                print(f"{label:24s} {tw:8.2f} {'-':>8s} {'-':>7s} {mw:8.0f} {'-':>8s} {'-':>7s}  (no SRILM)")
+    finally:  # the texts and ARPA files (hundreds of MB with --big) go with the run
+        shutil.rmtree(tmp, ignore_errors=True)
     return 0
 
 

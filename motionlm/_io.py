@@ -49,7 +49,7 @@ from typing import Any, Mapping
 
 # secrets (through hmac: hashlib and OpenSSL's libcrypto, about 3.6 MB resident) and subprocess
 # (0.5 MB) are not imported here: motionlm-ngram-count reads this module and its peak memory starts
-# from what the interpreter holds (tests/test_ngram_cli.py checks sys.modules)
+# from what the interpreter holds (tests/test_ngram_memory.py checks sys.modules)
 
 #: the name that means standard input (:func:`open_input`) or standard output (:func:`write_output`)
 STDIO = "-"
@@ -146,12 +146,19 @@ def atomic_write_bytes(path: str | os.PathLike, data) -> Path:
     return path
 
 
+def _pieces(data):
+    """``(data,)`` for bytes-like ``data`` (anything with the buffer protocol), else ``data``
+    itself: an iterable of bytes pieces."""
+    try:
+        memoryview(data)
+    except TypeError:
+        return data
+    return (data,)
+
+
 def _write_pieces(fh, data) -> None:
     """Write bytes, or each bytes piece of an iterable in turn, to the binary file ``fh``."""
-    if isinstance(data, (bytes, bytearray, memoryview)):
-        fh.write(data)
-        return
-    for piece in data:
+    for piece in _pieces(data):
         fh.write(piece)
 
 
@@ -347,23 +354,22 @@ def write_output(path: str | os.PathLike, data: str | bytes) -> Path | None:
     Returns ``Path(path)`` for a file. A file literally named ``-`` is written by passing
     ``Path("-")`` or ``"./-"``.
     """
-    if isinstance(data, str):
-        data = data.encode("utf-8")
-    elif isinstance(data, (bytearray, memoryview)):
-        data = bytes(data)
+    pieces = (data,) if isinstance(data, str) else _pieces(data)
     if isinstance(path, str) and path == STDIO:
         out = sys.stdout
         buf = getattr(out, "buffer", None)
         out.flush()
-        for piece in (data,) if isinstance(data, bytes) else data:
+        for piece in pieces:
             if buf is not None:
-                buf.write(piece)
+                buf.write(piece.encode("utf-8") if isinstance(piece, str) else piece)
             else:
-                out.write(piece.decode("utf-8", errors="surrogateescape"))
+                out.write(piece if isinstance(piece, str) else bytes(piece).decode("utf-8", errors="surrogateescape"))
         (buf if buf is not None else out).flush()
         return None
+    if isinstance(data, str):
+        data = data.encode("utf-8")
     if os.fspath(path).endswith(".gz"):
-        data = gzip_bytes(data if isinstance(data, bytes) else b"".join(data))
+        data = gzip_bytes(data if isinstance(data, bytes) else b"".join(pieces))
     return atomic_write_bytes(path, data)
 
 

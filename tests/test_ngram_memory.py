@@ -183,6 +183,9 @@ def test_write_output_of_pieces_is_the_write_of_their_join(tmp_path, capsysbinar
     assert gzip.decompress((tmp_path / "a.arpa.gz").read_bytes()) == b"".join(pieces)
     _io.write_output("-", iter(pieces))
     assert capsysbinary.readouterr().out == b"".join(pieces)
+    for one in (bytearray(b"xy"), memoryview(b"xy"), np.frombuffer(b"xy", np.uint8)):  # any bytes-like: one piece
+        _io.write_output(tmp_path / "b.txt", one)
+        assert (tmp_path / "b.txt").read_bytes() == b"xy"
 
 
 def test_a_failing_piece_leaves_the_old_file_and_no_temp(tmp_path):
