@@ -180,7 +180,8 @@ def enumerate_graph(problem: Any, context: int, max_nodes: int, seeds: tuple = (
     start = (s0, (-1,) * (context - 1) + (problem.start_id,))
     keys: list[tuple[Hashable, tuple[int, ...]]] = list(dict.fromkeys([start] + [(s, tuple(c)) for s, c in seeds]))
     index = {k: i for i, k in enumerate(keys)}
-    succ_b = [np.array([b for b, _, _ in lst], dtype=np.int64) for lst in problem.succ]
+    tok_off, flat_b, _ = problem.successor_arrays()
+    succ_b = [flat_b[tok_off[a]:tok_off[a + 1]] for a in range(len(tok_off) - 1)]
     state_index: dict[Hashable, int] = {}
     states: list[Hashable] = []
     rows: dict[Hashable, np.ndarray] = {}
@@ -271,8 +272,7 @@ def lm_costs_of(problem: Any, graph: ModelGraph) -> LMCosts:
     lp = graph.edge_lp
     ok = lp != -_INF
     # the edges' successor ids, node by node in Problem.succ order
-    tok_off = np.cumsum([0] + [len(lst) for lst in problem.succ], dtype=np.int64)
-    succ_b = np.array([b for lst in problem.succ for b, _, _ in lst], dtype=np.int64)
+    tok_off, succ_b, _ = problem.successor_arrays()
     b = succ_b[np.repeat(tok_off[graph.node_token] - graph.node_off[:-1], n_edges) + np.arange(E)] if E \
         else np.zeros(0, np.int64)
     ctx_id: dict[tuple[int, ...], int] = {}
@@ -296,8 +296,7 @@ def _successor_tables(problem: Any) -> tuple:
     if tables is not None:
         return tables
     flat = [e for lst in problem._expand for e in lst]
-    tok_off = np.cumsum([0] + [len(lst) for lst in problem._expand], dtype=np.int64)
-    t = np.array([e[1] for e in flat], dtype=np.float64)
+    tok_off, _, t = problem.successor_arrays()  # _expand is succ's order
     est = [bool(e[2]) for e in flat]
     mask = np.array([e[3] for e in flat], dtype=np.int32)
     keep = np.array([sum(1 << i for i in e[4]) for e in flat], dtype=np.int32)
@@ -306,9 +305,7 @@ def _successor_tables(problem: Any) -> tuple:
     for i, row in enumerate(problem.contact_x or ()):
         if row is not None:
             contact[i] = row
-    look = problem.allowed
-    allowed = (np.array(look.bps, dtype=np.float64), np.array(look.at, dtype=np.int32),
-               np.array(look.between, dtype=np.int32), int(look.before))
+    allowed = problem.allowed.arrays + (int(problem.allowed.before),)
     tables = problem.model_graphs["successors"] = (tok_off, t, est, mask, keep, begin, contact.reshape(-1), allowed)
     return tables
 

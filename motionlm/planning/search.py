@@ -75,11 +75,24 @@ class _AllowedLookup:
         self.between = [task.allowed_mask(m) for m in mids]  # between[i]: (bps[i], bps[i+1])
         self.before = task.allowed_mask(self.bps[0] - 1.0)
 
+        #: the same tables as arrays (bps float64, at and between int32), what :meth:`masks_at`
+        #: and the compiled A* (motionlm.planning.csearch) read
+        self.arrays = (np.array(self.bps, dtype=np.float64), np.array(self.at, dtype=np.int32),
+                       np.array(self.between, dtype=np.int32))
+
     def __call__(self, p: float) -> int:
         i = bisect.bisect_left(self.bps, p - POSITION_TOL_M)
         if i < len(self.bps) and self.bps[i] - p <= POSITION_TOL_M:
             return self.at[i]
         return self.before if i == 0 else self.between[i - 1]
+
+    def masks_at(self, p: np.ndarray) -> np.ndarray:
+        """:meth:`__call__` for an array of positions (the same masks, int32)."""
+        bps, at, between = self.arrays
+        i = np.searchsorted(bps, p - POSITION_TOL_M, side="left")
+        last = np.minimum(i, len(bps) - 1)
+        on = (i < len(bps)) & (bps[last] - p <= POSITION_TOL_M)
+        return np.where(on, at[last], np.where(i == 0, self.before, between[i - 1]))
 
     def masks_in(self, lo: float, hi: float) -> set[int]:
         """Every allowed mask taken at some position in [lo, hi]."""
@@ -172,6 +185,18 @@ class Problem:
         #: successor tables, the bound's column per graph node
         self.model_graphs: dict[Hashable, object] = {}
         self._reachable: frozenset[int] | None = None
+        self._succ_arrays: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+
+    def successor_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``succ`` flattened (computed once): ``(tok_off (V + 1,) int64, b (S,) int64, t (S,)
+        float64)``, token a's successors and translations being ``b[tok_off[a]:tok_off[a + 1]]``,
+        in ``succ``'s order (by b), so ``a * V + b`` increases along the arrays."""
+        if self._succ_arrays is None:
+            tok_off = np.cumsum([0] + [len(lst) for lst in self.succ], dtype=np.int64)
+            b = np.array([b for lst in self.succ for b, _, _ in lst], dtype=np.int64)
+            t = np.array([t for lst in self.succ for _, t, _ in lst], dtype=np.float64)
+            self._succ_arrays = (tok_off, b, t)
+        return self._succ_arrays
 
     def contact_x_m(self, token_id: int, position_m: float, limb_index: int) -> float:
         """The world x (m along the walk) pose ``token_id`` at ``position_m`` puts limb
@@ -254,16 +279,9 @@ def _min_penalty_rows(problem: Problem, pen_of_mask: np.ndarray, K: int, cell_m:
     out[0] = row_of(frozenset(look.masks_in(D - POSITION_TOL_M, max(look.bps[-1], D) + 1.0)))
     j = np.arange(K)
     lo, hi = np.maximum(D - (j + 1) * cell_m, 0.0), D - j * cell_m
-    bps = np.asarray(look.bps, dtype=float)
+    bps = look.arrays[0]
     inside = np.searchsorted(bps, hi, side="left") - np.searchsorted(bps, lo, side="right") > 0
-    at, between = np.asarray(look.at, np.int64), np.asarray(look.between, np.int64)
-
-    def lookup(p: np.ndarray) -> np.ndarray:  # _AllowedLookup.__call__ for an array of positions
-        i = np.searchsorted(bps, p - POSITION_TOL_M, side="left")
-        on = (i < len(bps)) & (bps[np.minimum(i, len(bps) - 1)] - p <= POSITION_TOL_M)
-        return np.where(on, at[np.minimum(i, len(bps) - 1)], np.where(i == 0, look.before, between[i - 1]))
-
-    trip = np.stack([lookup(lo), lookup(hi), lookup((lo + hi) / 2)], axis=1)
+    trip = np.stack([look.masks_at(lo), look.masks_at(hi), look.masks_at((lo + hi) / 2)], axis=1)
     for jj in np.flatnonzero(inside):
         out[jj + 1] = row_of(frozenset(look.masks_in(float(lo[jj]), float(hi[jj]))))
     plain = np.flatnonzero(~inside)
@@ -330,9 +348,10 @@ def _bound_graph(problem: Problem, lm_costs: Mapping | None, context: int) -> _B
     ``lm_costs`` that is itself shared (not a re-plan's seeded enumeration, nor a caller's dict,
     which could change)."""
     def make() -> _BoundGraph:
+        tok_off, succ_b, succ_t = problem.successor_arrays()
+        succ_a = np.repeat(np.arange(len(tok_off) - 1, dtype=np.int64), np.diff(tok_off))
         if lm_costs is None:
-            keys = np.array([(a, b) for a, lst in enumerate(problem.succ) for b, _, _ in lst], dtype=np.int64)
-            t = np.array([t for lst in problem.succ for _, t, _ in lst], dtype=float)
+            keys, t = np.column_stack([succ_a, succ_b]), succ_t
             cost = np.zeros(len(t))
         else:
             if isinstance(lm_costs, csearch.LMCosts):  # the enumeration's own arrays, already sorted
@@ -344,18 +363,15 @@ def _bound_graph(problem: Problem, lm_costs: Mapping | None, context: int) -> _B
                 cost = np.fromiter(lm_costs.values(), dtype=float, count=len(lm_costs))
                 order = np.lexsort(keys.T[::-1]) if len(keys) else np.zeros(0, np.int64)  # sorted(lm_costs)
                 keys, cost = keys[order], cost[order]
-            # each edge's translation: its (last pose, b) transition's, looked up among the sorted
-            # transitions
+            # each edge's translation: its (last pose, b) transition's, looked up among the
+            # transitions (a * V + b increases along them)
             V = len(problem.vocab)
-            pairs = np.array([a * V + b for a, lst in enumerate(problem.succ) for b, _, _ in lst], dtype=np.int64)
-            t_ab = np.array([t for lst in problem.succ for _, t, _ in lst], dtype=float)
-            order = np.argsort(pairs, kind="stable")
-            pairs, t_ab = pairs[order], t_ab[order]
+            pairs = succ_a * V + succ_b
             want = keys[:, -2] * V + keys[:, -1]
             at = np.minimum(np.searchsorted(pairs, want), max(len(pairs) - 1, 0))
             if len(want) and (not len(pairs) or (pairs[at] != want).any()):
                 raise ValueError("the bound's model costs name a transition the problem does not have")
-            t = t_ab[at] if len(want) else np.zeros(0)
+            t = succ_t[at] if len(want) else np.zeros(0)
         keys = keys.reshape(-1, context + 1)
         return _BoundGraph(keys, t.reshape(-1), cost, (-1,) * (context - 1) + (problem.start_id,))
 

@@ -19,7 +19,7 @@ Good: off = contact_offsets_x_m(catalogue.representatives_, catalogue.skeletons_
 
 from __future__ import annotations
 
-from typing import Mapping
+from typing import Mapping, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -33,10 +33,18 @@ def skeleton_com_x_m(skeleton: object | None) -> float:
     """The forward (body-frame x) offset of the CoM from the pelvis in a catalogue skeleton
     (``skeletons_[token]``: names, parents, (J, 3) joints relative to the pelvis); 0 where there
     is none or its joints are not the synthetic generator's (the CoM model needs them)."""
-    if skeleton is None or tuple(skeleton[0]) != SKELETON_NAMES:
-        return 0.0
-    p = np.asarray(skeleton[2], dtype=np.float64)[None]  # (1, J, 3) relative to the pelvis
-    return float(com_of({name: p[:, j] for j, name in enumerate(SKELETON_NAMES)})[0, 0])
+    return float(skeletons_com_x_m([skeleton])[0])
+
+
+def skeletons_com_x_m(skeletons: Sequence[object | None]) -> NDArray[np.float64]:
+    """(n,) :func:`skeleton_com_x_m` of each skeleton (None: none), every CoM in one vectorised
+    call (the same arithmetic per skeleton)."""
+    out = np.zeros(len(skeletons))
+    with_skel = [i for i, sk in enumerate(skeletons) if sk is not None and tuple(sk[0]) == SKELETON_NAMES]
+    if with_skel:
+        p = np.stack([np.asarray(skeletons[i][2], dtype=np.float64) for i in with_skel])  # (n, J, 3), pelvis frame
+        out[with_skel] = com_of({name: p[:, j] for j, name in enumerate(SKELETON_NAMES)})[:, 0]
+    return out
 
 
 def contact_offsets_x_m(representatives: Mapping[str, object], skeletons: Mapping[str, object] | None = None,
@@ -53,16 +61,9 @@ def contact_offsets_x_m(representatives: Mapping[str, object], skeletons: Mappin
             if a.shape != (12,) or not np.all(np.isfinite(a)):
                 raise ConfigError(f"max_slip_m: the representative of {tok} must be 12 finite numbers (LF, RF, LH, "
                                   f"RH xyz relative to the pelvis), got shape {a.shape}")
-    # every skeleton's CoM in one call (the same arithmetic per pose as skeleton_com_x_m's)
-    com_x = np.zeros(len(toks))
-    skels = skeletons or {}
-    with_skel = [i for i, tok in enumerate(toks)
-                 if skels.get(tok) is not None and tuple(skels[tok][0]) == SKELETON_NAMES]
-    if with_skel:
-        p = np.stack([np.asarray(skels[toks[i]][2], dtype=np.float64) for i in with_skel])  # (n, J, 3)
-        com_x[with_skel] = com_of({name: p[:, j] for j, name in enumerate(SKELETON_NAMES)})[:, 0]
+    com_x = skeletons_com_x_m([(skeletons or {}).get(tok) for tok in toks])
     x = np.stack(reps)[:, 0::3] if reps else np.zeros((0, len(LIMBS)))  # (T, 4) the limbs' forward offsets
     return {tok: scale * (x[i] - com_x[i]) for i, tok in enumerate(toks)}
 
 
-__all__ = ["contact_offsets_x_m", "skeleton_com_x_m"]
+__all__ = ["contact_offsets_x_m", "skeleton_com_x_m", "skeletons_com_x_m"]

@@ -69,7 +69,7 @@ from motionlm.motion.synthetic.hands import lift_bump
 from motionlm.motion.synthetic.locomotion import leg_reach_cap, opened_smooth, preswing_profile
 from motionlm.motion.synthetic.scene import handrail_surface, table_surface
 from motionlm.planning.plan import Plan
-from motionlm.planning.slip import skeleton_com_x_m
+from motionlm.planning.slip import skeletons_com_x_m
 from motionlm.planning.task import Task
 from motionlm.planning.translation import TranslationModel
 from motionlm.segmentation.contacts import ContactConfig, detect_contacts
@@ -175,8 +175,8 @@ def _trunk_lean(tokens: Sequence[str], skeletons: Mapping[str, object] | None, d
 def _com_offsets(tokens: Sequence[str], skeletons: Mapping[str, object] | None, scale: float) -> NDArray:
     """(n,) the forward offset of the CoM from the pelvis in each pose's skeleton (body frame; 0
     where the catalogue has no skeleton of the generator's joints): the geometry the planner's slip
-    constraint uses too (:func:`motionlm.planning.slip.skeleton_com_x_m`)."""
-    return np.array([skeleton_com_x_m((skeletons or {}).get(t)) * scale for t in tokens], dtype=np.float64)
+    constraint uses too (:func:`motionlm.planning.slip.skeletons_com_x_m`)."""
+    return skeletons_com_x_m([(skeletons or {}).get(t) for t in tokens]) * scale
 
 
 def _hand_lines(line: Timeline, task: Task, positions_m: Sequence[float], start_position_m: float) -> tuple[
