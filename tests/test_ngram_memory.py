@@ -65,6 +65,22 @@ def test_per_sentence_ends_count_what_per_position_ends_count(monkeypatch, packe
         _assert_tables_equal(want, got)
 
 
+@pytest.mark.parametrize("order", [2, 3])
+def test_a_vocabulary_bigger_than_the_text_counts_in_both_forms(order):
+    # the last order's keys carry their suffix rows in the low bits: at order 2 a unigram row, a
+    # word id, which can need more bits than a position of a short text (the counts are exact
+    # either way; hypothesis found ['w0', 'w1'] with a 5-word vocabulary failing before)
+    voc = count_sentences([[f"v{i}" for i in range(40)]], 1).vocab
+    ids = np.array([voc.id("v7"), voc.id("v39")], dtype=np.int64)
+    seq, sent_end, _ = counts_mod.pad_sentences(ids, np.array([2]), voc)
+    want = counts_mod.count_ngrams(seq, sent_end, order, len(voc))
+    _, ends, _ = counts_mod.pad_sentences(ids, np.array([2]), voc, per_sentence=True)
+    got = counts_mod.count_ngrams([seq.copy(), ends], None, order, len(voc), per_sentence=True)
+    _assert_tables_equal(want, got)
+    assert int(got[order].counts.sum()) == 4 - order + 1  # <s> v7 v39 </s>
+    np.testing.assert_array_equal(got[2].suffix, got[2].keys % len(voc))  # a bigram's suffix row: its last word
+
+
 def test_ngram_keys_per_sentence_and_suffix_low_against_the_position_form():
     """The kernel's two options against its default form: per-sentence ends give the same keys;
     suffix_low keys (the suffix row in the low bits), sorted and read by ngram_rows without the

@@ -131,16 +131,20 @@ def count_ngrams(seq: np.ndarray | list, sent_end: np.ndarray | None, order: int
     tables: list[CountTable] = [CountTable(0, np.zeros(1, np.int64), np.array([n], np.int64), np.zeros(1, np.int64), base),
                                 CountTable(1, np.arange(base, dtype=np.int64), np.bincount(seq, minlength=base).astype(np.int64),
                                            np.zeros(base, dtype=np.int64), base)]
-    pbits = max(1, (n - 1).bit_length())  # a position's bits (a row of order < k has fewer)
+    pbits = max(1, (n - 1).bit_length())  # a position's bits
     row_prev = seq  # the row of the (k-1)-gram at each position (order 1: the word), -1 where none
     for k in range(2, order + 1):
         last = k == order
-        if (len(tables[k - 1]) * base - 1).bit_length() + pbits <= _PACKED_BITS:
-            srt = np.frombuffer(kernels.ngram_keys(seq, sent_end, row_prev, k, base, pbits, per_sentence, last), dtype=np.uint64)
+        # the low field: a position, or for the last order the suffix row, an order-(k-1) row: of
+        # order >= 2 there are fewer than positions, but order 1 has a row per vocabulary word
+        # (more than positions in a short text with a big vocabulary)
+        low = max(pbits, (len(tables[k - 1]) - 1).bit_length()) if last else pbits
+        if (len(tables[k - 1]) * base - 1).bit_length() + low <= _PACKED_BITS:
+            srt = np.frombuffer(kernels.ngram_keys(seq, sent_end, row_prev, k, base, low, per_sentence, last), dtype=np.uint64)
             if last:  # the keys hold the suffix rows: the stream and the previous rows go before the sort
                 seq = sent_end = row_prev = None
             srt.sort()
-            positions, shift = None, pbits
+            positions, shift = None, low
         else:  # a vocabulary and corpus too big to pack: sort the keys alone, carrying their positions
             key = np.frombuffer(kernels.ngram_keys(seq, sent_end, row_prev, k, base, 0, per_sentence), dtype=np.uint64)
             perm = np.argsort(key, kind="stable")
