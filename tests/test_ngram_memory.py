@@ -172,6 +172,16 @@ def test_estimation_by_spans_is_the_whole_order_estimation(monkeypatch, corpus, 
         assert run() == want
 
 
+@pytest.mark.parametrize("smoothing", ["wb", "gt", "cdiscount"])
+def test_orders_with_no_ngrams_below_the_top_one(smoothing):
+    # a one-word sentence at order 5: the 3-, 4- and 5-gram tables are empty (an empty order below
+    # the top one once raised UnboundLocalError where its contexts holding <unk> are marked)
+    lm = estimate([["a"]], order=5, smoothing=smoothing)
+    text = arpa.arpa_bytes(lm).decode()
+    assert "ngram 2=2\nngram 3=0\nngram 4=0\nngram 5=0\n" in text
+    assert text == arpa._arpa_text_lines(lm)
+
+
 # ------------------------------------------------------------------ handing the counts over
 def test_estimate_counts_takes_a_list_it_empties_and_leaves_plain_counts_alone():
     c = count_sentences(CORPUS, 3)

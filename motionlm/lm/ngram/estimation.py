@@ -360,7 +360,6 @@ def _estimate(held: list, specs: list[OrderSpec], *, unk: bool, log: list | None
             for r0 in range(0, len(t), SPAN_ROWS):
                 kc = t.keys[r0:r0 + SPAN_ROWS]
                 cu[k][r0:r0 + SPAN_ROWS] = (cu[k - 1][kc // B] if k > 1 else False) | (kc % B == unk_id)
-            del kc
             cu[k - 1] = None
         if k > 1:
             release(k - 1)
