@@ -7,7 +7,8 @@
 #   python experiments/plan.py task=paper_task1 motion=true   (+ motion.trc/json/bvh/gif: the whole-body motion)
 # Schema and defaults: motionlm.pipeline.schema.PlanApp: seed 0, corpus (the sweep's shape; source
 # prepare with path = a prepare run directory gives its corpus and catalogue), translation
-# (min_count 1, geometric_estimate false), figure.x_stretch 3.0, tensorboard true, motion false.
+# (min_count 1, geometric_estimate false), figure.enabled true (false: no plan.png, and no
+# matplotlib import: about 1 s less per run), figure.x_stretch 3.0, tensorboard true, motion false.
 # Tasks: paper_task1..3 (motionlm/paper.py) or conf/task/<name>.yaml (see conf/task/README.md).
 defaults:
   - plan_schema

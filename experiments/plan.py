@@ -5,7 +5,8 @@ model.checkpoint=PATH, or ``model.from_run=DIR``: the model a train, sweep-job o
 fitted on its whole corpus and saved (DIR/model/model.json). The corpus (translations, catalogue):
 ``corpus`` in the sweep's shape (``corpus.source=prepare corpus.path=DIR`` reads a prepare run's
 corpus.json and catalogue.json); with from_run, the corpus the model was fitted on. Writes plan.md,
-plan.json, plan.png, metrics.json, config.yaml into the Hydra run directory; ``motion=true`` also
+plan.json, plan.png (not with ``figure.enabled=false``, which also spares matplotlib's import),
+metrics.json, config.yaml into the Hydra run directory; ``motion=true`` also
 the plan's synthesised whole-body motion: motion.trc, motion.json (with plan_tokens and
 resegmented_tokens), motion.bvh and motion.gif (metrics.json gets its closed-loop figures); a task without
 ``max_slip_m`` is then planned with motionlm.pipeline.plan.MOTION_MAX_SLIP_M (printed, and in metrics.json's
@@ -43,7 +44,7 @@ def main(cfg: DictConfig) -> float:
                        run_dir=run_dir, model_kind=str(used.get("kind")), config=plain, seed=typed.seed,
                        representatives=catalogue.representatives_ if catalogue is not None else None,
                        skeletons=catalogue.skeletons_ if catalogue is not None else None,
-                       x_stretch=typed.figure.x_stretch, tensorboard=typed.tensorboard, model=used,
+                       x_stretch=typed.figure.x_stretch, figure=typed.figure.enabled, tensorboard=typed.tensorboard, model=used,
                        notes=[note] if note else ())
     if typed.motion and metrics["status"] == "ok":
         metrics["motion"] = write_plan_motion(plan_result=Plan.read_json(run_dir / "plan.json"), task=task,

@@ -1,6 +1,6 @@
 """The plan app's start-up: the generated corpus cached on disk by the hash of its config and code
 (used on the second run, rebuilt after a change or from a corrupt file), the plan module importing
-no torch, TensorBoard or matplotlib, and the torch-free TensorBoard writer read back by TensorBoard."""
+no torch, TensorBoard or matplotlib (none at all with figure.enabled=false), and the torch-free TensorBoard writer read back by TensorBoard."""
 
 from __future__ import annotations
 
@@ -100,27 +100,54 @@ def test_the_plan_modules_import_no_torch_tensorboard_matplotlib_or_pandas():
     assert out.stdout.strip() == "[]"
 
 
+def _plan_app_in_process(run_dir, overrides: list[str], epilogue: str) -> str:
+    """Run experiments/plan.py task=paper_task1 (+ overrides) in a fresh interpreter, then the code
+    ``epilogue`` in the same process; the last line it printed."""
+    code = ("import runpy, sys\n"
+            f"sys.argv = ['experiments/plan.py', 'task=paper_task1', *{overrides!r}, 'hydra.run.dir=' + sys.argv[1]]\n"
+            "try:\n    runpy.run_path('experiments/plan.py', run_name='__main__')\nexcept SystemExit as e:\n"
+            "    assert not e.code, e.code\n" + epilogue)
+    out = subprocess.run([sys.executable, "-c", code, str(run_dir)], capture_output=True, text=True, cwd=PROJECT_ROOT)
+    assert out.returncode == 0, out.stderr[-1500:]
+    return out.stdout.strip().splitlines()[-1]
+
+
 def test_a_whole_plan_run_imports_no_pandas_pyplot_or_torch(tmp_path):
     """The plan app end to end (compose, corpus, fit, plan, plan.png, TensorBoard): matplotlib's
     object API draws the figure (no pyplot), the translation model reads the corpus's transitions
     without pandas, and only the five schemas the plan config names are converted by Hydra."""
-    code = ("import runpy, sys\n"
-            "sys.argv = ['experiments/plan.py', 'task=paper_task1', 'hydra.run.dir=' + sys.argv[1]]\n"
-            "try:\n    runpy.run_path('experiments/plan.py', run_name='__main__')\nexcept SystemExit as e:\n"
-            "    assert not e.code, e.code\n"
-            "from hydra.core.config_store import ConfigStore\n"
-            "def walk(d):\n"
-            "    for v in d.values():\n"
-            "        yield from walk(v) if isinstance(v, dict) else [v]\n"
-            "built = sorted(n.name for n in walk(ConfigStore.instance().repo) if getattr(n, '_built', [1]))\n"
-            "print(sorted(m for m in ('pandas', 'matplotlib.pyplot', 'torch') if m in sys.modules), built)")
-    out = subprocess.run([sys.executable, "-c", code, str(tmp_path / "run")], capture_output=True, text=True,
-                         cwd=PROJECT_ROOT)
-    assert out.returncode == 0, out.stderr[-1500:]
-    loaded, built = out.stdout.strip().splitlines()[-1].split("] ", 1)
+    last = _plan_app_in_process(
+        tmp_path / "run", [],
+        "from hydra.core.config_store import ConfigStore\n"
+        "def walk(d):\n"
+        "    for v in d.values():\n"
+        "        yield from walk(v) if isinstance(v, dict) else [v]\n"
+        "built = sorted(n.name for n in walk(ConfigStore.instance().repo) if getattr(n, '_built', [1]))\n"
+        "print(sorted(m for m in ('pandas', 'matplotlib.pyplot', 'torch') if m in sys.modules), built)")
+    loaded, built = last.split("] ", 1)
     assert loaded == "["
     assert "plan_schema.yaml" in built and "prepare_schema.yaml" not in built and "synthetic_schema.yaml" not in built
     assert (tmp_path / "run" / "plan.png").stat().st_size > 0 and (tmp_path / "run" / "metrics.json").is_file()
+
+
+def test_figure_enabled_false_draws_nothing_and_imports_no_matplotlib(tmp_path):
+    """figure.enabled=false: no plan.png and no matplotlib in the process; the rest of the run
+    directory as usual, and TensorBoard gets the plan's hparams without the image."""
+    pytest.importorskip("tensorboard")
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    last = _plan_app_in_process(tmp_path / "run", ["figure.enabled=false"],
+                                "print(sorted(m for m in sys.modules if m.split('.')[0] == 'matplotlib'))")
+    assert last == "[]"
+    run = tmp_path / "run"
+    assert not (run / "plan.png").exists()
+    metrics = json.loads((run / "metrics.json").read_text())
+    assert metrics["status"] == "ok" and metrics["config"]["figure"]["enabled"] is False
+    assert (run / "plan.json").is_file() and (run / "plan.md").is_file()
+    (ev,) = (run / "tb").glob("events.out.tfevents.*")
+    acc = EventAccumulator(str(ev), size_guidance={"images": 0, "scalars": 0})
+    acc.Reload()
+    assert acc.Tags()["images"] == [] and "plan/score" in acc.Tags()["scalars"]
 
 
 def test_event_writer_is_read_back_by_tensorboard(tmp_path):

@@ -51,8 +51,8 @@ def motion_task(task: Task) -> tuple[Task, str | None]:
 def run_plan(*, task: Task, scorer: Scorer, translation: TranslationModel, planner_cfg: Mapping,
              run_dir: str | Path, model_kind: str, config: Mapping | None = None, seed: int = 0,
              representatives: Mapping | None = None, skeletons: Mapping | None = None,
-             x_stretch: float = 3.0, tensorboard: bool = True, model: Mapping | None = None,
-             notes: Sequence[str] = ()) -> dict:
+             x_stretch: float = 3.0, figure: bool = True, tensorboard: bool = True,
+             model: Mapping | None = None, notes: Sequence[str] = ()) -> dict:
     """Plan ``task``; write plan.md/json/png and metrics.json into ``run_dir``; return the metrics.
 
     metrics.json is a plan's record (:func:`plan_metrics`): ``status`` is ``"failed"`` when no plan
@@ -62,16 +62,15 @@ def run_plan(*, task: Task, scorer: Scorer, translation: TranslationModel, plann
     model: the model as actually used (``motionlm.pipeline.jobs.model_description``); default
     ``{"kind": model_kind}``.
 
-    With ``tensorboard``, ``run_dir/tb`` gets the plan figure and the plan's score, iterations and
-    distance as hparams, so ``tensorboard --logdir outputs/`` compares plans side by side.
+    figure: draw plan.png (False: no figure, and matplotlib is not imported). With ``tensorboard``,
+    ``run_dir/tb`` gets the plan figure (when drawn) and the plan's score, iterations and distance
+    as hparams, so ``tensorboard --logdir outputs/`` compares plans side by side.
 
     representatives, skeletons: the catalogue's ``representatives_`` (resolve a 'neutral' start or
     end, draw the poses; with ``task.max_slip_m``, the slip constraint's geometry) and ``skeletons_``
     (draw full skeletons where the catalogue has them). notes: lines for metrics.json's ``notes``
     (what the app changed in the task, :func:`motion_task`); absent when empty.
     """
-    from motionlm.viz.plan import plan_figure
-
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     if representatives is not None:
@@ -91,8 +90,11 @@ def run_plan(*, task: Task, scorer: Scorer, translation: TranslationModel, plann
                               skeletons=skeletons) if result.complete else []
         result.save_json(run_dir / "plan.json")
         atomic_write_text(run_dir / "plan.md", f"# {task.name or 'task'} ({strategy})\n\n" + result.to_markdown())
-        plan_figure(result, task, representatives=representatives, skeletons=skeletons, path=run_dir / "plan.png",
-                    x_stretch=x_stretch)
+        if figure:
+            from motionlm.viz.plan import plan_figure  # matplotlib: about a second of import
+
+            plan_figure(result, task, representatives=representatives, skeletons=skeletons,
+                        path=run_dir / "plan.png", x_stretch=x_stretch)
         summary = {
             "complete": result.complete, "tokens": list(result.tokens), "n_poses": len(result.tokens),
             "score": result.score, "log10_prob": result.log10_prob, "penalty": result.penalty,
@@ -106,7 +108,7 @@ def run_plan(*, task: Task, scorer: Scorer, translation: TranslationModel, plann
         metrics["notes"] = list(notes)
     atomic_write_json(run_dir / "metrics.json", metrics)
     if tensorboard and summary is not None:
-        _log_plan(run_dir, task, strategy, model_kind, summary)
+        _log_plan(run_dir, task, strategy, model_kind, summary, figure=figure)
     return metrics
 
 
@@ -140,7 +142,8 @@ def plan_metrics(*, task: Task, strategy: str, options: Mapping, summary: Mappin
     }
 
 
-def _log_plan(run_dir: Path, task: Task, strategy: str, model_kind: str, summary: Mapping) -> None:
+def _log_plan(run_dir: Path, task: Task, strategy: str, model_kind: str, summary: Mapping, *,
+              figure: bool = True) -> None:
     from motionlm.viz.tensorboard import EventWriter, log_png  # no torch: tensorboard's protocol buffers only
 
     hparams = {"task": str(task.name), "strategy": strategy, "model": model_kind}
@@ -148,7 +151,8 @@ def _log_plan(run_dir: Path, task: Task, strategy: str, model_kind: str, summary
               "plan/n_poses": float(summary["n_poses"]),
               "plan/iterations": float(summary["stats"].get("iterations", float("nan")))}
     with EventWriter(run_dir / "tb") as writer:
-        log_png(writer, f"plan/{task.name or 'task'}", run_dir / "plan.png")
+        if figure:
+            log_png(writer, f"plan/{task.name or 'task'}", run_dir / "plan.png")
         writer.add_hparams(hparams, values)
 
 

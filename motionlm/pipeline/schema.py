@@ -117,8 +117,11 @@ class TrainApp(CVJobApp):
 
 @dataclass(frozen=True, kw_only=True)
 class FigureSettings:
-    """plan.png: the horizontal stretch of the walk axis."""
+    """plan.png: whether the app draws it (``enabled``; false skips the figure and matplotlib's
+    import, about a second of the app's start, for scripted runs that read plan.json only) and the
+    horizontal stretch of the walk axis."""
 
+    enabled: bool = True
     x_stretch: float = 3.0
 
     def __post_init__(self) -> None:
