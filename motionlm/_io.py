@@ -84,19 +84,27 @@ def text_lines(text: str) -> list[str]:
     return lines
 
 
-def srilm_sentences(text: str) -> list[tuple[int, list[str]]]:
-    """(line number, words) of every non-empty line of SRILM text, an explicit ``<s>`` first or
-    ``</s>`` last dropped (SRILM adds them only where they are missing; in mid-line they stay)."""
+def srilm_lines(text: str) -> list[tuple[int, list[str], list[str]]]:
+    """(line number, words as written, sentence words) of every non-empty line of SRILM text; the
+    sentence is the line's words with an explicit ``<s>`` first or ``</s>`` last dropped (SRILM adds
+    them only where they are missing; in mid-line they stay). A line of tags only (``<s>``,
+    ``</s>``, ``<s> </s>``) is an empty sentence, scored and counted as ``<s> </s>``, as SRILM's
+    countSentence and pplFile take every non-empty line."""
     out = []
     for i, ln in enumerate(text_lines(text), start=1):
-        ws = split_words(ln)
-        if ws and ws[0] == "<s>":
-            ws = ws[1:]
+        words = split_words(ln)
+        if not words:
+            continue
+        ws = words[1:] if words[0] == "<s>" else words
         if ws and ws[-1] == "</s>":
             ws = ws[:-1]
-        if ws:
-            out.append((i, ws))
+        out.append((i, words, ws))
     return out
+
+
+def srilm_sentences(text: str) -> list[tuple[int, list[str]]]:
+    """(line number, sentence words) of every non-empty line of SRILM text (:func:`srilm_lines`)."""
+    return [(i, ws) for i, _, ws in srilm_lines(text)]
 
 
 def atomic_write_bytes(path: str | os.PathLike, data) -> Path:

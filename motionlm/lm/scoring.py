@@ -208,11 +208,15 @@ class PerplexityResult:
         }
 
     def srilm_summary(self, file_name: str) -> str:
-        """The two summary lines ``ngram -ppl`` prints (7 significant digits)."""
-        return (
-            f"file {file_name}: {self.sentences} sentences, {self.words} words, {self.oovs} OOVs\n"
-            f"{self.zeroprobs} zeroprobs, logprob= {_g7(self.logprob)} ppl= {_g7(self.ppl)} ppl1= {_g7(self.ppl1)}"
-        )
+        """The summary lines ``ngram -ppl`` prints (7 significant digits), as TextStats prints them:
+        a ppl or ppl1 whose denominator is not positive is ``undefined``, and with no sentences and
+        no words only the first line is printed."""
+        head = f"file {file_name}: {self.sentences} sentences, {self.words} words, {self.oovs} OOVs"
+        if self.words + self.sentences <= 0:
+            return head
+        ppl = _g7(self.ppl) if self.denominator > 0 else "undefined"
+        ppl1 = _g7(self.ppl1) if self.denominator - self.sentences > 0 else "undefined"
+        return f"{head}\n{self.zeroprobs} zeroprobs, logprob= {_g7(self.logprob)} ppl= {ppl} ppl1= {ppl1}"
 
 
 def _g7(x: float) -> str:

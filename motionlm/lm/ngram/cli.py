@@ -59,7 +59,8 @@ PPL_USAGE = """usage: motionlm-ngram -lm FILE.arpa [-ppl TEXT] [-write-lm OUT.ar
   -lm FILE            the ARPA back-off model (- for stdin, .gz read transparently) or a
                       binary model written by -write-bin (told apart by its first bytes)
   -ppl FILE           text to score, one sentence per line (- for stdin)
-  -unk                open vocabulary: score unknown words as <unk>
+  -unk                open vocabulary: score unknown words as <unk> (a model that gives <unk>
+                      a probability is read as open without it, as SRILM reads it)
   -mix-lm FILE        mix with a second ARPA model (-mix-lm2 .. -mix-lm9 for more)
   -lambda L           weight of the main model (-lm) in the mixture (default 0.5)
   -mix-lambdaN L      weight of -mix-lmN (N >= 2); -mix-lm gets what is left
@@ -410,16 +411,16 @@ def ngram_main(argv: list[str] | None = None) -> int:
         print(PPL_USAGE, file=err, end="")
         return 2
     from motionlm.lm.ngram.binary import load_model
-    from motionlm.lm.ngram.counts import PAUSE, read_text
+    from motionlm.lm.ngram.counts import PAUSE, read_text_lines
 
     try:
-        lm = load_model(o["lm"], o["order"], unk=o["unk"], cache_dir=o["bin-cache"])
+        lm = load_model(o["lm"], o["order"], unk=o["unk"] or None, cache_dir=o["bin-cache"])
         if o["debug"] >= 1:
             for k, c in lm.file_counts.items():
                 print(f"reading {c} {k}-grams", file=err)
         components = [lm]
         for n in sorted(o["mix"]):
-            components.append(load_model(o["mix"][n], o["order"], unk=o["unk"], cache_dir=o["bin-cache"]))
+            components.append(load_model(o["mix"][n], o["order"], unk=o["unk"] or None, cache_dir=o["bin-cache"]))
         if len(components) > 1:
             if o["bayes"] is None:
                 from motionlm.lm.ngram.mix import merge_static
@@ -436,7 +437,7 @@ def ngram_main(argv: list[str] | None = None) -> int:
 
             lm = prune(lm, o["prune"], min_order=o["minprune"])
         if o["ppl"] is not None:
-            raw, _ = read_text(o["ppl"])
+            raw, sents = read_text_lines(o["ppl"])
     except (MotionLMError, OSError) as e:
         print(f"motionlm-ngram: {e}", file=err)
         return 1
@@ -444,7 +445,7 @@ def ngram_main(argv: list[str] | None = None) -> int:
     if o["ppl"] is not None:
         # SRILM deletes the pause word from -ppl input (not a word, not an OOV, not context);
         # only the -debug echo of the sentence still shows it
-        sents = [[w for w in s if w != PAUSE] for s in raw] if any(PAUSE in s for s in raw) else raw
+        sents = [[w for w in s if w != PAUSE] for s in sents] if any(PAUSE in s for s in sents) else sents
         _print_ppl(lm, raw, sents, o, out)
     if o["write-lm"] is not None or o["write-bin"] is not None:
         try:

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from motionlm._io import WORD_SEPARATORS, split_words, srilm_sentences, text_lines
+from motionlm._io import WORD_SEPARATORS, split_words, srilm_lines, srilm_sentences, text_lines
 from motionlm.errors import CorpusFormatError
 from motionlm.lm import _kernels as kernels
 from motionlm.lm.scoring import BOS, EOS, UNK, Vocabulary
@@ -71,7 +71,7 @@ def encode(sentences: list[list[str]], vocab: Vocabulary, *, per_sentence: bool 
 def pad_sentences(ids: np.ndarray, lengths: np.ndarray, vocab: Vocabulary, *,
                   per_sentence: bool = False) -> tuple[np.ndarray, np.ndarray, int]:
     """:func:`encode` from the word ids of every sentence end to end (``ids``, -1 for a word outside
-    ``vocab``: it becomes <unk>) and the sentences' ``lengths`` (all > 0). ``seq`` is int32 (word
+    ``vocab``: it becomes <unk>) and the sentences' ``lengths`` (0 for an empty sentence, ``<s> </s>``). ``seq`` is int32 (word
     ids), ``sent_end`` int32 below 2**31 positions, else int64. ``per_sentence``: ``sent_end`` holds
     one value per sentence (int64, ascending, the last one ``len(seq)``) instead of one per position,
     as :func:`count_ngrams` takes it with ``per_sentence=True`` (4 bytes a position less)."""
@@ -161,6 +161,30 @@ def count_ngrams(seq: np.ndarray | list, sent_end: np.ndarray | None, order: int
     return tables
 
 
+_TRIE_SPAN = 1 << 22  # rows per step where srilm_trie_rows marks prefixes
+
+
+def srilm_trie_rows(tables: list[CountTable], order: int, base: int) -> list[np.ndarray | None]:
+    """Per order k = 1..order, the rows of ``tables[k]`` that SRILM's count trie holds (None: all
+    of them): the n-grams with a count, and every prefix of one (a trie node made on the way to
+    it, count 0 where a counts file lacks it). The suffixes our tables add to be closed under
+    suffixes (count 0) are not in it, nor unigrams of vocabulary words never counted. Index 0 is
+    None (the empty context)."""
+    out: list[np.ndarray | None] = [None] * (order + 1)
+    child = None  # the rows of order k + 1 in the trie (None: all)
+    for k in range(order, 0, -1):
+        t = tables[k]
+        m = t.counts > 0
+        if k < order:  # the prefixes of the next order's trie rows
+            hi = tables[k + 1].keys
+            for r0 in range(0, len(hi), _TRIE_SPAN):
+                kc = hi[r0:r0 + _TRIE_SPAN]
+                m[(kc if child is None else kc[child[r0:r0 + _TRIE_SPAN]]) // base] = True
+        child = None if m.all() else m
+        out[k] = child
+    return out
+
+
 def kn_modified_counts(tables: list[CountTable], k: int, nonevent: np.ndarray, base: int) -> np.ndarray:
     """SRILM's Kneser-Ney count modification of order k (< N): the number of distinct (k+1)-grams
     x·g with a positive count, except for n-grams starting with a non-event word (``nonevent``: a
@@ -229,13 +253,20 @@ def read_text(path: str | os.PathLike) -> tuple[list[list[str]], int]:
     carriage returns (so CRLF files read as LF files), empty lines ignored, a UTF-8 BOM at the
     start of the file removed, gzip (by magic bytes) and ``-`` (standard input) read transparently.
     An explicit ``<s>`` first or ``</s>`` last on a line is dropped, since SRILM adds them only where
-    they are missing (in mid-line they stay ordinary words).
+    they are missing (in mid-line they stay ordinary words); a line of tags only is an empty sentence.
 
     Returns (sentences, number of lines). Raises CorpusFormatError naming the file and line for a
     missing, binary or undecodable file.
     """
     text = _input_text(path, "SRILM text: one sentence per line")
     return [ws for _, ws in srilm_sentences(text)], len(text_lines(text))
+
+
+def read_text_lines(path: str | os.PathLike) -> tuple[list[list[str]], list[list[str]]]:
+    """``ngram -ppl``'s reading of ``path``: (the words of every non-empty line as written, which
+    ``-debug 1`` echoes, tags included; its sentence, as :func:`read_text` returns it)."""
+    rows = srilm_lines(_input_text(path, "SRILM text: one sentence per line"))
+    return [words for _, words, _ in rows], [ws for _, _, ws in rows]
 
 
 def read_vocab(path: str | os.PathLike) -> list[str]:
@@ -315,7 +346,7 @@ def count_text(path: str | os.PathLike, order: int, vocab_words: list[str] | Non
     line_of -= tmp == 0  # the line of every word: the line ends before it
     lengths = np.bincount(line_of[keep], minlength=len(ends)).astype(np.int64)
     del line_of
-    lengths = lengths[lengths > 0]
+    lengths = lengths[ends > starts]  # every non-empty line is a sentence, a line of tags only an empty one
     # ---- the vocabulary and the final ids
     if vocab_words is not None and PAUSE in first_seen and np.any(tmp[keep] == first_seen[PAUSE]):
         vocab_words = list(vocab_words) + [PAUSE]
@@ -437,9 +468,10 @@ def write_counts(counts: NgramCounts, path: str | os.PathLike) -> Path:
     B = len(voc)
     toks = voc.tokens
     rows: list[tuple[tuple[bytes, ...], str]] = []
+    trie = srilm_trie_rows(tables, counts.order, B)  # zero counts too: the prefixes a counts file lacked
     for k in range(1, counts.order + 1):
         t = tables[k]
-        nz = np.flatnonzero(t.counts > 0)
+        nz = np.arange(len(t)) if trie[k] is None else np.flatnonzero(trie[k])
         ids = ngram_ids(tables, k, nz, B)
         for row, c in zip(ids.tolist(), t.counts[nz].tolist()):
             words = tuple(toks[x] for x in row)
@@ -459,4 +491,5 @@ def write_vocab(vocab_words, path: str | os.PathLike) -> Path:
 
 __all__ = ["write_counts", "write_vocab", "read_counts", "read_vocab", "count_sentences", "tables_from_ngrams",
            "NgramCounts", "split_words", "WORD_SEPARATORS", "PAUSE", "BOS", "EOS", "UNK", "MAX_ORDER", "CountTable",
-           "build_vocabulary", "encode", "pad_sentences", "count_text", "TextStats", "count_ngrams", "kn_modified_counts", "first_words", "ngram_ids", "read_text"]
+           "build_vocabulary", "encode", "pad_sentences", "count_text", "TextStats", "count_ngrams", "kn_modified_counts", "first_words", "ngram_ids", "read_text",
+           "read_text_lines", "srilm_trie_rows"]

@@ -20,7 +20,9 @@ from motionlm.lm.ngram.arpa import _gc_paused
 from motionlm.lm.ngram.backoff import (
     bo_lookup, compute_bows, context_text, distribute_unigram_mass, lp2p, nonevent_mask, p2lp,
 )
-from motionlm.lm.ngram.counts import MAX_ORDER, CountTable, NgramCounts, count_sentences, kn_modified_counts
+from motionlm.lm.ngram.counts import (
+    MAX_ORDER, CountTable, NgramCounts, count_sentences, kn_modified_counts, srilm_trie_rows,
+)
 from motionlm.lm.ngram.discount import (
     DEFAULT_ADDSMOOTH, DEFAULT_CDISCOUNT, DEFAULT_GTMAX, DEFAULT_GTMIN, METHODS, PROB_EPSILON, Discount,
     estimate_discount,
@@ -218,6 +220,8 @@ def _estimate(held: list, specs: list[OrderSpec], *, unk: bool, log: list | None
     nonevent = nonevent_mask(voc, unk)
     V = int(B - nonevent.sum())
 
+    in_trie = srilm_trie_rows(tables, N, B)
+
     # ---- counts used per order (KN-modified below the top order) and the discounts
     def used_counts(k: int) -> np.ndarray:  # made again where needed: one order's array alive at a time
         modified = specs[k - 1].method in ("kn", "ukn") and k < N
@@ -234,6 +238,8 @@ def _estimate(held: list, specs: list[OrderSpec], *, unk: bool, log: list | None
         ev = nonevent[tables[k].words]
         np.logical_not(ev, out=ev)
         ev &= c > 0
+        if in_trie[k] is not None:
+            ev &= in_trie[k]
         try:
             d = estimate_discount(sp.method, k, c[ev], gtmin=sp.gtmin, gtmax=sp.gtmax,
                                   interpolate=sp.interpolate, modified=modified, constant=sp.constant, vocab_size=V)
@@ -271,25 +277,33 @@ def _estimate(held: list, specs: list[OrderSpec], *, unk: bool, log: list | None
             kc = t.keys[r0:r1]
             ev = nonevent[kc % B]
             np.logical_not(ev, out=ev)
-            ev &= used[r0:r1] > 0
+            if in_trie[k] is not None:
+                ev &= in_trie[k][r0:r1]
             if k > 1:
                 ev &= ~skip_ctx[kc // B]
+            n_c = c1 - c0
+            # SRILM counts every follower in its count trie as observed, a zero count too (a KN count
+            # no longer n-gram extends, a prefix a counts file lacks); only above unigrams does it
+            # then skip the zeros (a unigram of count 0 keeps its interpolated lower-order share)
+            obs = np.bincount(kc[ev] // B - c0, minlength=n_c).astype(np.float64)
+            if k > 1:
+                ev &= used[r0:r1] > 0
             vi = np.flatnonzero(ev)  # the events of this span: their rows, contexts and counts
             del ev
             vpar = kc[vi]
             vpar //= B
             vpar -= c0  # the span's own context numbers
             vc = used[r0:r1][vi].astype(np.float64)
-            n_c = c1 - c0
             total = np.bincount(vpar, weights=vc, minlength=n_c)
-            obs = np.bincount(vpar, minlength=n_c).astype(np.float64)
+            if k == 1 and len(vc) and not total[0] > 0:  # SRILM skips a context of total 0 (zero counts only)
+                vi, vpar, vc = vi[:0], vpar[:0], vc[:0]
             if disc.method == "kn" and disc.interpolate:  # only modified KN's lower-order weight counts the contexts' 2s and 3+s
                 min2 = np.bincount(vpar[vc >= 2], minlength=n_c).astype(np.float64)
                 min3 = np.bincount(vpar[vc >= 3], minlength=n_c).astype(np.float64)
             else:
                 min2 = min3 = None
             if disc.gtmin > 1:  # below the cutoff d = 0: not in the model, only in the totals above (the same result, less work)
-                above = vc >= disc.gtmin
+                above = (vc >= disc.gtmin) | (vc <= 0)  # SRILM's d(0) = 1 comes before the cutoff
                 n_cut += len(vi) - int(np.count_nonzero(above))
                 vi, vpar, vc = vi[above], vpar[above], vc[above]
                 del above
@@ -343,7 +357,11 @@ def _estimate(held: list, specs: list[OrderSpec], *, unk: bool, log: list | None
             del skip_ctx
         if k == 1:  # non-event unigrams get log 0 (SRILM), except <unk>, dropped from a closed model
             w = t.words
-            ne = np.flatnonzero(nonevent[w] & (t.counts > 0) & (w != unk_id))
+            ne = nonevent[w] & (w != unk_id)
+            if in_trie[1] is not None:  # the words of the count trie (None: every one)
+                ne &= in_trie[1]
+            ne[w == bos] = True  # SRILM's estimate makes the <s> unigram even where nothing counted it (-read)
+            ne = np.flatnonzero(ne)
             tabs[1].logp[ne] = NEG_INF32
             tabs[1].has[ne] = True
         if n_disc_ctx:

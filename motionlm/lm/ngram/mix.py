@@ -229,7 +229,25 @@ def dynamic_mixture(lms: Sequence[NgramLM], lambdas: Sequence[float]) -> Mixture
     For ``-debug 2`` tags see :func:`mixture_token_tags`.
     """
     lms = _check_lms(lms, "dynamic_mixture")
-    return MixtureScorer(lms, lambdas, srilm=True)
+    vocab = lms[0].vocab
+    if any(lm.vocab != vocab for lm in lms[1:]):
+        vocab = Vocabulary.build(t for lm in lms for t in lm.vocab.tokens)
+    return MixtureScorer([_over_vocabulary(lm, vocab) for lm in lms], lambdas, srilm=True)
+
+
+def _over_vocabulary(lm: NgramLM, vocab: Vocabulary) -> NgramLM:
+    """``lm`` over the larger ``vocab`` (the same n-grams, probabilities and backoff weights), as
+    SRILM reads every component into one shared vocabulary: a word ``lm`` lacks has no probability
+    under it and, in a history, no context node, so ``lm``'s lookup stops there (seen through the
+    mixture's vocabulary it would instead be ``lm``'s ``<unk>``, whose node an open vocabulary has)."""
+    if lm.vocab == vocab:
+        return lm
+    to_u = np.array([vocab.id(t) for t in lm.vocab.tokens], dtype=np.int64)
+    explicit = {}
+    for k in range(1, lm.order + 1):
+        ids, lp, bow = lm.ngrams(k)
+        explicit[k] = (to_u[ids], lp, bow if k < lm.order else None)
+    return NgramLM.from_ngrams(vocab, lm.order, explicit, unk=lm.open_vocabulary)
 
 
 # ==================================================================== -debug 2 tags

@@ -388,13 +388,14 @@ class NgramLM:
 
     def lookup(self, context: Sequence[int], word: int) -> tuple[float, int]:
         """(log10 P(word | context), length of the n-gram used): SRILM's wordProbBO and the
-        ``[Ngram]`` of ``ngram -debug 2`` (0 where the word has no probability). ``context``: ids,
+        ``[Ngram]`` of ``ngram -debug 2`` (0 where no n-gram of the word is found). ``context``: ids,
         most recent last; only its last order-1 ids are used."""
         ctx = tuple(int(c) for c in context)[-(self.order - 1):] if self.order > 1 else ()
         word = int(word)
-        if word == self._unk and not self.open_vocabulary:
-            return float("-inf"), 0
         uni = self.tables[1]
+        if word == self._unk and not self.open_vocabulary:
+            # no probability; SRILM still finds the -99 unigram a file may give <unk>: [1gram], not [OOV]
+            return float("-inf"), int(bool(uni.has[word]))
         if uni.has[word]:
             logp, found = uni.logp[word], 1
         else:
