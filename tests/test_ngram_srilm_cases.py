@@ -223,3 +223,30 @@ def test_a_non_event_known_only_as_a_prefix_gets_its_minus_99_unigram(tmp_path, 
     m = _arpa(tmp_path / "m.arpa")
     assert m["-pau-"][0] == -99
     assert NgramLM.read_arpa(tmp_path / "m.arpa").ngram_counts()[1] == 4
+
+
+def test_a_line_of_count_zero_is_a_trie_node_and_written_back(tmp_path):
+    # 'w0 </s>\t0' is a follower of w0 for SRILM (Witten-Bell: total 1, 2 types): p(w9 | w0) = 1 / 3;
+    # ngram-count -read c.counts -order 2 -wbdiscount2 -gt1min 1 -lm -  prints -0.4771213 w0 w9
+    c = tmp_path / "c.counts"
+    c.write_text("<s>\t14\nw0 </s>\t0\nw0 w9\t1\n")
+    rc, _, err = run_cli(ngram_count_main, ["-read", str(c), "-order", "2", "-wbdiscount2", "-gt1min", "1",
+                                            "-lm", str(tmp_path / "m.arpa"), "-write", str(tmp_path / "w.counts")])
+    assert rc == 0, err
+    assert _close(_arpa(tmp_path / "m.arpa")["w0 w9"][0], math.log10(1 / 3))
+    assert set((tmp_path / "w.counts").read_text().splitlines()) == {"<s>\t14", "w0\t0", "w0 </s>\t0", "w0 w9\t1"}
+    counts = read_counts(c, 2)
+    assert counts.zero_rows is not None and int(counts.zero_rows[2].sum()) == 1
+
+
+def test_counts_without_unigram_lines_estimate_with_the_mass_spread(tmp_path):
+    # no unigram has a count: the unigram context (total 0) is skipped and its mass 1 spread over
+    # a, b, </s>; Witten-Bell bigrams: p(b | a) = 2 / (2 + 1), p(a | b) = 1 / (1 + 1)
+    c = tmp_path / "c.counts"
+    c.write_text("a b\t2\nb a\t1\n")
+    rc, _, err = run_cli(ngram_count_main, ["-read", str(c), "-order", "2", "-wbdiscount", "-lm", str(tmp_path / "m.arpa")])
+    assert rc == 0, err
+    m = _arpa(tmp_path / "m.arpa")
+    assert all(_close(m[w][0], math.log10(1 / 3)) for w in ("a", "b", "</s>"))
+    assert _close(m["a b"][0], math.log10(2 / 3)) and _close(m["b a"][0], math.log10(1 / 2))
+    assert _close(m["a"][1], math.log10((1 - 2 / 3) / (1 - 1 / 3)))

@@ -164,17 +164,19 @@ def count_ngrams(seq: np.ndarray | list, sent_end: np.ndarray | None, order: int
 _TRIE_SPAN = 1 << 22  # rows per step where srilm_trie_rows marks prefixes
 
 
-def srilm_trie_rows(tables: list[CountTable], order: int, base: int) -> list[np.ndarray | None]:
+def srilm_trie_rows(tables: list[CountTable], order: int, base: int, zero_rows: tuple | None = None) -> list[np.ndarray | None]:
     """Per order k = 1..order, the rows of ``tables[k]`` that SRILM's count trie holds (None: all
-    of them): the n-grams with a count, and every prefix of one (a trie node made on the way to
-    it, count 0 where a counts file lacks it). The suffixes our tables add to be closed under
-    suffixes (count 0) are not in it, nor unigrams of vocabulary words never counted. Index 0 is
-    None (the empty context)."""
+    of them): the n-grams with a count or listed with count 0 (``zero_rows``, NgramCounts'), and
+    every prefix of one (a trie node made on the way to it, count 0 where a counts file lacks it).
+    The suffixes our tables add to be closed under suffixes (count 0) are not in it, nor unigrams
+    of vocabulary words never counted. Index 0 is None (the empty context)."""
     out: list[np.ndarray | None] = [None] * (order + 1)
     child = None  # the rows of order k + 1 in the trie (None: all)
     for k in range(order, 0, -1):
         t = tables[k]
         m = t.counts > 0
+        if zero_rows is not None and zero_rows[k] is not None:
+            m |= zero_rows[k]
         if k < order:  # the prefixes of the next order's trie rows
             hi = tables[k + 1].keys
             for r0 in range(0, len(hi), _TRIE_SPAN):
@@ -288,6 +290,9 @@ class NgramCounts:
     vocab: Vocabulary
     tables: list[CountTable]
     oovs: int = 0
+    #: per order (index 0: None), a bool mask of the rows a counts file lists with count 0, or None
+    #: where it lists none (SRILM keeps such lines as nodes of its count trie: srilm_trie_rows)
+    zero_rows: tuple | None = None
 
     @property
     def order(self) -> int:
@@ -417,7 +422,17 @@ def read_counts(path: str | os.PathLike, order: int, *, vocab_words: list[str] |
             oovs = int(cnt[ids[:, 0] == unk].sum()) if len(ids) else 0
         ids_by_order.append(ids)
         counts_by_order.append(cnt)
-    return NgramCounts(voc, tables_from_ngrams(ids_by_order, counts_by_order, B), oovs)
+    tables = tables_from_ngrams(ids_by_order, counts_by_order, B)
+    zero_rows: list[np.ndarray | None] = [None]  # the lines of count 0: nodes of SRILM's count trie
+    for k in range(1, order + 1):
+        rows = _rows_of(tables, ids_by_order[k][counts_by_order[k] == 0], B)
+        rows = rows[tables[k].counts[rows] == 0]
+        m = None
+        if len(rows):
+            m = np.zeros(len(tables[k]), dtype=bool)
+            m[rows] = True
+        zero_rows.append(m)
+    return NgramCounts(voc, tables, oovs, tuple(zero_rows) if any(m is not None for m in zero_rows) else None)
 
 
 def tables_from_ngrams(ids_by_order: list, counts_by_order: list, base: int) -> list[CountTable]:
@@ -437,25 +452,26 @@ def tables_from_ngrams(ids_by_order: list, counts_by_order: list, base: int) -> 
     c1 = np.bincount(ids_by_order[1][:, 0], weights=counts_by_order[1], minlength=base).astype(np.int64) if order else None
     tables.append(CountTable(1, np.arange(base, dtype=np.int64), c1, np.zeros(base, np.int64), base))
     for k in range(2, order + 1):
-        def rows_of(ids: np.ndarray, j: int) -> np.ndarray:
-            r = ids[:, 0].astype(np.int64)
-            for m in range(2, j + 1):
-                r = np.searchsorted(tables[m].keys, r * base + ids[:, m - 1])
-            return r
-
         S = sets[k]
-        par = rows_of(S[:, :-1], k - 1) if len(S) else np.zeros(0, np.int64)
+        par = _rows_of(tables, S[:, :-1], base) if len(S) else np.zeros(0, np.int64)
         keys = par * base + S[:, -1]
         perm = np.argsort(keys, kind="stable")
         keys, S = keys[perm], S[perm]
-        suffix = rows_of(S[:, 1:], k - 1) if len(S) else np.zeros(0, np.int64)
+        suffix = _rows_of(tables, S[:, 1:], base) if len(S) else np.zeros(0, np.int64)
         counts = np.zeros(len(keys), dtype=np.int64)
         ids = ids_by_order[k]
         if len(ids):
-            kk = rows_of(ids[:, :-1], k - 1) * base + ids[:, -1]
-            np.add.at(counts, np.searchsorted(keys, kk), counts_by_order[k])
+            np.add.at(counts, np.searchsorted(keys, _rows_of(tables, ids[:, :-1], base) * base + ids[:, -1]), counts_by_order[k])
         tables.append(CountTable(k, keys, counts, suffix, base))
     return tables
+
+
+def _rows_of(tables: list[CountTable], ids: np.ndarray, base: int) -> np.ndarray:
+    """The rows of the n-grams ``ids`` ((n, j), each one in ``tables[j]``) in ``tables[j]``."""
+    r = ids[:, 0].astype(np.int64)
+    for m in range(2, ids.shape[1] + 1):
+        r = np.searchsorted(tables[m].keys, r * base + ids[:, m - 1])
+    return r
 
 
 def write_counts(counts: NgramCounts, path: str | os.PathLike) -> Path:
@@ -468,7 +484,7 @@ def write_counts(counts: NgramCounts, path: str | os.PathLike) -> Path:
     B = len(voc)
     toks = voc.tokens
     rows: list[tuple[tuple[bytes, ...], str]] = []
-    trie = srilm_trie_rows(tables, counts.order, B)  # zero counts too: the prefixes a counts file lacked
+    trie = srilm_trie_rows(tables, counts.order, B, counts.zero_rows)  # zero counts too: prefixes a counts file lacked
     for k in range(1, counts.order + 1):
         t = tables[k]
         nz = np.arange(len(t)) if trie[k] is None else np.flatnonzero(trie[k])

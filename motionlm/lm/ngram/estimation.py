@@ -193,8 +193,9 @@ def estimate_counts(
     if len(specs) > counts.order:
         raise ConfigError(f"order={n}: the counts hold n-grams up to order {counts.order} only")
     if len(specs) < counts.order:
-        counts = NgramCounts(counts.vocab, counts.tables[: len(specs) + 1], counts.oovs)
-    if int(counts.tables[1].counts.sum()) == 0:
+        counts = NgramCounts(counts.vocab, counts.tables[: len(specs) + 1], counts.oovs,
+                             None if counts.zero_rows is None else counts.zero_rows[: len(specs) + 1])
+    if not any(int(t.counts.sum()) for t in counts.tables[1:]):  # unigrams alone may be missing (SRILM spreads their mass)
         raise EstimationError("no n-gram counts: the counts are empty; give a counts file with 'w1 ... wk<TAB>count' lines")
     held = [counts]
     del counts  # _estimate's list holds the only reference this function had
@@ -214,13 +215,15 @@ def _estimate(held: list, specs: list[OrderSpec], *, unk: bool, log: list | None
     logbuf: list[str] = log if log is not None else []
     voc = counts.vocab
     tables = list(counts.tables)  # ours: an order's counts are dropped from it once read (see release)
+    zero_rows = counts.zero_rows
     del counts
     B = len(voc)
     bos, eos, unk_id = voc.bos_id, voc.eos_id, voc.unk_id
     nonevent = nonevent_mask(voc, unk)
     V = int(B - nonevent.sum())
 
-    in_trie = srilm_trie_rows(tables, N, B)
+    in_trie = srilm_trie_rows(tables, N, B, zero_rows)
+    del zero_rows
 
     # ---- counts used per order (KN-modified below the top order) and the discounts
     def used_counts(k: int) -> np.ndarray:  # made again where needed: one order's array alive at a time
