@@ -258,7 +258,8 @@ class PoseCorpus:
     def from_srilm_text(cls, path: str | Path) -> "PoseCorpus":
         """Read SRILM text with SRILM's rules, as ``motionlm-ngram-count -text`` reads it (words split
         on spaces, tabs and CRs only, empty lines skipped, a leading BOM and explicit ``<s>``/``</s>``
-        at the ends of a line dropped, gzip read transparently). CoM positions are unknown (NaN)."""
+        at the ends of a line dropped, a line of tags only an empty sentence, gzip read
+        transparently). CoM positions are unknown (NaN)."""
         from motionlm._io import open_input, srilm_sentences
 
         path = Path(path)
