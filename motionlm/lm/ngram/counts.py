@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from motionlm._io import WORD_SEPARATORS, split_words, srilm_sentences, text_lines
+from motionlm._io import WORD_SEPARATORS, split_words, srilm_lines, srilm_sentences, text_lines
 from motionlm.errors import CorpusFormatError
 from motionlm.lm import _kernels as kernels
 from motionlm.lm.scoring import BOS, EOS, UNK, Vocabulary
@@ -71,7 +71,7 @@ def encode(sentences: list[list[str]], vocab: Vocabulary, *, per_sentence: bool 
 def pad_sentences(ids: np.ndarray, lengths: np.ndarray, vocab: Vocabulary, *,
                   per_sentence: bool = False) -> tuple[np.ndarray, np.ndarray, int]:
     """:func:`encode` from the word ids of every sentence end to end (``ids``, -1 for a word outside
-    ``vocab``: it becomes <unk>) and the sentences' ``lengths`` (all > 0). ``seq`` is int32 (word
+    ``vocab``: it becomes <unk>) and the sentences' ``lengths`` (0 for an empty sentence, ``<s> </s>``). ``seq`` is int32 (word
     ids), ``sent_end`` int32 below 2**31 positions, else int64. ``per_sentence``: ``sent_end`` holds
     one value per sentence (int64, ascending, the last one ``len(seq)``) instead of one per position,
     as :func:`count_ngrams` takes it with ``per_sentence=True`` (4 bytes a position less)."""
@@ -161,6 +161,32 @@ def count_ngrams(seq: np.ndarray | list, sent_end: np.ndarray | None, order: int
     return tables
 
 
+_TRIE_SPAN = 1 << 22  # rows per step where srilm_trie_rows marks prefixes
+
+
+def srilm_trie_rows(tables: list[CountTable], order: int, base: int, zero_rows: tuple | None = None) -> list[np.ndarray | None]:
+    """Per order k = 1..order, the rows of ``tables[k]`` that SRILM's count trie holds (None: all
+    of them): the n-grams with a count or listed with count 0 (``zero_rows``, NgramCounts'), and
+    every prefix of one (a trie node made on the way to it, count 0 where a counts file lacks it).
+    The suffixes our tables add to be closed under suffixes (count 0) are not in it, nor unigrams
+    of vocabulary words never counted. Index 0 is None (the empty context)."""
+    out: list[np.ndarray | None] = [None] * (order + 1)
+    child = None  # the rows of order k + 1 in the trie (None: all)
+    for k in range(order, 0, -1):
+        t = tables[k]
+        m = t.counts > 0
+        if zero_rows is not None and zero_rows[k] is not None:
+            m |= zero_rows[k]
+        if k < order:  # the prefixes of the next order's trie rows
+            hi = tables[k + 1].keys
+            for r0 in range(0, len(hi), _TRIE_SPAN):
+                kc = hi[r0:r0 + _TRIE_SPAN]
+                m[(kc if child is None else kc[child[r0:r0 + _TRIE_SPAN]]) // base] = True
+        child = None if m.all() else m
+        out[k] = child
+    return out
+
+
 def kn_modified_counts(tables: list[CountTable], k: int, nonevent: np.ndarray, base: int) -> np.ndarray:
     """SRILM's Kneser-Ney count modification of order k (< N): the number of distinct (k+1)-grams
     x·g with a positive count, except for n-grams starting with a non-event word (``nonevent``: a
@@ -229,13 +255,20 @@ def read_text(path: str | os.PathLike) -> tuple[list[list[str]], int]:
     carriage returns (so CRLF files read as LF files), empty lines ignored, a UTF-8 BOM at the
     start of the file removed, gzip (by magic bytes) and ``-`` (standard input) read transparently.
     An explicit ``<s>`` first or ``</s>`` last on a line is dropped, since SRILM adds them only where
-    they are missing (in mid-line they stay ordinary words).
+    they are missing (in mid-line they stay ordinary words); a line of tags only is an empty sentence.
 
     Returns (sentences, number of lines). Raises CorpusFormatError naming the file and line for a
     missing, binary or undecodable file.
     """
     text = _input_text(path, "SRILM text: one sentence per line")
     return [ws for _, ws in srilm_sentences(text)], len(text_lines(text))
+
+
+def read_text_lines(path: str | os.PathLike) -> tuple[list[list[str]], list[list[str]]]:
+    """``ngram -ppl``'s reading of ``path``: (the words of every non-empty line as written, which
+    ``-debug 1`` echoes, tags included; its sentence, as :func:`read_text` returns it)."""
+    rows = srilm_lines(_input_text(path, "SRILM text: one sentence per line"))
+    return [words for _, words, _ in rows], [ws for _, _, ws in rows]
 
 
 def read_vocab(path: str | os.PathLike) -> list[str]:
@@ -257,6 +290,9 @@ class NgramCounts:
     vocab: Vocabulary
     tables: list[CountTable]
     oovs: int = 0
+    #: per order (index 0: None), a bool mask of the rows a counts file lists with count 0, or None
+    #: where it lists none (SRILM keeps such lines as nodes of its count trie: srilm_trie_rows)
+    zero_rows: tuple | None = None
 
     @property
     def order(self) -> int:
@@ -315,7 +351,7 @@ def count_text(path: str | os.PathLike, order: int, vocab_words: list[str] | Non
     line_of -= tmp == 0  # the line of every word: the line ends before it
     lengths = np.bincount(line_of[keep], minlength=len(ends)).astype(np.int64)
     del line_of
-    lengths = lengths[lengths > 0]
+    lengths = lengths[ends > starts]  # every non-empty line is a sentence, a line of tags only an empty one
     # ---- the vocabulary and the final ids
     if vocab_words is not None and PAUSE in first_seen and np.any(tmp[keep] == first_seen[PAUSE]):
         vocab_words = list(vocab_words) + [PAUSE]
@@ -386,7 +422,17 @@ def read_counts(path: str | os.PathLike, order: int, *, vocab_words: list[str] |
             oovs = int(cnt[ids[:, 0] == unk].sum()) if len(ids) else 0
         ids_by_order.append(ids)
         counts_by_order.append(cnt)
-    return NgramCounts(voc, tables_from_ngrams(ids_by_order, counts_by_order, B), oovs)
+    tables = tables_from_ngrams(ids_by_order, counts_by_order, B)
+    zero_rows: list[np.ndarray | None] = [None]  # the lines of count 0: nodes of SRILM's count trie
+    for k in range(1, order + 1):
+        rows = _rows_of(tables, ids_by_order[k][counts_by_order[k] == 0], B)
+        rows = rows[tables[k].counts[rows] == 0]
+        m = None
+        if len(rows):
+            m = np.zeros(len(tables[k]), dtype=bool)
+            m[rows] = True
+        zero_rows.append(m)
+    return NgramCounts(voc, tables, oovs, tuple(zero_rows) if any(m is not None for m in zero_rows) else None)
 
 
 def tables_from_ngrams(ids_by_order: list, counts_by_order: list, base: int) -> list[CountTable]:
@@ -406,25 +452,26 @@ def tables_from_ngrams(ids_by_order: list, counts_by_order: list, base: int) -> 
     c1 = np.bincount(ids_by_order[1][:, 0], weights=counts_by_order[1], minlength=base).astype(np.int64) if order else None
     tables.append(CountTable(1, np.arange(base, dtype=np.int64), c1, np.zeros(base, np.int64), base))
     for k in range(2, order + 1):
-        def rows_of(ids: np.ndarray, j: int) -> np.ndarray:
-            r = ids[:, 0].astype(np.int64)
-            for m in range(2, j + 1):
-                r = np.searchsorted(tables[m].keys, r * base + ids[:, m - 1])
-            return r
-
         S = sets[k]
-        par = rows_of(S[:, :-1], k - 1) if len(S) else np.zeros(0, np.int64)
+        par = _rows_of(tables, S[:, :-1], base) if len(S) else np.zeros(0, np.int64)
         keys = par * base + S[:, -1]
         perm = np.argsort(keys, kind="stable")
         keys, S = keys[perm], S[perm]
-        suffix = rows_of(S[:, 1:], k - 1) if len(S) else np.zeros(0, np.int64)
+        suffix = _rows_of(tables, S[:, 1:], base) if len(S) else np.zeros(0, np.int64)
         counts = np.zeros(len(keys), dtype=np.int64)
         ids = ids_by_order[k]
         if len(ids):
-            kk = rows_of(ids[:, :-1], k - 1) * base + ids[:, -1]
-            np.add.at(counts, np.searchsorted(keys, kk), counts_by_order[k])
+            np.add.at(counts, np.searchsorted(keys, _rows_of(tables, ids[:, :-1], base) * base + ids[:, -1]), counts_by_order[k])
         tables.append(CountTable(k, keys, counts, suffix, base))
     return tables
+
+
+def _rows_of(tables: list[CountTable], ids: np.ndarray, base: int) -> np.ndarray:
+    """The rows of the n-grams ``ids`` ((n, j), each one in ``tables[j]``) in ``tables[j]``."""
+    r = ids[:, 0].astype(np.int64)
+    for m in range(2, ids.shape[1] + 1):
+        r = np.searchsorted(tables[m].keys, r * base + ids[:, m - 1])
+    return r
 
 
 def write_counts(counts: NgramCounts, path: str | os.PathLike) -> Path:
@@ -437,9 +484,10 @@ def write_counts(counts: NgramCounts, path: str | os.PathLike) -> Path:
     B = len(voc)
     toks = voc.tokens
     rows: list[tuple[tuple[bytes, ...], str]] = []
+    trie = srilm_trie_rows(tables, counts.order, B, counts.zero_rows)  # zero counts too: prefixes a counts file lacked
     for k in range(1, counts.order + 1):
         t = tables[k]
-        nz = np.flatnonzero(t.counts > 0)
+        nz = np.arange(len(t)) if trie[k] is None else np.flatnonzero(trie[k])
         ids = ngram_ids(tables, k, nz, B)
         for row, c in zip(ids.tolist(), t.counts[nz].tolist()):
             words = tuple(toks[x] for x in row)
@@ -459,4 +507,5 @@ def write_vocab(vocab_words, path: str | os.PathLike) -> Path:
 
 __all__ = ["write_counts", "write_vocab", "read_counts", "read_vocab", "count_sentences", "tables_from_ngrams",
            "NgramCounts", "split_words", "WORD_SEPARATORS", "PAUSE", "BOS", "EOS", "UNK", "MAX_ORDER", "CountTable",
-           "build_vocabulary", "encode", "pad_sentences", "count_text", "TextStats", "count_ngrams", "kn_modified_counts", "first_words", "ngram_ids", "read_text"]
+           "build_vocabulary", "encode", "pad_sentences", "count_text", "TextStats", "count_ngrams", "kn_modified_counts", "first_words", "ngram_ids", "read_text",
+           "read_text_lines", "srilm_trie_rows"]
