@@ -28,6 +28,9 @@ gait_references:
       grf: ${paths.shared_dir}/data/real/opensim/rajagopal_walk_grf.mot
 
 hydra:
+  callbacks:
+    exit_code:            # after a multirun: a line per job whose configuration was refused (recorded); exit 1
+      _target_: motionlm.pipeline.jobs.SweepExitCode
   run:
     dir: ${paths.root_dir}/outputs/prepare/${now:%Y-%m-%d_%H-%M-%S}
   sweep:

@@ -16,6 +16,9 @@ defaults:
   - model: ngram
 
 hydra:
+  callbacks:
+    exit_code:            # after a multirun: a line per job whose configuration was refused (recorded); exit 1
+      _target_: motionlm.pipeline.jobs.SweepExitCode
   run:
     dir: ${paths.root_dir}/outputs/walk/${task.name}/${now:%Y-%m-%d_%H-%M-%S}
   sweep:

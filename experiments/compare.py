@@ -16,9 +16,11 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
 import motionlm.pipeline.schema  # noqa: F401  (the typed configs; $PROJECT_ROOT)
+from motionlm.pipeline.jobs import one_line_errors
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="compare")
+@one_line_errors
 def main(cfg: DictConfig) -> None:
     from motionlm._io import atomic_write_text
     from motionlm.pipeline.jobs import app_config, compare_runs

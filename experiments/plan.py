@@ -21,16 +21,21 @@ import hydra
 from omegaconf import DictConfig
 
 import motionlm.pipeline.schema  # noqa: F401  (the typed configs; $PROJECT_ROOT)
+from motionlm.pipeline.jobs import one_line_errors
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="plan")
-def main(cfg: DictConfig) -> float:
+@one_line_errors
+def main(cfg: DictConfig) -> float | None:
     from motionlm._io import atomic_write_json
     from motionlm.pipeline.jobs import exit_failed, plan_inputs, start_app_run
     from motionlm.pipeline.plan import motion_task, plan_motion_inputs, run_plan, write_plan_motion
     from motionlm.planning.plan import Plan
 
-    typed, run_dir, plain = start_app_run(cfg, "plan")
+    started = start_app_run(cfg, "plan")
+    if started is None:  # a multirun job's bad configuration, recorded as its failure
+        return None
+    typed, run_dir, plain = started
     task, note = typed.task, None
     if typed.motion:
         scorer, translation, catalogue, used, durations_s = plan_motion_inputs(plain)

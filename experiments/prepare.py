@@ -14,26 +14,24 @@ All logic is in motionlm.pipeline.prepare.run_prepare. Plan on this corpus with
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import hydra
-from hydra.core.hydra_config import HydraConfig
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
 import motionlm.pipeline.schema  # noqa: F401  (the typed configs; $PROJECT_ROOT)
+from motionlm.pipeline.jobs import one_line_errors
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="prepare")
+@one_line_errors
 def main(cfg: DictConfig) -> None:
-    from motionlm._io import atomic_write_text
-    from motionlm.pipeline.jobs import app_config
+    from motionlm.pipeline.jobs import start_app_run
     from motionlm.pipeline.prepare import run_prepare
     from motionlm.prepare import plausibility_text
 
-    app_config(cfg, "prepare")
-    run_dir = Path(HydraConfig.get().runtime.output_dir)
-    atomic_write_text(run_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
-    plain = OmegaConf.to_container(cfg, resolve=True)
+    started = start_app_run(cfg, "prepare")
+    if started is None:  # a multirun job's bad configuration, recorded as its failure
+        return
+    _, run_dir, plain = started
     result = run_prepare({k: v for k, v in plain.items() if k != "paths"}, run_dir)
     s = result.summary
     print(plausibility_text(result.plausibility), end="")

@@ -17,9 +17,11 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
 import motionlm.pipeline.schema  # noqa: F401  (the typed configs; $PROJECT_ROOT)
+from motionlm.pipeline.jobs import one_line_errors
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="reproduce")
+@one_line_errors
 def main(cfg: DictConfig) -> None:
     import torch
 

@@ -9,26 +9,23 @@ value exits 1 with one line.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import hydra
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
 import motionlm.pipeline.schema  # noqa: F401  (the typed configs; $PROJECT_ROOT)
+from motionlm.pipeline.jobs import one_line_errors
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="sample")
+@one_line_errors
 def main(cfg: DictConfig) -> None:
-    from hydra.core.hydra_config import HydraConfig
-
-    from motionlm._io import atomic_write_text
-    from motionlm.pipeline.jobs import app_config
+    from motionlm.pipeline.jobs import start_app_run
     from motionlm.pipeline.sample import run_sample
 
-    app_config(cfg, "sample")
-    run_dir = Path(HydraConfig.get().runtime.output_dir)
-    atomic_write_text(run_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
-    plain = OmegaConf.to_container(cfg, resolve=True)
+    started = start_app_run(cfg, "sample")
+    if started is None:  # a multirun job's bad configuration, recorded as its failure
+        return
+    _, run_dir, plain = started
     m = run_sample({k: v for k, v in plain.items() if k != "paths"}, run_dir)
     row = m["sampling"]
     print(f"{m['n']} sentences from {row['model']}: JS(support poses) {row['js_support_families']:.4f}, "

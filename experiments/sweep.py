@@ -24,9 +24,11 @@ import hydra
 from omegaconf import DictConfig, OmegaConf
 
 import motionlm.pipeline.schema  # noqa: F401  (the typed configs; $PROJECT_ROOT)
+from motionlm.pipeline.jobs import one_line_errors
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="sweep")
+@one_line_errors
 def main(cfg: DictConfig) -> float:
     from motionlm._io import atomic_write_text
     from motionlm.pipeline.jobs import cv_app_run, exit_failed, recorded_sweep_job

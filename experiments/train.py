@@ -17,12 +17,14 @@ import hydra
 from omegaconf import DictConfig, OmegaConf
 
 import motionlm.pipeline.schema  # noqa: F401  (the typed configs; $PROJECT_ROOT)
+from motionlm.pipeline.jobs import one_line_errors
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="train")
+@one_line_errors
 def main(cfg: DictConfig) -> float:
     from motionlm._io import atomic_write_text
-    from motionlm.pipeline.jobs import cv_app_run, exit_failed, train_job
+    from motionlm.pipeline.jobs import cv_app_run, exit_failed, recorded_sweep_job, train_job
     from motionlm.study.jobs import FAILURE_ERROR, failure_kind
 
     run = cv_app_run(cfg, "train")  # a multirun's folder gets the grid's HParams summary, rewritten after each job
@@ -30,7 +32,8 @@ def main(cfg: DictConfig) -> float:
         return math.inf
     atomic_write_text(run.run_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True))
     plain = OmegaConf.to_container(cfg, resolve=True)
-    outcome = train_job({k: v for k, v in plain.items() if k != "paths"}, run.run_dir, sweep_dir=run.sweep_dir)
+    outcome = recorded_sweep_job({k: v for k, v in plain.items() if k != "paths"}, run.run_dir, job=train_job,
+                                 sweep_dir=run.sweep_dir)  # a failure is recorded; a multirun goes on
     run.report(outcome)
     if not run.multirun and (outcome.status != "ok" or failure_kind(outcome.metrics) == FAILURE_ERROR):
         exit_failed(f"train failed: {outcome.metrics.get('error')}")

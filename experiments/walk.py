@@ -19,15 +19,20 @@ import hydra
 from omegaconf import DictConfig
 
 import motionlm.pipeline.schema  # noqa: F401  (the typed configs; $PROJECT_ROOT)
+from motionlm.pipeline.jobs import one_line_errors
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="walk")
+@one_line_errors
 def main(cfg: DictConfig) -> None:
     from motionlm.pipeline.jobs import exit_failed, start_app_run
     from motionlm.pipeline.plan import motion_task, plan_motion_inputs
     from motionlm.pipeline.walk import run_walk, write_walk
 
-    typed, run_dir, plain = start_app_run(cfg, "walk")
+    started = start_app_run(cfg, "walk")
+    if started is None:  # a multirun job's bad configuration, recorded as its failure
+        return
+    typed, run_dir, plain = started
     scorer, translation, catalogue, used, durations_s = plan_motion_inputs(plain)
     task, note = motion_task(typed.task) if typed.motion else (typed.task, None)
     if note:

@@ -295,6 +295,9 @@ class PoseCorpus:
                 obj = json.loads(Path(path_or_obj).read_text(encoding="utf-8"))
             except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
                 raise CorpusFormatError(f"{where}: cannot read PoseCorpus JSON: {exc}") from exc
+        if not isinstance(obj, Mapping):
+            raise CorpusFormatError(f"{where}: not a motionlm.PoseCorpus JSON file (a JSON {type(obj).__name__}, "
+                                    "expected an object with format, version and sentences)")
         if obj.get("format") != "motionlm.PoseCorpus":
             raise CorpusFormatError(f"{where}: not a motionlm.PoseCorpus JSON file (format={obj.get('format')!r})")
         if obj.get("version") != CORPUS_FORMAT_VERSION:

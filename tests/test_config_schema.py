@@ -191,3 +191,59 @@ def test_a_bad_value_in_a_multirun_is_a_recorded_failure_and_a_non_zero_exit(tmp
     good = json.loads((tmp_path / "sw" / "corpus.source=srilm_text,cv.n_folds=2,model.order=2,model.smoothing=wb" / "metrics.json").read_text())
     assert good["status"] == "ok"
     assert "FAILED" in done.stderr and "not SRILM's refusal" in done.stderr
+
+
+# ---- values that would run another experiment than the one asked for (the cfg-fuzz sweep) ---------
+
+#: (app, overrides, a piece of the message): each is accepted by the types but is silently ignored
+#: or replaced where it is not refused
+IGNORED_OR_WRONG = [
+    ("sweep", ["corpus.path=corpus.txt"], "corpus.path=corpus.txt: corpus.source=default generates"),
+    ("plan", ["corpus.n_motions=30"], "corpus.n_motions=30: only corpus.source=synthetic"),
+    ("sample", ["corpus.source=srilm_text", "corpus.path=c.txt", "corpus.seed=3"], "corpus.seed=3"),
+    ("train", ["corpus.source=synthetic", "corpus.n_motions=20", "corpus.path=c.txt"], "corpus.path=c.txt"),
+    ("walk", ["events.0.extra_m=2"], "extra_m is not read by a window_ends event"),
+    ("walk", ["events=[{at_m: 1.0, kind: walk_extended, extra_m: 1.0, limb: LH}]"], "limb is not read"),
+    ("walk", ["events=[{at_m: 30.0, kind: window_ends, limb: RH, early_m: 0.5}]"], "is never seen: the walk ends at 6 m"),
+    ("reproduce", ["stages=[]"], "give at least one stage"),
+    ("reproduce", ["+models.bogus.kind=ngram"], "unknown model(s) ['bogus']"),
+    ("reproduce", ["model@models.lstm=transformer"], "models.lstm: expected the lstm configuration"),
+    ("reproduce", ["sampling.temperature=inf"], "temperature a finite number"),
+    ("compare", ["planning_suite.seed=-1"], "planning.seed must be >= 0"),
+]
+
+
+@pytest.mark.parametrize("app, overrides, message", IGNORED_OR_WRONG, ids=[" ".join(c[1])[:40] for c in IGNORED_OR_WRONG])
+def test_a_value_that_would_be_ignored_is_refused_before_any_work(app, overrides, message):
+    with pytest.raises(ConfigError) as exc:
+        _typed(app, overrides)
+    assert message in str(exc.value) and len(str(exc.value).splitlines()) == 1
+
+
+def test_a_walk_event_after_an_extension_of_the_walk_is_seen():
+    typed = _typed("walk", ["events=[{at_m: 2.0, kind: walk_extended, extra_m: 2.0}, "
+                            "{at_m: 7.0, kind: window_ends, limb: RH, early_m: 0.5}]"])
+    assert [e.at_m for e in typed.events] == [2.0, 7.0]
+
+
+def test_the_inputs_a_config_names_are_checked_before_any_work(tmp_path):
+    from motionlm.pipeline.jobs import check_inputs
+
+    (tmp_path / "empty").mkdir()
+    arpa = tmp_path / "lm.arpa"
+    arpa.write_text("\\data\\\n")
+    cases = [
+        ("plan", [f"model.arpa={tmp_path / 'missing.arpa'}"], "model.arpa="),
+        ("plan", ["model.arpa=''"], "model.arpa='': no such file"),
+        ("sample", [f"model.from_run={tmp_path / 'empty'}"], "no saved model there"),
+        ("plan", ["model=lstm", f"model.checkpoint={tmp_path / 'missing.pt'}"], "model.checkpoint="),
+        ("plan", ["model=mixture", f"+model.components.a.from_run={tmp_path / 'nope'}"], "no such directory"),
+        ("sweep", [f"model.arpa={arpa}"], "cross-validation fits the model on each fold"),
+        ("train", ["corpus.source=srilm_text", f"corpus.path={tmp_path / 'missing.txt'}"], "no such file"),
+        ("plan", ["corpus.source=prepare", f"corpus.path={tmp_path / 'empty'}"], "no corpus.json there"),
+        ("prepare", ["data=folder", f"data.path={tmp_path / 'missing'}"], "no such folder"),
+    ]
+    for app, overrides, message in cases:
+        with pytest.raises(ConfigError, match=message.replace("(", r"\(")):
+            check_inputs(_typed(app, overrides), app)
+    check_inputs(_typed("plan", [f"model.arpa={arpa}"]), "plan")  # there: read (and checked) by the run

@@ -116,10 +116,37 @@ def test_a_sweep_with_a_bad_input_file_exits_non_zero_with_a_summary(corpus_path
 
 
 def test_a_single_sweep_job_that_fails_exits_one_with_one_line(tmp_path):
-    proc = _app("sweep.py", "corpus.source=srilm_text", f"corpus.path={tmp_path / 'nope.txt'}",
+    (tmp_path / "nope.json").write_text("a b c\n")  # there, but not a PoseCorpus JSON file: found by the job
+    proc = _app("sweep.py", "corpus.source=json", f"corpus.path={tmp_path / 'nope.json'}",
                 "tensorboard=false", f"hydra.run.dir={tmp_path / 'run'}", timeout=120)
     assert proc.returncode == 1
     assert [ln for ln in proc.stderr.splitlines() if ln.startswith("sweep failed:")], proc.stderr[-2000:]
     assert "Traceback" not in proc.stderr
     m = _strict_loads((tmp_path / "run" / "metrics.json").read_text())
-    assert m["failure"] == "error" and "nope.txt" in m["error"]
+    assert m["failure"] == "error" and "nope.json" in m["error"]
+    missing = _app("sweep.py", "corpus.source=srilm_text", f"corpus.path={tmp_path / 'nope.txt'}",
+                   f"hydra.run.dir={tmp_path / 'run2'}", timeout=120)  # not there: refused before any work
+    assert missing.returncode == 1 and "Traceback" not in missing.stderr
+    assert missing.stderr.strip().splitlines()[-1].startswith("configuration error: corpus.path="), missing.stderr[-2000:]
+    assert not (tmp_path / "run2" / "metrics.json").exists()
+
+
+def test_a_file_that_does_not_read_ends_plan_and_train_with_one_line(tmp_path):
+    bad = tmp_path / "list.json"
+    bad.write_text("[1, 2, 3]")  # JSON, but not a PoseCorpus: CorpusFormatError, no AttributeError
+    for app, extra in (("plan.py", ()), ("train.py", ("model.epochs=1", "cv.n_folds=2", "full_model=false"))):
+        proc = _app(app, "corpus.source=json", f"corpus.path={bad}", *extra, f"hydra.run.dir={tmp_path / app}",
+                    timeout=180)
+        last = proc.stderr.strip().splitlines()[-1]
+        assert proc.returncode == 1 and "Traceback" not in proc.stderr, proc.stderr[-2000:]
+        assert "CorpusFormatError" in last and "list.json: not a motionlm.PoseCorpus JSON file" in last, last
+
+
+def test_a_bad_job_in_a_plan_multirun_is_recorded_and_the_others_run(tmp_path):
+    proc = _app("plan.py", "-m", "planner.cell_m=-1,0.01", "planner.max_iterations=2000",
+                f"hydra.sweep.dir={tmp_path}", timeout=180)
+    assert proc.returncode == 1 and "Traceback" not in proc.stderr, proc.stderr[-2000:]
+    bad = _strict_loads((tmp_path / "0" / "metrics.json").read_text())
+    assert bad["status"] == "failed" and bad["failure"] == "error" and "planner.cell_m" in bad["error"]
+    assert _strict_loads((tmp_path / "1" / "metrics.json").read_text())["status"] == "ok"
+    assert "1 job(s) failed" in proc.stderr

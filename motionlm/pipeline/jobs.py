@@ -69,9 +69,10 @@ def _cv_settings(cfg: Mapping) -> CVSettings:
 
 def _job_model(cfg: Mapping) -> dict:
     model_cfg = dict(_require(cfg, "model"))
-    if model_cfg.get("from_run"):
-        raise ConfigError(f"model.from_run={model_cfg['from_run']}: a saved model is for planning "
-                          "(experiments/plan.py); cross-validation fits the model on each fold")
+    for key in ("from_run", "arpa", "checkpoint"):
+        if model_cfg.get(key):
+            raise ConfigError(f"model.{key}={model_cfg[key]}: a saved model is for planning and sampling "
+                              "(experiments/plan.py, sample.py); cross-validation fits the model on each fold")
     check_model_config(model_cfg)  # fail before any fold on a bad key
     return model_cfg
 
@@ -143,15 +144,80 @@ def exit_failed(line: str, code: int = 1) -> NoReturn:
     sys.exit(code)
 
 
+def one_line_errors(main: Callable) -> Callable:
+    """An app's ``main`` (under ``@hydra.main``) whose user errors end it with one line and exit
+    status 1 (:func:`exit_failed`) instead of a traceback: any :class:`motionlm.errors.MotionLMError`
+    raised once the work has started (a file that does not read, a corpus too small for the folds).
+    Hydra finds the app's ``conf/`` through ``__wrapped__``."""
+    import functools
+
+    from motionlm.errors import MotionLMError
+
+    @functools.wraps(main)
+    def wrapped(cfg: Any) -> Any:
+        try:
+            return main(cfg)
+        except MotionLMError as exc:
+            exit_failed(f"error: {type(exc).__name__}: {exc}")
+
+    return wrapped
+
+
+def _check_model_files(model: Any, where: str) -> None:
+    if model is None:
+        return
+    get = model.get if isinstance(model, Mapping) else (lambda k, d=None: getattr(model, k, d))
+    for key, what in (("arpa", "an ARPA back-off model file"), ("checkpoint", "a checkpoint file (model.pt)")):
+        path = get(key)
+        if path is not None and (path == "" or not Path(str(path)).is_file()):
+            raise ConfigError(f"{where}.{key}={path!r}: no such file (give {what}, or null to fit the model)")
+    run = get("from_run")
+    if run is not None:
+        if run == "":
+            raise ConfigError(f"{where}.from_run='': give a run directory with a saved model, or null")
+        saved_model_dir(run)  # ConfigError: no such directory, or no saved model there
+    for name, component in (get("components") or {}).items():
+        _check_model_files(component, f"{where}.components.{name}")
+
+
+def check_inputs(typed: Any, app: str) -> None:
+    """ConfigError now, before any work, for a file or folder a typed app config names that is
+    not there: the corpus file (``corpus.source=srilm_text|json``) or prepare run directory (its
+    corpus.json), the prepare app's ``data.path`` (data=folder), a model's ``arpa``, ``checkpoint``
+    or ``from_run`` (a run with a saved model; the mixture's components too); in a
+    cross-validation app (sweep, train) any saved model."""
+    from motionlm._config import to_plain
+
+    corpus = getattr(typed, "corpus", None)
+    if isinstance(corpus, CorpusSpec) and corpus.source in ("srilm_text", "json") and not Path(corpus.path).is_file():
+        raise ConfigError(f"corpus.path={corpus.path}: no such file (corpus.source={corpus.source} reads "
+                          f"{'an SRILM text file' if corpus.source == 'srilm_text' else 'a PoseCorpus JSON file'})")
+    if isinstance(corpus, CorpusSpec) and corpus.source == "prepare" and not (Path(corpus.path) / "corpus.json").is_file():
+        raise ConfigError(f"corpus.path={corpus.path}: no corpus.json there (corpus.source=prepare takes the run "
+                          "directory of experiments/prepare.py)")
+    data = getattr(typed, "data", None)
+    if getattr(data, "source", None) == "folder" and not Path(data.path).is_dir():
+        raise ConfigError(f"data.path={data.path}: no such folder (data=folder reads every recording in a folder)")
+    models = ({f"models.{k}": v for k, v in typed.models.items()} if hasattr(typed, "models")
+              else {"model": getattr(typed, "model", None)})
+    for where, model in models.items():
+        if app in ("sweep", "train") and model is not None:
+            _job_model({"model": to_plain(model)})
+        _check_model_files(model, where)
+
+
 def app_config(cfg: Any, app: str, *, run_dir: str | Path | None = None, multirun: bool = False) -> Any:
-    """The typed, checked config of an app (:func:`motionlm.pipeline.schema.typed_config`). A bad
-    value ends the app with one line and exit status 1; in a multirun job (``multirun`` with its
-    ``run_dir``) it is recorded as the job's failure instead (metrics.json ``failure: error``, so
-    the sweep goes on and its SweepExitCode summary exits 1), and None is returned."""
+    """The typed, checked config of an app (:func:`motionlm.pipeline.schema.typed_config`, then
+    :func:`check_inputs`). A bad value ends the app with one line and exit status 1; in a multirun
+    job (``multirun`` with its ``run_dir``) it is recorded as the job's failure instead
+    (metrics.json ``failure: error``, so the sweep goes on and its SweepExitCode summary exits 1),
+    and None is returned."""
     from motionlm.pipeline.schema import typed_config
 
     try:
-        return typed_config(cfg, app)
+        typed = typed_config(cfg, app)
+        check_inputs(typed, app)
+        return typed
     except ConfigError as exc:
         if multirun and run_dir is not None:
             log.error("%s: configuration error: %s", run_dir, exc)
@@ -160,17 +226,35 @@ def app_config(cfg: Any, app: str, *, run_dir: str | Path | None = None, multiru
         exit_failed(f"configuration error: {exc}")
 
 
-def start_app_run(cfg: Any, app: str) -> tuple[Any, Path, dict]:
+def _checked_start(cfg: Any, app: str) -> tuple[Any, Path, bool]:
+    """(typed config, Hydra run directory, whether this is a multirun job) at the start of an app;
+    the typed config is None, after one line, where a multirun job's configuration is bad and
+    recorded as its failure (:func:`app_config`)."""
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+
+    hc = HydraConfig.get()
+    run_dir = Path(hc.runtime.output_dir)
+    multirun = hc.mode == RunMode.MULTIRUN
+    typed = app_config(cfg, app, run_dir=run_dir, multirun=multirun)
+    if typed is None:
+        print(f"{run_dir}: failed (configuration error)")
+    return typed, run_dir, multirun
+
+
+def start_app_run(cfg: Any, app: str) -> tuple[Any, Path, dict] | None:
     """An app's (typed config, Hydra run directory, plain resolved config), with ``config.yaml``
     (the resolved config and its provenance) written into the run directory first: the start of
-    experiments/plan.py and walk.py. A bad value exits 1 with one line (:func:`app_config`)."""
-    from hydra.core.hydra_config import HydraConfig
+    experiments/plan.py, walk.py, sample.py and prepare.py. A bad value exits 1 with one line
+    (:func:`app_config`); in a multirun it is recorded as the job's failure and None is returned
+    (the app returns; the ``SweepExitCode`` callback of its conf/ exits 1 at the end)."""
     from omegaconf import OmegaConf
 
     from motionlm._io import atomic_write_text, provenance
 
-    typed = app_config(cfg, app)
-    run_dir = Path(HydraConfig.get().runtime.output_dir)
+    typed, run_dir, _ = _checked_start(cfg, app)
+    if typed is None:
+        return None
     atomic_write_text(run_dir / "config.yaml", OmegaConf.to_yaml(cfg, resolve=True) +
                       "# provenance: " + str(provenance(int(cfg.seed))) + "\n")
     return typed, run_dir, OmegaConf.to_container(cfg, resolve=True)
@@ -196,14 +280,11 @@ def cv_app_run(cfg: Any, app: str) -> CVAppRun | None:
     and recorded as its failure) and its run and sweep folders. The HParams summary is kept in
     Hydra's sweep folder in a multirun, or when the run lies inside it (sweep.py's single runs)."""
     from hydra.core.hydra_config import HydraConfig
-    from hydra.types import RunMode
 
-    hc = HydraConfig.get()
-    run_dir = Path(hc.runtime.output_dir)
-    multirun = hc.mode == RunMode.MULTIRUN
-    if app_config(cfg, app, run_dir=run_dir, multirun=multirun) is None:
-        print(f"{run_dir}: failed (configuration error)")
+    typed, run_dir, multirun = _checked_start(cfg, app)
+    if typed is None:
         return None
+    hc = HydraConfig.get()
     return CVAppRun(run_dir, multirun, tensorboard_sweep_dir(run_dir, Path(hc.runtime.cwd, hc.sweep.dir),
                                                              multirun=multirun))
 
@@ -215,14 +296,15 @@ def _kind_of(cfg: Any) -> str:
         return "unknown"
 
 
-def recorded_sweep_job(cfg: Mapping, run_dir: str | Path, **kwargs: Any) -> JobOutcome:
-    """:func:`sweep_job`, with any exception of the job recorded instead of raised
+def recorded_sweep_job(cfg: Mapping, run_dir: str | Path, *, job: Callable[..., JobOutcome] | None = None,
+                       **kwargs: Any) -> JobOutcome:
+    """:func:`sweep_job` (or ``job``: :func:`train_job`), with any exception of the job recorded instead of raised
     (:func:`motionlm.study.jobs.record_job_error`: ``status: failed``, ``failure: error``, the
     exception's type and message). SRILM's refusals are failed folds inside a normal result
     (``failure_kind`` = ``"estimation"``). KeyboardInterrupt and SystemExit still propagate."""
     run_dir = Path(run_dir)
     try:
-        outcome = sweep_job(cfg, run_dir, **kwargs)
+        outcome = (job or sweep_job)(cfg, run_dir, **kwargs)
     except Exception as exc:  # noqa: BLE001 -- every job failure is recorded, then reported
         log.error("%s: job failed: %s: %s", run_dir, type(exc).__name__, exc)
         model = cfg.get("model") if isinstance(cfg.get("model"), Mapping) else {}
@@ -426,7 +508,9 @@ def compare_planning(df, models, out_dir: str | Path, settings: Mapping) -> dict
     if len(specs) != 1:
         raise ConfigError(f"compare planning=true: the models were fitted on {len(specs)} different corpora; "
                           "compare one corpus at a time (corpus_sha256=<prefix>)")
-    spec = CorpusSpec.from_mapping({k: v for k, v in next(iter(specs)) if k in ("source", "path", "seed", "n_motions")})
+    recorded = dict(next(iter(specs)))  # corpus.n_motions there is the corpus's size, a spec field only for synthetic
+    spec = CorpusSpec.from_mapping({k: v for k, v in recorded.items() if k in ("source", "path", "seed")
+                                    or (k == "n_motions" and recorded.get("source") == "synthetic")})
     corpus, catalogue = load_corpus_and_catalogue(spec)
     mixture = None
     if st.judge == "mixture":
@@ -510,4 +594,4 @@ def plan_inputs(cfg: Mapping) -> tuple[Scorer, TranslationModel, object | None, 
 
 __all__ = ["sweep_job", "recorded_sweep_job", "sweep_failures", "report_sweep", "SweepExitCode", "exit_failed",
            "model_description", "train_job", "tensorboard_sweep_dir", "compare_runs", "plan_inputs", "model_inputs", "ensure_full_model",
-           "FULL_MODEL_DIR", "app_config", "fit_full_model", "CVAppRun", "cv_app_run"]
+           "FULL_MODEL_DIR", "app_config", "check_inputs", "one_line_errors", "fit_full_model", "CVAppRun", "cv_app_run"]

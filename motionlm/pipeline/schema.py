@@ -174,6 +174,17 @@ class WalkApp(_PlanningApp):
     motion: bool = True
     animation: bool = True
 
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        end_m = self.task.distance_m  # an event the walk never reaches would be silently ignored
+        for e in sorted(self.events, key=lambda e: e.at_m):
+            if e.at_m >= end_m:
+                raise ConfigError(f"events: the event at at_m={e.at_m:g} m ({e.describe()}) is never seen: the walk "
+                                  f"ends at {end_m:g} m (task {self.task.name}.distance_m"
+                                  f"{' plus the walk_extended events before it' if end_m != self.task.distance_m else ''})")
+            if e.kind == "walk_extended":
+                end_m += e.extra_m
+
 
 @dataclass(frozen=True, kw_only=True)
 class SampleApp:
@@ -230,6 +241,8 @@ class CompareApp:
             raise ConfigError("runs: give at least one folder to scan")
 
 
+#: the models of the reproduce job (``models.<name>``, each of kind ``<name>``)
+REPRODUCE_MODELS = ("ngram", "lstm", "transformer")
 REPRODUCE_STAGES = ("table1", "table2", "plans", "neural", "sampling", "planning", "learning_curve")
 
 
@@ -295,8 +308,8 @@ class SamplingSettings:
     max_length: int = 200
 
     def __post_init__(self) -> None:
-        if self.n < 1 or self.max_length < 1 or not self.temperature > 0:
-            raise ConfigError(f"sampling: n and max_length must be >= 1 and temperature > 0, got {self}")
+        if self.n < 1 or self.max_length < 1 or not 0 < self.temperature < float("inf"):
+            raise ConfigError(f"sampling: n and max_length must be >= 1 and temperature a finite number > 0, got {self}")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -352,6 +365,16 @@ class ReproduceApp:
         bad = sorted(set(self.stages) - set(REPRODUCE_STAGES))
         if bad:
             raise ConfigError(f"stages: unknown stage(s) {bad}; known: {list(REPRODUCE_STAGES)}")
+        if not self.stages:
+            raise ConfigError(f"stages=[]: give at least one stage of {list(REPRODUCE_STAGES)}")
+        unknown = sorted(set(self.models) - set(REPRODUCE_MODELS))
+        if unknown:
+            raise ConfigError(f"models: unknown model(s) {unknown}; the reproduce job trains {list(REPRODUCE_MODELS)} "
+                              "(conf/reproduce.yaml's defaults list: model@models.<name>=<name>)")
+        for name, model in self.models.items():
+            if model is not None and getattr(model, "kind", None) != name:
+                raise ConfigError(f"models.{name}: expected the {name} configuration (model@models.{name}={name}), "
+                                  f"got {getattr(model, 'kind', model)!r}")
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -34,6 +34,14 @@ def _number(v: object, name: str, *, low: float = 0.0, strict: bool = False) -> 
     return float(v)
 
 
+#: kind -> the settings of a SceneEvent that kind reads (besides at_m, kind and label); the others
+#: must keep their defaults, so that none is silently ignored
+_READ = {"window_ends": ("limb", "early_m"), "window_added": ("limb", "start_m", "end_m", "surface"),
+         "walk_extended": ("extra_m",)}
+_UNREAD = {kind: tuple(k for k in ("limb", "early_m", "start_m", "end_m", "extra_m", "surface") if k not in read)
+           for kind, read in _READ.items()}
+
+
 @dataclass(frozen=True, kw_only=True)
 class SceneEvent:
     """A change of the scene seen at ``at_m`` along the walk (see the module docstring)."""
@@ -66,6 +74,13 @@ class SceneEvent:
                 raise TaskError(f"SceneEvent: a {self.surface} is a hand support; limb {self.limb} is a foot")
         if self.kind == "walk_extended":
             object.__setattr__(self, "extra_m", _number(self.extra_m, "extra_m", strict=True))
+        defaults = {f.name: f.default for f in dataclasses.fields(self)}
+        ignored = [k for k in _UNREAD[self.kind] if getattr(self, k) != defaults[k]]
+        if ignored:
+            raise TaskError(f"SceneEvent({self.kind}) at {self.at_m:g} m: {', '.join(ignored)} "
+                            f"{'is' if len(ignored) == 1 else 'are'} not read by a {self.kind} event, got "
+                            f"{', '.join(f'{k}={getattr(self, k)!r}' for k in ignored)} (its settings: "
+                            f"{', '.join(_READ[self.kind])}; give a new events list to change an event's kind)")
 
     def describe(self) -> str:
         """The event in words (the animation's and the report's text): ``label`` where given."""

@@ -28,6 +28,8 @@ class PlanningQualitySettings:
     def __post_init__(self) -> None:
         if self.n_random < 0:
             raise ConfigError(f"planning.n_random must be >= 0, got {self.n_random}")
+        if self.seed < 0:
+            raise ConfigError(f"planning.seed must be >= 0 (the random tasks' generator), got {self.seed}")
         if self.judge not in JUDGES:
             raise ConfigError(f"planning.judge must be one of {JUDGES}, got {self.judge!r}")
         if not 1 <= self.judge_order <= 9:
