@@ -210,6 +210,8 @@ IGNORED_OR_WRONG = [
     ("reproduce", ["model@models.lstm=transformer"], "models.lstm: expected the lstm configuration"),
     ("reproduce", ["sampling.temperature=inf"], "temperature a finite number"),
     ("compare", ["planning_suite.seed=-1"], "planning.seed must be >= 0"),
+    ("prepare", ["segmentation.contacts.hands.enter_distance_m=-inf"], "a negative distance would never enter"),
+    ("prepare", ["segmentation.catalogue.random_state=-1"], "random_state must be null or an integer seed >= 0"),
 ]
 
 

@@ -38,6 +38,8 @@ Everything is vectorised over frames; the only loops run over limbs, points and 
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import asdict, dataclass, field
 from typing import Mapping, Sequence
 
@@ -84,6 +86,10 @@ class LimbContactConfig:
         bad = [s for s in self.surfaces if s not in SURFACE_KINDS]
         if bad:
             raise ConfigError(f"contact surfaces {bad} are not surface kinds; choose from {SURFACE_KINDS}")
+        if not (self.enter_distance_m >= 0.0 and math.isfinite(self.leave_distance_m)):
+            raise ConfigError(
+                f"enter_distance_m ({self.enter_distance_m}) must be >= 0 and leave_distance_m "
+                f"({self.leave_distance_m}) finite (a negative distance would never enter contact)")
         if not self.enter_distance_m <= self.leave_distance_m:
             raise ConfigError(
                 f"enter_distance_m ({self.enter_distance_m}) must not exceed leave_distance_m "

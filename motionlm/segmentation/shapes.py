@@ -185,6 +185,8 @@ class CatalogueParams:
     unseen_support: str = "error"
 
     def __post_init__(self) -> None:
+        if self.random_state is not None and (isinstance(self.random_state, bool) or self.random_state < 0):
+            raise ConfigError(f"random_state must be null or an integer seed >= 0, got {self.random_state!r}")
         ShapePoseCatalogue(**self.as_kwargs())._validate_params()
 
     def as_kwargs(self) -> dict:
