@@ -148,8 +148,10 @@ def one_line_errors(main: Callable) -> Callable:
     """An app's ``main`` (under ``@hydra.main``) whose user errors end it with one line and exit
     status 1 (:func:`exit_failed`) instead of a traceback: any :class:`motionlm.errors.MotionLMError`
     raised once the work has started (a file that does not read, a corpus too small for the folds).
-    Hydra finds the app's ``conf/`` through ``__wrapped__``."""
+    ``HYDRA_FULL_ERROR=1`` keeps the traceback (Hydra's own switch). Hydra finds the app's
+    ``conf/`` through ``__wrapped__``."""
     import functools
+    import os
 
     from motionlm.errors import MotionLMError
 
@@ -158,6 +160,8 @@ def one_line_errors(main: Callable) -> Callable:
         try:
             return main(cfg)
         except MotionLMError as exc:
+            if os.environ.get("HYDRA_FULL_ERROR") == "1":
+                raise
             exit_failed(f"error: {type(exc).__name__}: {exc}")
 
     return wrapped
