@@ -147,6 +147,21 @@ def test_booleans_take_what_omegaconf_takes(value, expected):
     assert _typed("sweep", [f"model.interpolate={value}"]).model.interpolate is expected
 
 
+def test_an_integer_other_than_0_or_1_for_a_boolean_is_refused_on_the_command_line(tmp_path):
+    from motionlm.pipeline.jobs import check_bool_overrides
+
+    cfg = compose_app("sweep", ["model.unk=2", "full_model=1"], resolve=False)
+    assert cfg.model.unk is True  # what OmegaConf makes of it
+    with pytest.raises(ConfigError, match=r"model.unk=2: expected a boolean"):
+        check_bool_overrides(cfg, ["model.unk=2", "full_model=1"])
+    with pytest.raises(ConfigError, match=r"full_model=-3: expected a boolean"):
+        check_bool_overrides(cfg, ["full_model=-3"])
+    check_bool_overrides(cfg, ["full_model=1", "model.interpolate=0", "model.order=2", "seed=7", "+model.x=2"])
+    done = _app("sweep.py", "model.interpolate=2", f"hydra.run.dir={tmp_path}")  # the app runs the check
+    assert done.returncode == 1 and done.stderr.strip().splitlines()[-1] == (
+        "configuration error: model.interpolate=2: expected a boolean (true/false, yes/no, on/off or 0/1), got an integer")
+
+
 def test_booleans_refuse_anything_else():
     from hydra.errors import ConfigCompositionException
 

@@ -210,6 +210,28 @@ def check_inputs(typed: Any, app: str) -> None:
         _check_model_files(model, where)
 
 
+def check_bool_overrides(cfg: Any, overrides: list[str]) -> None:
+    """ConfigError for a command-line override that gives a boolean key an integer other than 0 or
+    1 (``model.unk=2``): OmegaConf would take it as true. ``overrides``: Hydra's task overrides."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from omegaconf import BooleanNode, OmegaConf
+    from omegaconf.errors import OmegaConfBaseException
+
+    for o in OverridesParser.create().parse_overrides(list(overrides)):
+        value = None if o.is_delete() or o.is_sweep_override() else o.value()
+        if not isinstance(value, int) or isinstance(value, bool) or value in (0, 1):
+            continue
+        parent, _, last = o.key_or_group.rpartition(".")
+        try:
+            node = OmegaConf.select(cfg, parent, throw_on_missing=False) if parent else cfg
+            node = node._get_node(int(last) if OmegaConf.is_list(node) else last) if OmegaConf.is_config(node) else None
+        except (OmegaConfBaseException, ValueError):  # an unknown key or index: refused by the typed checks
+            continue
+        if isinstance(node, BooleanNode):
+            raise ConfigError(f"{o.key_or_group}={value}: expected a boolean (true/false, yes/no, on/off or 0/1), "
+                              "got an integer")
+
+
 def app_config(cfg: Any, app: str, *, run_dir: str | Path | None = None, multirun: bool = False) -> Any:
     """The typed, checked config of an app (:func:`motionlm.pipeline.schema.typed_config`, then
     :func:`check_inputs`). A bad value ends the app with one line and exit status 1; in a multirun
@@ -218,7 +240,11 @@ def app_config(cfg: Any, app: str, *, run_dir: str | Path | None = None, multiru
     and None is returned."""
     from motionlm.pipeline.schema import typed_config
 
+    from hydra.core.hydra_config import HydraConfig
+
     try:
+        if HydraConfig.initialized():
+            check_bool_overrides(cfg, HydraConfig.get().overrides.task)
         typed = typed_config(cfg, app)
         check_inputs(typed, app)
         return typed
@@ -598,4 +624,4 @@ def plan_inputs(cfg: Mapping) -> tuple[Scorer, TranslationModel, object | None, 
 
 __all__ = ["sweep_job", "recorded_sweep_job", "sweep_failures", "report_sweep", "SweepExitCode", "exit_failed",
            "model_description", "train_job", "tensorboard_sweep_dir", "compare_runs", "plan_inputs", "model_inputs", "ensure_full_model",
-           "FULL_MODEL_DIR", "app_config", "check_inputs", "one_line_errors", "fit_full_model", "CVAppRun", "cv_app_run"]
+           "FULL_MODEL_DIR", "app_config", "check_inputs", "check_bool_overrides", "one_line_errors", "fit_full_model", "CVAppRun", "cv_app_run"]
