@@ -92,8 +92,10 @@ def test_sweep_refuses_a_missing_corpus_file(tmp_path):
     proc = subprocess.run([sys.executable, "experiments/sweep.py", "corpus.source=srilm_text",
                            f"corpus.path={tmp_path / 'nope.txt'}", f"hydra.run.dir={tmp_path}"],
                           cwd=PROJECT_ROOT, env=env, capture_output=True, text=True, timeout=120)
-    assert proc.returncode != 0
-    assert "nope.txt: cannot read corpus" in proc.stderr
+    assert proc.returncode == 1  # refused before any work (jobs.check_inputs), one line
+    assert proc.stderr.strip().splitlines() == [
+        f"configuration error: corpus.path={tmp_path / 'nope.txt'}: no such file (corpus.source=srilm_text reads "
+        "an SRILM text file)"]
 
 
 def test_table2_sweep_reproduces_the_srilm_reference_cross_validation(tmp_path):
