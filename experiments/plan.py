@@ -49,8 +49,8 @@ def main(cfg: DictConfig) -> float | None:
                        run_dir=run_dir, model_kind=str(used.get("kind")), config=plain, seed=typed.seed,
                        representatives=catalogue.representatives_ if catalogue is not None else None,
                        skeletons=catalogue.skeletons_ if catalogue is not None else None,
-                       x_stretch=typed.figure.x_stretch, figure=typed.figure.enabled, tensorboard=typed.tensorboard, model=used,
-                       notes=[note] if note else ())
+                       x_stretch=typed.figure.x_stretch, figure=typed.figure.enabled, tensorboard=typed.tensorboard,
+                       model=used, notes=[note] if note else ())
     if typed.motion and metrics["status"] == "ok":
         metrics["motion"] = write_plan_motion(plan_result=Plan.read_json(run_dir / "plan.json"), task=task,
                                               translation=translation, catalogue=catalogue, durations_s=durations_s,

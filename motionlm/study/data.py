@@ -50,9 +50,9 @@ class CorpusSpec:
             raise ConfigError(f"corpus.path={self.path}: corpus.source={self.source} generates its corpus and reads "
                               "no file; give corpus.source=srilm_text, json or prepare to read one")
         if self.n_motions is not None and self.source != "synthetic":
+            what = f"is the {DEFAULT_CORPUS_MOTIONS}-motion corpus" if self.source == "default" else "reads its motions"
             raise ConfigError(f"corpus.n_motions={self.n_motions}: only corpus.source=synthetic takes a number of "
-                              f"motions (corpus.source={self.source} "
-                              f"{'is the 140-motion corpus' if self.source == 'default' else 'reads its motions'})")
+                              f"motions (corpus.source={self.source} {what})")
         if self.seed != 0 and self.source not in ("default", "synthetic"):
             raise ConfigError(f"corpus.seed={self.seed}: corpus.source={self.source} reads its corpus from "
                               "corpus.path, it has no generator seed (the model's seed is the top-level seed)")

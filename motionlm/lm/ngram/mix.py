@@ -198,7 +198,7 @@ def merge_static(lms: Sequence[NgramLM], lambdas: Sequence[float], *, order: int
         raise ConfigError(f"merge_static(order={order!r}): the order must be an integer from 1 to 9")
     N = int(N)
     open_vocab = any(lm.open_vocabulary for lm in lms) if unk is None else bool(unk)
-    vocab = Vocabulary.build(t for lm in lms for t in lm.vocab.tokens)
+    vocab = _shared_vocabulary(lms)
     comps = [_Component(lm, vocab, N) for lm in lms]
     nonevent = nonevent_mask(vocab, open_vocab)
     known = np.zeros(len(vocab), dtype=bool)  # SRILM's vocabulary grows as each model is read
@@ -231,8 +231,14 @@ def dynamic_mixture(lms: Sequence[NgramLM], lambdas: Sequence[float]) -> Mixture
     lms = _check_lms(lms, "dynamic_mixture")
     vocab = lms[0].vocab
     if any(lm.vocab != vocab for lm in lms[1:]):
-        vocab = Vocabulary.build(t for lm in lms for t in lm.vocab.tokens)
+        vocab = _shared_vocabulary(lms)
     return MixtureScorer([_over_vocabulary(lm, vocab) for lm in lms], lambdas, srilm=True)
+
+
+def _shared_vocabulary(lms: Sequence[NgramLM]) -> Vocabulary:
+    """SRILM's one vocabulary of several models read in turn: every model's words (the static
+    merge and the dynamic mixture both map their components into it)."""
+    return Vocabulary.build(t for lm in lms for t in lm.vocab.tokens)
 
 
 def _over_vocabulary(lm: NgramLM, vocab: Vocabulary) -> NgramLM:
